@@ -231,3 +231,29 @@ def test_cli_nz_and_threshold(tmp_path, capsys):
     rep = json.loads(capsys.readouterr().out)
     for key in ("S2_S1_crossing_poisson", "wrap_any_crossing", "wrap_all_mean", "wrap_one_crossing"):
         assert "eta_c" in rep["methods"][key] and "eta_c_err" in rep["methods"][key]
+
+
+def test_walled_nz_records_spanning_and_keeps_the_sweep(tmp_path, capsys):
+    """Walled single-pass folders also store first-spanning indices (same configuration as
+    sample_sweep for the same seed), and `threshold` reports spanning estimates."""
+    import json
+
+    from tanglenet.ensembles import seed_sequence
+    from tanglenet.spanning import spanning_sweep
+    from tanglenet.sweep import sample_sweep
+
+    out = tmp_path / "nzw"
+    assert main(["nz", "--model", "sphere", "--n", "2000,4000", "--samples", "6", "--walls", "--seed", "5",
+                 "--max-eta", "3.6", "--eta", "2.0:3.6:0.01", "--quiet", "--out", str(out)]) == 0
+    capsys.readouterr()
+    data = load_nz(out)
+    row = data["samples"].iloc[0]
+    ss = seed_sequence(data["manifest"]["entropy"], (int(row["size"]), int(row["sample"])))
+    ref = sample_sweep("sphere", int(row["n"]), max_density=3.6, periodic=False, rng=ss)
+    span = spanning_sweep("sphere", int(row["n"]), max_density=3.6, rng=seed_sequence(data["manifest"]["entropy"], (0, 0)))
+    assert int(row["num_links"]) == int(ref.num_links[-1])
+    assert all(int(row[f"first_span_{k}"]) == span[f"first_span_{k}"] for k in ("any", "x", "y", "z", "all"))
+    assert main(["threshold", str(out), "--json", "--bootstrap", "20"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    for key in ("span_x_crossing", "span_x_mean", "span_any_mean", "span_one_crossing"):
+        assert "eta_c" in rep["methods"][key] and "eta_c_err" in rep["methods"][key]

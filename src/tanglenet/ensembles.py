@@ -585,8 +585,23 @@ def _nz_sample(spec: NZSpec, p: int, r: int, entropy: int) -> tuple[pd.DataFrame
     t0 = time.perf_counter()
     n = spec.ns[p]
     rng = np.random.Generator(np.random.PCG64(seed_sequence(entropy, (p, r))))
-    sw = sample_sweep(spec.model, n, max_density=spec.max_density, periodic=spec.periodic, rng=rng,
-                      diameter=spec.diameter)
+    span = {}
+    if spec.periodic:
+        sw = sample_sweep(spec.model, n, max_density=spec.max_density, periodic=True, rng=rng, diameter=spec.diameter)
+    else:
+        # the draws of sample_sweep, kept here so that spanning uses the same configuration and links
+        from .geometry import random_unit_vectors
+        from .models import links_of
+        from .spanning import face_bits, first_spanning
+        from .sweep import box_for_sweep, sweep_configuration
+
+        box = box_for_sweep(spec.model, n, spec.max_density, periodic=False, diameter=spec.diameter)
+        pos = rng.random((n, 3)) * np.asarray(box.lengths)
+        nrm = random_unit_vectors(n, rng=rng) if spec.model in ("ring", "disk") else None
+        edges = links_of(spec.model, pos, nrm, box=box, diameter=spec.diameter)
+        sw = sweep_configuration(spec.model, pos, nrm, box=box, diameter=spec.diameter, edges=edges)
+        bits = face_bits(spec.model, pos, nrm, box=box, diameter=spec.diameter)
+        span = {f"first_span_{k}": int(v) for k, v in first_spanning(n, edges, bits).items()}
     eta = np.asarray(spec.densities)
     lam = eta * sw.box.volume / sw.excluded_volume
     m = np.clip(np.rint(lam).astype(np.int64), 1, n)
@@ -603,6 +618,7 @@ def _nz_sample(spec: NZSpec, p: int, r: int, entropy: int) -> tuple[pd.DataFrame
     info = {"size": p, "sample": r, "n": n, "length": sw.box.lengths[0], "volume": sw.box.volume,
             "excluded_volume": sw.excluded_volume, "num_links": int(sw.num_links[-1]),
             **{f"first_wrap_{k}": int(v) for k, v in sw.first_wrap.items()},
+            **span,
             "seconds": time.perf_counter() - t0}
     return pd.concat(frames, ignore_index=True), info
 
@@ -644,7 +660,9 @@ def load_nz(folder) -> dict:
     ``curves``: size, sample, n, ensemble ('fixed_m' | 'poisson'), eta, density, S1, S2, chi,
     mean_degree, [wrap_any, wrap_x, wrap_y, wrap_z, wrap_all, wrap_one].  ``samples``: one row
     per sweep with n, length, volume, excluded_volume and first_wrap_{any,x,y,z,all} (number of
-    objects at the first wrapping event, -1 if none).
+    objects at the first wrapping event, -1 if none); walled sweeps also first_span_{any,x,y,z,all}
+    (objects at which a cluster first touches two opposite walls, 0 if never; see
+    :mod:`tanglenet.spanning`).
     """
     folder = Path(folder)
     man = read_manifest(folder)

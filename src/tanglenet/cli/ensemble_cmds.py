@@ -107,7 +107,7 @@ def nz(
     n: str = typer.Option(..., "--n", help="Comma list of sizes N (objects added per sweep), e.g. 1000000,4000000."),
     samples: str = typer.Option("20", help="Sweeps per size: one number or one per size."),
     out: Path = typer.Option(..., "--out", help="Result folder (all sizes in one; resumed on a rerun)."),
-    periodic: bool = typer.Option(False, "--periodic/--walls", help="Periodic box (wrapping is detected)."),
+    periodic: bool = typer.Option(False, "--periodic/--walls", help="Periodic box (wrapping is detected); with walls, clusters touching opposite walls (spanning) are."),
     max_eta: Optional[float] = typer.Option(None, "--max-eta", help="Density reached by all N objects (default per model: ring 3.0, sphere 3.8, disk 3.2)."),
     eta: Optional[str] = typer.Option(None, "--eta", help="Density grid of the stored curves, start:stop:step (default 0.4 max..max step 0.002)."),
     seed: Optional[int] = typer.Option(None, help="Root SeedSequence entropy (default: fresh, recorded)."),
@@ -169,6 +169,17 @@ def threshold_report(folder, *, n_boot: int = 400, seed: int = 0, collapse_fit: 
                 # S2/S1 curves of periodic boxes also cross (noisily) far below eta_c: look near it
                 c = methods["wrap_any_mean"]["eta_c"]
                 window = (c - 0.1, c + 0.1)
+        elif "first_span_x" in data["samples"].columns:
+            from ..spanning import spanning_threshold
+
+            for kind in ("x", "one", "any", "all"):
+                try:
+                    w = spanning_threshold(data["samples"], kind=kind, n_boot=max(50, n_boot // 4), seed=seed)
+                except ValueError as exc:  # e.g. some sweeps never spanned
+                    methods[f"span_{kind}_mean"] = {"error": str(exc)}
+                    continue
+                methods[f"span_{kind}_crossing"] = w["crossing"]
+                methods[f"span_{kind}_mean"] = w["mean"]
         for ens in ("poisson", "fixed_m"):
             r = fss.nz_ratio_threshold(data["curves"], ensemble=ens, n_boot=n_boot, seed=seed, window=window)
             r["window"] = list(window) if window is not None else None

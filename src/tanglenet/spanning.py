@@ -1,0 +1,166 @@
+r"""Spanning clusters in boxes with walls, one object at a time (Newman–Ziff order).
+
+The classical way thresholds of plates and disks were measured (e.g. Yi & Tawerghi, PRE 79,
+041134 (2009)): objects with centres uniform in a cube of side L with hard walls; a cluster
+*spans* direction a when it touches both faces normal to a.  An object touches the face
+:math:`x_a = 0` when its extent along a reaches it: the half-extent of a sphere of diameter D
+is D/2, that of a thin disk or circle of diameter D with unit normal n is
+:math:`(D/2)\sqrt{1 - n_a^2}`.
+
+As in :mod:`tanglenet.sweep`, the first m objects of a configuration drawn at the largest
+density are a uniform sample at density :math:`m v_{\rm ex}/V`, so one pass of a union-find
+that also ORs six face bits per cluster gives, for each sample, the number of objects at which
+a spanning cluster first appears: in x (one fixed direction), in any direction, and in all
+three directions by one cluster.  These are drop-in replacements for the wrapping indices of a
+periodic sweep, so :func:`spanning_threshold` reuses
+:func:`tanglenet.fss.wrapping_threshold` (crossings of the fixed-density spanning
+probabilities of consecutive sizes, and the mean spanning density extrapolated as
+:math:`\eta_c + a L^{-1/\nu}`).
+
+This is an independent implementation (its own union-find, no image offsets), used to test
+boundary-condition effects on thresholds: walls shift finite-size estimates, and the
+extrapolation in L removes the shift only up to corrections to scaling.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+import pandas as pd
+
+from .clusters import find_root
+from .geometry import Box, random_unit_vectors
+from .models import excluded_volume, links_of
+from .random import make_rng
+
+__all__ = ["face_bits", "first_spanning", "spanning_sweep", "spanning_samples", "spanning_threshold"]
+
+_KINDS = ("any", "x", "y", "z", "all")
+
+
+def face_bits(model: str, positions, normals, *, box: Box, diameter: float = 1.0) -> np.ndarray:
+    """Six face bits per object: bit 2a = touches the low face normal to axis a, 2a+1 the high one."""
+    if model not in ("ring", "sphere", "disk"):
+        raise ValueError(f"unknown continuum model {model!r}; spanning needs one of ring, sphere, disk")
+    if box.periodic:
+        raise ValueError("spanning needs a box with walls (periodic=False); in a periodic box use wrapping")
+    pos = np.asarray(positions, dtype=np.float64)
+    r = 0.5 * float(diameter)
+    if model == "sphere":
+        ext = np.full(pos.shape, r)
+    else:
+        nrm = np.asarray(normals, dtype=np.float64)
+        ext = r * np.sqrt(np.clip(1.0 - nrm * nrm, 0.0, None))
+    lo = np.asarray(box.origin)
+    hi = lo + np.asarray(box.lengths)
+    bits = np.zeros(len(pos), dtype=np.int64)
+    for a in range(3):
+        bits |= (pos[:, a] - ext[:, a] <= lo[a]).astype(np.int64) << (2 * a)
+        bits |= (pos[:, a] + ext[:, a] >= hi[a]).astype(np.int64) << (2 * a + 1)
+    return bits
+
+
+@numba.njit(cache=True)
+def _first_spanning(n, start, earlier, bits):
+    parent = np.arange(n)
+    size = np.ones(n, dtype=np.int64)
+    flags = bits.copy()
+    out = np.zeros(5, dtype=np.int64)  # any, x, y, z, all (0 = never)
+    for m in range(n):
+        for p in range(start[m], start[m + 1]):
+            ra = find_root(parent, m)
+            rb = find_root(parent, earlier[p])
+            if ra != rb:
+                if size[ra] < size[rb]:
+                    ra, rb = rb, ra
+                parent[rb] = ra
+                size[ra] += size[rb]
+                flags[ra] |= flags[rb]
+        f = flags[find_root(parent, m)]
+        spans = 0
+        for a in range(3):
+            if (f >> (2 * a)) & 3 == 3:
+                spans |= 1 << a
+        if spans != 0 and out[0] == 0:
+            out[0] = m + 1
+        for a in range(3):
+            if (spans >> a) & 1 and out[1 + a] == 0:
+                out[1 + a] = m + 1
+        if spans == 7 and out[4] == 0:
+            out[4] = m + 1
+            break
+    return out
+
+
+def first_spanning(n: int, edges, bits) -> dict:
+    """Number of objects (added in row order) at which a spanning cluster first appears.
+
+    Returns ``{"any", "x", "y", "z", "all"}`` -> m (0 if it never happens).  Only the cluster of
+    the object just added can change, so checking it after each addition is exact.
+    """
+    e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    later = np.maximum(e[:, 0], e[:, 1]) if len(e) else np.zeros(0, np.int64)
+    other = np.minimum(e[:, 0], e[:, 1]) if len(e) else np.zeros(0, np.int64)
+    order = np.argsort(later, kind="stable")
+    start = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(later, minlength=n), out=start[1:])
+    res = _first_spanning(int(n), start, np.ascontiguousarray(other[order]), np.asarray(bits, dtype=np.int64))
+    return dict(zip(_KINDS, (int(v) for v in res)))
+
+
+def spanning_sweep(model: str, n: int, *, max_density: float, rng=None, diameter: float = 1.0) -> dict:
+    """One sample: N objects in the walled cube where they reach ``max_density``; first spanning
+    indices (see :func:`first_spanning`) plus the box volume and excluded volume."""
+    if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n <= 0:
+        raise ValueError(f"N must be a positive integer, got {n!r}")
+    if not (np.isfinite(max_density) and max_density > 0):
+        raise ValueError(f"the largest density must be finite and > 0, got {max_density!r}")
+    vex = excluded_volume(model, diameter)
+    box = Box.cube((n * vex / float(max_density)) ** (1.0 / 3.0), periodic=False)
+    g = make_rng(rng)
+    pos = g.random((int(n), 3)) * np.asarray(box.lengths)
+    nrm = random_unit_vectors(int(n), rng=g) if model in ("ring", "disk") else None
+    bits = face_bits(model, pos, nrm, box=box, diameter=diameter)
+    edges = links_of(model, pos, nrm, box=box, diameter=diameter)
+    first = first_spanning(int(n), edges, bits)
+    return {"n": int(n), "volume": box.volume, "excluded_volume": vex, **{f"first_span_{k}": v for k, v in first.items()}}
+
+
+def spanning_samples(model: str, sizes, samples, *, max_density: float, seed: int, diameter: float = 1.0,
+                     progress: bool = False) -> pd.DataFrame:
+    """Single-pass spanning sweeps for several sizes; sample k of size index i uses
+    ``SeedSequence(seed, spawn_key=(i, k))``.  One row per sample."""
+    sizes = [int(s) for s in sizes]
+    counts = [int(samples)] * len(sizes) if np.ndim(samples) == 0 else [int(s) for s in samples]
+    if len(counts) != len(sizes):
+        raise ValueError(f"give one sample count or one per size ({len(sizes)}), got {samples!r}")
+    rows = []
+    for i, (n, t) in enumerate(zip(sizes, counts)):
+        it = range(t)
+        if progress:
+            from tqdm.auto import tqdm
+
+            it = tqdm(it, desc=f"N={n}")
+        for k in it:
+            r = spanning_sweep(model, n, max_density=max_density, rng=np.random.SeedSequence(int(seed), spawn_key=(i, k)),
+                               diameter=diameter)
+            rows.append({"size": i, "sample": k, **r})
+    return pd.DataFrame(rows)
+
+
+def spanning_threshold(samples: pd.DataFrame, *, kind: str = "x", **kwargs) -> dict:
+    """eta_c from spanning probabilities of consecutive sizes (walls), as
+    :func:`tanglenet.fss.wrapping_threshold` does from wrapping: ``kind`` in any, x, y, z, all, one."""
+    from .fss import wrapping_threshold
+
+    cols = {f"first_span_{k}": f"first_wrap_{k}" for k in _KINDS}
+    missing = [c for c in cols if c not in samples.columns]
+    if missing:
+        raise ValueError(f"not a spanning table: missing columns {missing}")
+    used = ["first_span_x", "first_span_y", "first_span_z"] if kind == "one" else [f"first_span_{kind}"]
+    if kind not in _KINDS + ("one",):
+        raise ValueError(f"unknown spanning kind {kind!r}; choose one of {', '.join(_KINDS + ('one',))}")
+    if (samples[used] <= 0).to_numpy().any():
+        raise ValueError(f"some samples never spanned ({kind}): raise the largest density of the sweep")
+    table = samples.drop(columns=[c for c in samples.columns if c.startswith("first_wrap_")])
+    return wrapping_threshold(table.rename(columns=cols), kind=kind, **kwargs)
