@@ -72,8 +72,31 @@ def test_ring_periodic_threshold_single_pass(tmp_path_factory):
 
 
 DISK_XFAIL = pytest.mark.xfail(
-    strict=False, reason="issue 4 measured <k>_c = 2.300(3) for thin disks (wrapping, N <= 1e6, periodic), "
-                         "1.5 % above the quoted 2.2653; spheres agree with Lorenz & Ziff - unresolved")
+    strict=False, reason="issue 4 measured <k>_c = 2.301(4) for thin disks (periodic wrapping, N <= 1e6) and "
+                         "2.304(3) (walled spanning, N <= 1e6), 1.5 % above the quoted 2.2653; spheres "
+                         "agree with Lorenz & Ziff through the same code")
+
+
+def test_walls_and_periodic_boxes_give_one_disk_threshold(tmp_path_factory):
+    """A threshold does not depend on the boundary conditions: thin disks in walled cubes
+    (spanning in x, one-pass sweeps N = 1e4..1e6, extrapolated mean spanning density,
+    tanglenet.spanning) and in periodic cubes (wrapping, N = 1e5..1e6) must agree within 3
+    combined standard deviations.  Measured for issue 4: 2.3044(31) walls, 2.3014(36) periodic.
+    The same spanning code on spheres must give Lorenz & Ziff's 2.7351 (within 3 s.d. + 0.0002).
+    """
+    from tanglenet.spanning import spanning_samples, spanning_threshold
+
+    walls = spanning_samples("disk", [10_000, 30_000, 100_000, 300_000, 1_000_000], [400, 200, 100, 50, 20],
+                             max_density=3.0, seed=17)
+    w = spanning_threshold(walls, kind="x", n_boot=50)["mean"]
+    d = _nz(tmp_path_factory, "disk", (100_000, 300_000, 1_000_000), (100, 60, 30), 2.8, 1.9)
+    p = wrapping_threshold(d["samples"], kind="any", n_boot=50)["mean"]
+    assert abs(w["eta_c"] - p["eta_c"]) < 3 * np.hypot(w["eta_c_err"], p["eta_c_err"]), (w, p)
+    spheres = spanning_samples("sphere", [10_000, 30_000, 100_000, 300_000], [400, 200, 100, 50],
+                               max_density=3.5, seed=18)
+    s = spanning_threshold(spheres, kind="x", n_boot=50)["mean"]
+    ref = LITERATURE["sphere"]
+    assert abs(s["eta_c"] - ref["eta_c"]) < 3 * s["eta_c_err"] + ref["eta_c_err"], s
 
 
 @pytest.mark.parametrize("model,emax,lo", [("sphere", 3.3, 2.3), pytest.param("disk", 2.8, 1.9, marks=DISK_XFAIL)])
