@@ -53,7 +53,16 @@ def test_every_figure_and_the_report_exist(tiny_run):
         assert f"DEM figures: not available — {dem['reason']}" in md
         return
     # the DEM stage (tiny: one small run and one lift): its figures, its table in the report
-    assert set(dem["figures"]) == {"dem_time", "dem_packing", "dem_lifted"}
+    lifted_network = {"dem_lifted_time", "dem_degree_time", "dem_degree_distribution", "dem_percolation",
+                      "dem_vertical_length", "dem_fss", "dem_lifted_3d"}
+    drawn, skipped = set(dem["figures"]), set(dem["figures_skipped"])
+    assert drawn | skipped == {"dem_time", "dem_packing", "dem_lifted"} | lifted_network
+    assert not drawn & skipped
+    # one lift time: no S1(t) of lifted clusters, and the report says why
+    assert "one snapshot time" in dem["figures_skipped"]["dem_lifted_time"]
+    assert not any(why.startswith("failed") for why in dem["figures_skipped"].values()), dem["figures_skipped"]
+    for stem, why in dem["figures_skipped"].items():
+        assert f"- {stem}: {why}" in md
     for stem, ref in dem["figures"].items():
         assert ref == f"dem/figures/{stem}.png" and (out / ref).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert f"![{stem}]({ref})" in md

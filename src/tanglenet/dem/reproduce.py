@@ -4,7 +4,9 @@
 ``tiny`` scale), records the in-container S1(t), chi(t), <k>(t) and the alpha-shape densities
 (eta, phi) at a few snapshot times, lifts the clusters out where the scale's time budget allows,
 and draws S1/chi/<k> against t and in-container against lifted values
-(:mod:`tanglenet.plotting.dem`).
+(:mod:`tanglenet.plotting.dem`) and, where lifts ran, the lifted-network figures of
+:mod:`tanglenet.plotting.lift` (Figs. 1d,f,g,i, 2b-d, 3a-d, 4e,f) against the ring-model results
+of the enclosing ``tanglenet reproduce`` run (:func:`_ring_results`).
 
 =====  =================================================  ============================================
 scale  runs                                               measured wall time (2 cores, load ~1.5)
@@ -89,8 +91,9 @@ def reproduce_stage(out_dir, *, scale: str, seed: int, jobs: int | None = None) 
     ``scale``, ``n``, ``runs`` (per angle: ``theta``, ``folder`` relative to ``out_dir``,
     ``observables``: one dict per snapshot with t, S1, chi, mean_degree, num_links, height_mean,
     volume, eta_alpha, packing_fraction; ``lifts``: t, S1, chi, mean_degree, cluster_sizes and the
-    in-container values of that snapshot), ``figures`` (stem -> PNG path relative to ``out_dir``)
-    and ``wall_s``.  Raises ``RuntimeError`` with the worker's log tail if a run fails.
+    in-container values of that snapshot), ``figures`` (stem -> PNG path relative to ``out_dir``),
+    ``figures_skipped`` (stem -> why that figure was not drawn) and ``wall_s``.  Raises
+    ``RuntimeError`` with the worker's log tail if a run fails.
     """
     import pandas as pd
 
@@ -132,35 +135,128 @@ def reproduce_stage(out_dir, *, scale: str, seed: int, jobs: int | None = None) 
         tables[_label(theta)] = obs
         lifts[_label(theta)] = summaries
         runs.append({"theta": theta, "n": sc.n, "folder": folder.name, "observables": rows, "lifts": summaries})
-    figures = _figures(out, tables, lifts)
+    skipped = {}
+    figures = _figures(out, tables, lifts, folders={_label(th): Path(sp["out"]) for th, sp in zip(sc.thetas, specs)},
+                       skipped=skipped)
     return {"scale": scale, "n": sc.n, "thetas": list(sc.thetas), "times": list(sc.times),
-            "lift_times": list(sc.lift_times), "runs": runs, "figures": figures,
+            "lift_times": list(sc.lift_times), "runs": runs, "figures": figures, "figures_skipped": skipped,
             "run_wall_s": {Path(d["out"]).name: d["wall_s"] for d in done}, "wall_s": time.perf_counter() - t0}
 
 
-def _figures(out: Path, tables: dict, lifts: dict) -> dict:
+def _ring_results(out: Path) -> dict:
+    """The ring-model results of the ``tanglenet reproduce`` run that holds ``out`` (= its ``dem/``):
+    the curve tables ``ring`` (data/ring_broad_summary.csv) and ``eccentricity``
+    (data/ring_eccentricity_summary.csv), the eta(<k>; N) ``fits`` (stages/ring_fss.json) and the
+    collapse's ``eta_c`` (stages/collapse.json); each None when that stage has not run."""
+    import pandas as pd
+
+    root = out.parent
+    res = {"ring": None, "eccentricity": None, "fits": None, "eta_c": None}
+    try:
+        if json.loads((root / "manifest.json").read_text()).get("kind") != "tanglenet.reproduce":
+            return res
+    except (OSError, ValueError):
+        return res
+    for key, name in (("ring", "ring_broad_summary.csv"), ("eccentricity", "ring_eccentricity_summary.csv")):
+        if (root / "data" / name).exists():
+            res[key] = pd.read_csv(root / "data" / name)
+    for key, stage, field_ in (("fits", "ring_fss", "fits"), ("eta_c", "collapse", "eta_c_used")):
+        p = root / "stages" / f"{stage}.json"
+        if p.exists():
+            res[key] = json.loads(p.read_text()).get(field_)
+    return res
+
+
+def _figures(out: Path, tables: dict, lifts: dict, *, folders: dict | None = None, skipped: dict | None = None) -> dict:
     """figures/dem_time (S1, chi, <k> against t), figures/dem_packing (alpha-shape eta and phi
-    against t) and, with lifts, figures/dem_lifted (in-container vs lifted S1 and <k> against t);
-    PNG + PDF."""
-    import matplotlib.pyplot as plt
+    against t) and, with lifts, figures/dem_lifted (in-container vs lifted S1 and <k> against t)
+    and the lifted-network figures of :mod:`tanglenet.plotting.lift` (``folders``: label -> run
+    folder): dem_lifted_time (Figs. 1f,g,i), dem_degree_time (Fig. 2d), dem_degree_distribution
+    (Fig. 2b,c), dem_percolation (Fig. 3a,b, against the ring CP curve of this reproduce run),
+    dem_vertical_length (Fig. 3c,d), dem_fss (Fig. 4e,f with this run's eta(<k>; N) fits) and
+    dem_lifted_3d (Fig. 1d); PNG + PDF.  A figure whose data are missing is not drawn: its reason
+    goes to ``skipped`` (stem -> reason) and to stderr."""
+    import sys
 
     from ..plotting.dem import dem_panel, lifted_vs_time_panel, observable_vs_time
     from ..plotting.style import new_figure, save_figure
 
+    skipped = {} if skipped is None else skipped
+    fig_dir = out / "figures"
     figs = {}
-    fig = dem_panel(tables, out / "figures" / "dem_time")
-    plt.close(fig)
+    dem_panel(tables, fig_dir / "dem_time")
     figs["dem_time"] = "figures/dem_time.png"
     fig, axes = new_figure(7.6, 3.2, ncols=2)
     for ax, col, label in zip(axes, ("eta_alpha", "packing_fraction"), (r"$\eta = n\pi D^3/3$", r"$\phi = n v_p$")):
         observable_vs_time(tables, col, ax)
         ax.set_ylabel(label)
         ax.set_title(f"alpha-shape (radius D) {label}", fontsize="medium")
-    save_figure(fig, out / "figures" / "dem_packing")
-    plt.close(fig)
+    save_figure(fig, fig_dir / "dem_packing")
     figs["dem_packing"] = "figures/dem_packing.png"
-    if any(lifts.values()):
-        fig = lifted_vs_time_panel(tables, lifts, out / "figures" / "dem_lifted")
-        plt.close(fig)
-        figs["dem_lifted"] = "figures/dem_lifted.png"
+    if not any(lifts.values()):
+        return figs
+    lifted_vs_time_panel(tables, lifts, fig_dir / "dem_lifted")
+    figs["dem_lifted"] = "figures/dem_lifted.png"
+    if not folders:
+        return figs
+
+    from ..plotting import lift as pl
+
+    runs = {label: f for label, f in folders.items() if lifts.get(label)}
+    ring = _ring_results(out)
+    lift_times = sorted({round(float(x["t"]), 9) for items in lifts.values() for x in items})
+    snap_times = sorted({round(float(t), 9) for tab in tables.values() for t in tab["t"]})
+
+    def skip(stem, reason):
+        skipped[stem] = reason
+        sys.stderr.write(f"DEM figures: {stem} not drawn ({reason})\n")
+
+    def draw(stem, fn):
+        try:
+            fn(fig_dir / stem)
+        except Exception as exc:  # a figure must not sink the stage: the report says what went wrong
+            skip(stem, f"failed: {type(exc).__name__}: {exc}")
+            return
+        figs[stem] = f"figures/{stem}.png"
+
+    if max((len(items) for items in lifts.values()), default=0) >= 2:
+        draw("dem_lifted_time", lambda p: pl.lifted_time_panel(runs, path=p))
+    else:
+        skip("dem_lifted_time", f"lifts at one snapshot time only (t = {', '.join(f'{t:g}' for t in lift_times)} s): "
+                                "S1(t) and chi(t) of the lifted clusters need two or more")
+    if len(snap_times) >= 2:
+        draw("dem_degree_time", lambda p: pl.mean_degree_evolution(runs, path=p))
+    else:
+        skip("dem_degree_time", "one snapshot time only: <k>(t) needs two or more (the Eq. 2 fit three)")
+    draw("dem_degree_distribution", lambda p: pl.degree_distribution_panel(runs, path=p))
+
+    def percolation(p):
+        f = pl.percolation_panel(runs, ring=ring["ring"])
+        if ring["ring"] is None:
+            f.suptitle("no ring CP curve (the ring_broad stage of this reproduce run is missing)", fontsize="small")
+        else:
+            f.suptitle(f"black: ring CP model, N = {int(ring['ring']['n'].iloc[0])} (this reproduce run); "
+                       f"DEM: N = {', '.join(sorted({str(int(t['n'].iloc[0])) for t in tables.values() if 'n' in t}))}",
+                       fontsize="small")
+        save_figure(f, p)
+
+    draw("dem_percolation", percolation)
+    draw("dem_vertical_length", lambda p: pl.vertical_length_panel(runs, ring=ring["eccentricity"], path=p))
+    if not ring["fits"]:
+        skip("dem_fss", "no eta(<k>; N) fits of the ring model (the ring_fss stage of this reproduce run is missing)")
+    else:
+        pts = pl.effective_density_points(runs, ring["fits"])
+        if not len(pts) or pts["k_extrapolated"].all():
+            k_lo, k_hi = pts["k_range"].iloc[0] if len(pts) else (math.nan, math.nan)
+            skip("dem_fss", f"every DEM <k> lies outside the range the eta(<k>; N) fit was made on "
+                            f"([{k_lo:.2f}, {k_hi:.2f}])")
+        else:
+            eta_c = ring["eta_c"] if ring["eta_c"] is not None else pl.PAPER_FSS["eta_c"]
+            draw("dem_fss", lambda p: pl.effective_density_collapse(runs, ring["fits"], eta_c=float(eta_c), path=p))
+    first = next(iter(runs.values()))
+    done = pl.load_lifts(first)
+    if done:
+        draw("dem_lifted_3d", lambda p: pl.lifted_clusters_3d(done[-1], path=p))
+    else:
+        skip("dem_lifted_3d", f"{first.name} holds no finished lift")
     return figs

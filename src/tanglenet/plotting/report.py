@@ -268,6 +268,31 @@ DEM_FIGURE_TEXT = {
                    "alpha-shape volume (alpha radius D) of the ring centres against t (Extended Data Fig. 8 style).",
     "dem_lifted": "DEM (LAMMPS) — S1 and <k> in the container (filled markers) and of the clusters lifted out one "
                   "by one (open squares) at the lift times (Fig. 3a-d, lifted vs in-container).",
+    "dem_lifted_time": "DEM (LAMMPS) — S1 and chi of the clusters lifted out one by one against the shaking time t, "
+                       "mean ± s.e. over replicas (Figs. 1f,g,i).",
+    "dem_degree_time": "DEM (LAMMPS) — <k>(t) of the in-container (filled) and lifted (empty) networks with the Eq. 2 "
+                       "fits k0 + alpha ln(1 + t/t0) (curves) where a series has three or more times; the fitted "
+                       "parameters, or why there is no fit, below the panel (Fig. 2d).",
+    "dem_degree_distribution": "DEM (LAMMPS) — P(k) of the in-container network before lifting (filled) and of the "
+                               "lifted network (the union of the lifted clusters' links on all N particles, empty) at "
+                               "the lift times, with the Poisson P(k) of the same <k> (curves; Fig. 2b,c, Extended "
+                               "Data Fig. 2).",
+    "dem_percolation": "DEM (LAMMPS) — S1 and chi against <k> of the in-container (filled, every snapshot) and lifted "
+                       "(empty) networks against the ring CP model of this run (black; Fig. 3a,b, Extended Data "
+                       "Fig. 4). chi grows with N: a small DEM system lies far below the peak of the N = 4000 curve.",
+    "dem_vertical_length": "DEM (LAMMPS) — left: L_z/D of every lifted cluster against the eccentricity of its hooked "
+                           "particle in its lifted network (black-edged: the largest cluster of each lift; lines: mean "
+                           "per eccentricity; dotted: L_z/D = e; Fig. 3c); right: L_z/D of the largest lifted cluster "
+                           "against the lifted <k> with the ring CP model's mean eccentricity of its largest cluster "
+                           "(Fig. 3d, here without the k_1/2 normalisation; the CP curve is for its own N).",
+    "dem_fss": "DEM (LAMMPS) — top: S1 (empty), S2 (filled) and chi against eta_eff(<k>; N), the ring-model density "
+               "with the same <k> from this run's fits eta = p1 <k> + p2 <k>^p3 (Fig. 4a; Extended Data Fig. 7e,f); "
+               "bottom: S_i N^(beta/nu) and chi N^(-gamma/nu) against (eta_eff - eta_c) N^(1/nu) with the paper's "
+               "exponents (Fig. 4e,f). Circles lifted, squares in-container networks; points whose <k> lies outside "
+               "the range the fit was made on are left out (the title says how many, and which fitted N was used).",
+    "dem_lifted_3d": "DEM (LAMMPS) — the first clusters lifted out of one packing, in lift order: each ring is the "
+                     "circle of a C-particle's centreline (radius D/2) where its cluster was completed, the clusters "
+                     "hung side by side from their hooked particle (grey line) (Fig. 1d).",
 }
 
 
@@ -340,6 +365,9 @@ def write_report(out, results: dict, *, scale, root: int) -> dict:
         for stem, ref in dem_figs.items():
             body_md += [f"### {stem}", "", DEM_FIGURE_TEXT.get(stem, stem), "", f"![{stem}]({ref})",
                         f"([PDF]({ref[:-4]}.pdf))", ""]
+        skipped = dem.get("figures_skipped") or {}
+        if skipped:
+            body_md += ["### DEM figures not drawn", ""] + [f"- {stem}: {why}" for stem, why in skipped.items()] + [""]
     md = "\n".join(body_md) + "\n"
     atomic_write_text(out / "report.md", md)
     atomic_write_text(out / "report.html", _html(head, rows, findings, missing, figs, out,
@@ -402,5 +430,10 @@ def _html(head, rows, findings, missing, figs, out: Path, dem: dict | None = Non
                 parts.append(f"<img alt='{e(stem)}' src='data:image/png;base64,{b64}'>")
             else:
                 parts.append(f"<p><i>not available: {e(str(ref))}</i></p>")
+        skipped = dem.get("figures_skipped") or {}
+        if skipped:
+            parts.append("<h3>DEM figures not drawn</h3><ul>")
+            parts += [f"<li>{e(stem)}: {e(why)}</li>" for stem, why in skipped.items()]
+            parts.append("</ul>")
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"

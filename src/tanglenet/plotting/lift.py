@@ -1,0 +1,864 @@
+r"""Figures of the lifted networks (issue 6): the DEM clusters lifted out one by one, compared with
+the in-container network and the ring CP model (Kim, Wu & Han, Figs. 1d,f,g,i, 2b-d, 3a-d, 4e,f;
+Extended Data Figs. 2, 4, 5, 7e,f).
+
+Inputs.  ``runs`` maps a label (one opening angle, e.g. ``"θ = 20°"``) to a run folder of
+``tanglenet dem run`` or a list of them (replicas: mean and standard error over the runs); a
+single folder or a list of folders is also accepted (then grouped by the angle in their
+manifests, as :func:`runs_by_angle` does for a parent folder).  A run's lifts are its finished
+``lift_t<s>/`` folders (those with a ``summary.json``, :func:`tanglenet.dem.lift.lift_clusters`).
+
+Conventions (the paper's): filled markers are in-container networks, empty markers lifted
+networks; black curves the ring CP model; bands or bars are standard errors over replicas
+(none with one replica).  The lifted network is the union of the networks of all lifted
+clusters of one lift, on all N particles: :math:`\langle k\rangle_{\rm lifted} = 2M/N` with M
+the lifted links, as in ``summary.json``.
+
+Every figure function takes ``ax`` (or ``axes``) to draw into, or draws a new figure, and writes
+it as PNG and PDF through :func:`~tanglenet.plotting.style.save_figure` (atomic) when ``path``
+is given.  The table functions (:func:`lift_table`, :func:`cluster_table`,
+:func:`degree_distributions`, :func:`effective_density_points`) return the numbers drawn.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .style import LABELS, MARKERS, band, color, new_axes, new_figure, save_figure
+
+__all__ = ["Lift", "load_lift", "load_lifts", "runs_by_angle", "lift_table", "cluster_table", "degree_distributions",
+           "mean_degree_fits", "effective_density_points", "lifted_vs_time", "lifted_time_panel",
+           "mean_degree_evolution", "degree_distribution_panel", "percolation_vs_degree", "percolation_panel",
+           "vertical_length_vs_eccentricity", "largest_vertical_length", "vertical_length_panel",
+           "effective_density_collapse", "lifted_clusters_3d", "PAPER_FSS"]
+
+#: eta_c and exponents of the paper's collapses (Fig. 4c-f): eta_c = 2.11, standard 3D percolation.
+PAPER_FSS = {"eta_c": 2.11, "beta": 0.41, "gamma": 1.80, "nu_bar": 2.64}
+
+_BLACK = "#000000"
+
+
+# ----------------------------------------------------------------------------------------------
+# loading
+# ----------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Lift:
+    """One finished lift of a DEM run.
+
+    ``clusters``: clusters.csv (lift order); ``members``: members.parquet (cluster, particle, mol,
+    ring centre x, y, z and normal nx, ny, nz at completion); ``edges``: (M, 2) int64, the lifted
+    links of all clusters (rows of the snapshot table), ``edge_cluster`` (M,) the cluster of each;
+    ``in_container_edges``: (M0, 2) the in-container links of the same snapshot
+    (``networks/t<s>.parquet``), or None if not stored; ``ring_radius``: R = D/2 of the run's
+    particle template (d); ``summary``: summary.json.
+    """
+
+    run: Path
+    folder: Path
+    theta: float
+    n: int
+    t: float
+    ring_radius: float
+    clusters: pd.DataFrame
+    members: pd.DataFrame
+    edges: np.ndarray
+    edge_cluster: np.ndarray
+    in_container_edges: np.ndarray | None
+    summary: dict
+
+
+def _manifest(run: Path) -> dict:
+    from ..io import read_manifest
+
+    return read_manifest(run)
+
+
+def _ring_radius(params: dict) -> float:
+    from ..dem.particles import build_c_particle
+
+    tpl = build_c_particle(float(params["theta"]), params.get("num_spheres"),
+                           ring_diameter=float(params.get("ring_diameter", 8.8)))
+    return float(tpl.ring_radius)
+
+
+def load_lift(folder) -> Lift:
+    """The lift stored in ``folder`` (``<run>/lift_t<s>/``); raises ``ValueError`` if it is not finished.
+
+    Read once per version of its ``summary.json`` (the figures of one report share it): treat the
+    tables of the returned :class:`Lift` as read-only."""
+    folder = Path(folder)
+    summary = folder / "summary.json"
+    if not summary.exists():
+        raise ValueError(f"{folder} holds no finished lift (no summary.json)")
+    return _read_lift(folder.resolve(), summary.stat().st_mtime_ns)
+
+
+@lru_cache(maxsize=64)
+def _read_lift(folder: Path, _version: int) -> Lift:
+    from ..dem.run import snapshot_name
+
+    run = folder.parent
+    params = _manifest(run)["params"]
+    summary = json.loads((folder / "summary.json").read_text())
+    t = float(summary["t"])
+    clusters = pd.read_csv(folder / "clusters.csv")
+    members = pd.read_parquet(folder / "members.parquet")
+    e = pd.read_parquet(folder / "edges.parquet")
+    edges = e[["i", "j"]].to_numpy(np.int64).reshape(-1, 2)
+    net = run / "networks" / f"{snapshot_name(t)}.parquet"
+    ic = pd.read_parquet(net)[["i", "j"]].to_numpy(np.int64).reshape(-1, 2) if net.exists() else None
+    return Lift(run=run, folder=folder, theta=float(params["theta"]), n=int(summary["n"]), t=t,
+                ring_radius=_ring_radius(params), clusters=clusters, members=members, edges=edges,
+                edge_cluster=e["cluster"].to_numpy(np.int64), in_container_edges=ic, summary=summary)
+
+
+def load_lifts(run) -> list[Lift]:
+    """Every finished lift of the run folder ``run``, by snapshot time."""
+    lifts = [load_lift(p) for p in sorted(Path(run).glob("lift_t*")) if (p / "summary.json").exists()]
+    return sorted(lifts, key=lambda x: x.t)
+
+
+def _angle_label(theta: float) -> str:
+    return f"θ = {theta:g}°"
+
+
+def runs_by_angle(folder) -> dict:
+    """``{"θ = 20°": [run folders], ...}`` for the run folders (``theta*_r*``) below ``folder``, by angle."""
+    out = {}
+    runs = [p for p in Path(folder).iterdir() if (p / "manifest.json").exists() and (p / "observables.csv").exists()]
+    for p in sorted(runs, key=lambda p: (float(_manifest(p)["params"]["theta"]), p.name)):
+        out.setdefault(_angle_label(float(_manifest(p)["params"]["theta"])), []).append(p)
+    return out
+
+
+def _groups(runs) -> dict:
+    """label -> list of run folders."""
+    if isinstance(runs, dict):
+        return {str(k): [Path(r) for r in (v if isinstance(v, (list, tuple)) else [v])] for k, v in runs.items()}
+    items = runs if isinstance(runs, (list, tuple)) else [runs]
+    out = {}
+    for r in items:
+        r = Path(r)
+        out.setdefault(_angle_label(float(_manifest(r)["params"]["theta"])), []).append(r)
+    return out
+
+
+def _observables(run: Path) -> pd.DataFrame:
+    return pd.read_csv(run / "observables.csv")
+
+
+def _at(obs: pd.DataFrame, t: float) -> pd.Series | None:
+    hit = obs[np.isclose(obs["t"].to_numpy(float), t, rtol=0, atol=1e-9)]
+    return hit.iloc[0] if len(hit) else None
+
+
+# ----------------------------------------------------------------------------------------------
+# tables
+# ----------------------------------------------------------------------------------------------
+
+def lift_table(runs) -> pd.DataFrame:
+    """One row per lift: label, run, theta, n, t, the lifted S1, S2, chi, mean_degree, num_links,
+    num_clusters, the largest lifted cluster's size, L_z/D and W (d), and the in-container values
+    ``ic_S1``, ``ic_S2``, ``ic_chi``, ``ic_mean_degree`` of the same snapshot (observables.csv)."""
+    rows = []
+    for label, folders in _groups(runs).items():
+        for run in folders:
+            obs = _observables(run)
+            for lf in load_lifts(run):
+                s = lf.summary
+                c = lf.clusters
+                big = c.loc[c["size"].idxmax()] if len(c) else None
+                o = _at(obs, lf.t)
+                rows.append({"label": label, "run": str(run), "theta": lf.theta, "n": lf.n, "t": lf.t,
+                             "S1": s["S1"], "S2": s.get("S2", np.nan), "chi": s["chi"], "mean_degree": s["mean_degree"],
+                             "num_links": s["num_links"], "num_clusters": s["num_clusters"],
+                             "largest_size": np.nan if big is None else int(big["size"]),
+                             "largest_L_z_over_D": np.nan if big is None else float(big["L_z_over_D"]),
+                             "largest_W": np.nan if big is None else float(big["W"]),
+                             **{f"ic_{k}": np.nan if o is None else float(o.get(k, np.nan))
+                                for k in ("S1", "S2", "chi", "mean_degree")}})
+    return pd.DataFrame(rows, columns=["label", "run", "theta", "n", "t", "S1", "S2", "chi", "mean_degree", "num_links",
+                                       "num_clusters", "largest_size", "largest_L_z_over_D", "largest_W", "ic_S1",
+                                       "ic_S2", "ic_chi", "ic_mean_degree"])
+
+
+def _cluster_mean_eccentricity(lf: Lift) -> np.ndarray:
+    """Node-averaged eccentricity of each lifted cluster's own network (its largest component)."""
+    from ..observables import eccentricities
+
+    out = np.zeros(len(lf.clusters))
+    for k, cid in enumerate(lf.clusters["cluster"].to_numpy()):
+        nodes = np.sort(lf.members.loc[lf.members["cluster"] == cid, "particle"].to_numpy(np.int64))
+        ce = lf.edges[lf.edge_cluster == cid]
+        if len(nodes) < 2 or len(ce) == 0:
+            continue
+        out[k] = eccentricities(len(nodes), np.searchsorted(nodes, ce)).mean
+    return out
+
+
+def cluster_table(runs, *, mean_eccentricity: bool = False) -> pd.DataFrame:
+    """Every lifted cluster of every lift: the columns of clusters.csv plus label, run, theta, n,
+    t, ``rank`` (1 = the largest of its lift, ties in lift order) and, with ``mean_eccentricity``,
+    the node-averaged eccentricity of the cluster's own lifted network (``mean_eccentricity``;
+    its largest component, :func:`tanglenet.observables.eccentricities`)."""
+    parts = []
+    for label, folders in _groups(runs).items():
+        for run in folders:
+            for lf in load_lifts(run):
+                c = lf.clusters.copy()
+                c.insert(0, "label", label)
+                c.insert(1, "run", str(run))
+                c.insert(2, "theta", lf.theta)
+                c.insert(3, "n", lf.n)
+                c.insert(4, "t", lf.t)
+                order = np.lexsort((c["cluster"].to_numpy(), -c["size"].to_numpy()))
+                rank = np.empty(len(c), dtype=np.int64)
+                rank[order] = np.arange(1, len(c) + 1)
+                c["rank"] = rank
+                if mean_eccentricity:
+                    c["mean_eccentricity"] = _cluster_mean_eccentricity(lf)
+                parts.append(c)
+    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
+
+
+def degree_distributions(runs) -> list[dict]:
+    r"""P(k) of the in-container and the lifted network at each lift time, averaged over replicas.
+
+    One dict per (label, t, state) with ``label``, ``t``, ``state`` ("in-container" or "lifted"),
+    ``P_k`` (:math:`P(k) = N_k/N`, k = 0..k_max, the mean over replicas; each sums to 1),
+    ``P_k_err`` (standard error, NaN for one replica), ``mean_degree`` (mean over replicas of
+    :math:`\langle k\rangle = 2M/N`), ``replicas`` and ``n``.  The lifted network is the union of
+    the lifted clusters' links on all N particles; in-container links come from
+    ``networks/t<s>.parquet`` (runs without it give no in-container entry).
+    """
+    from ..observables import degree_distribution
+
+    acc = {}
+    for label, folders in _groups(runs).items():
+        for run in folders:
+            for lf in load_lifts(run):
+                for state, edges in (("in-container", lf.in_container_edges), ("lifted", lf.edges)):
+                    if edges is None:
+                        continue
+                    pk = degree_distribution(lf.n, edges)
+                    acc.setdefault((label, round(lf.t, 9), state), []).append((pk, 2.0 * len(edges) / lf.n, lf.n))
+    out = []
+    for (label, t, state), items in acc.items():
+        kmax = max(len(p) for p, _, _ in items)
+        mat = np.zeros((len(items), kmax))
+        for r, (p, _, _) in enumerate(items):
+            mat[r, :len(p)] = p
+        m = len(items)
+        out.append({"label": label, "t": t, "state": state, "P_k": mat.mean(axis=0),
+                    "P_k_err": mat.std(axis=0, ddof=1) / np.sqrt(m) if m > 1 else np.full(kmax, np.nan),
+                    "mean_degree": float(np.mean([k for _, k, _ in items])), "replicas": m,
+                    "n": sorted({n for _, _, n in items})})
+    return out
+
+
+def _mean_sem(df: pd.DataFrame, by: list, cols: list) -> pd.DataFrame:
+    g = df.groupby(by, sort=True)
+    mean = g[cols].mean()
+    cnt = g[cols[0]].count()
+    sem = g[cols].std(ddof=1).div(np.sqrt(cnt), axis=0)
+    sem.columns = [f"{c}_sem" for c in cols]
+    res = pd.concat([mean, sem], axis=1).reset_index()
+    res["replicas"] = cnt.to_numpy()
+    return res
+
+
+def _time_series(runs, column: str) -> dict:
+    """label -> {"in-container": (t, mean, sem, per-run table), "lifted": (...)}: ``column`` against t."""
+    out = {}
+    lifts = lift_table(runs)
+    for label, folders in _groups(runs).items():
+        ic = pd.concat([_observables(r)[["t", column]].assign(run=str(r)) for r in folders], ignore_index=True)
+        lt = lifts[lifts["label"] == label][["t", column, "run"]]
+        out[label] = {}
+        for state, df in (("in-container", ic), ("lifted", lt)):
+            if len(df):
+                s = _mean_sem(df, ["t"], [column])
+                out[label][state] = (s["t"].to_numpy(), s[column].to_numpy(), s[f"{column}_sem"].to_numpy(), df)
+    return out
+
+
+def mean_degree_fits(runs) -> dict:
+    r"""Fits of Eq. 2, :math:`\langle k\rangle(t) = k_0 + \alpha\ln(1 + t/t_0)`, to the in-container
+    and the lifted :math:`\langle k\rangle(t)` of each label (:func:`tanglenet.experiment.evolution.fit_log_growth`).
+
+    Returns ``{label: {"in-container": fit or reason, "lifted": fit or reason}}``: a
+    :class:`~tanglenet.experiment.evolution.LogGrowthFit`, or a string saying why there is none
+    (fewer than 3 distinct times, or no convergence).  With replicas whose standard errors are
+    all > 0 the means are fitted with them as absolute errors; otherwise every run's point is
+    fitted unweighted (errors from the scatter, needs 4 points); with exactly 3 points and one
+    replica the curve goes through them (``extra["exact"]``; its errors mean nothing).
+    """
+    from dataclasses import replace
+
+    from ..experiment.evolution import fit_log_growth
+
+    out = {}
+    for label, series in _time_series(runs, "mean_degree").items():
+        out[label] = {}
+        for state, (t, y, e, df) in series.items():
+            if len(t) < 3:
+                out[label][state] = f"{len(t)} time(s): Eq. 2 needs 3"
+                continue
+            try:
+                if np.all(np.isfinite(e) & (e > 0)):
+                    fit = fit_log_growth(t, y, sigma=e, label=f"{label}, {state}")
+                elif len(df) >= 4:
+                    fit = fit_log_growth(df["t"], df["mean_degree"], label=f"{label}, {state}")
+                else:
+                    fit = fit_log_growth(t, y, sigma=np.ones_like(y), label=f"{label}, {state}")
+                    fit = replace(fit, extra={"exact": True})
+            except ValueError as exc:
+                out[label][state] = str(exc)
+                continue
+            out[label][state] = fit
+    return out
+
+
+def _density_fits(fits) -> dict:
+    """eta(<k>; N) fits: a dict (``stages/ring_fss.json`` "fits"), a reproduce folder, or a
+    ring_fss summary table (fitted here with :func:`tanglenet.fss.fit_density_vs_degree`)."""
+    from ..fss import fit_density_vs_degree
+
+    if isinstance(fits, pd.DataFrame):
+        return fit_density_vs_degree(fits)
+    if isinstance(fits, (str, Path)):
+        p = Path(fits)
+        if (p / "stages" / "ring_fss.json").exists():
+            return {int(k): v for k, v in json.loads((p / "stages" / "ring_fss.json").read_text())["fits"].items()}
+        if (p / "data" / "ring_fss_summary.csv").exists():
+            return fit_density_vs_degree(pd.read_csv(p / "data" / "ring_fss_summary.csv"))
+        raise ValueError(f"{p} holds no ring_fss stage (stages/ring_fss.json or data/ring_fss_summary.csv)")
+    return {int(k): v for k, v in dict(fits).items()}
+
+
+def effective_density_points(runs, fits, *, states=("lifted", "in-container")) -> pd.DataFrame:
+    r"""Per run and time, :math:`\eta_{\rm eff}(\langle k\rangle; N)` (:func:`tanglenet.fss.effective_density`,
+    the ring-model density with the same :math:`\langle k\rangle`) with S1, S2, chi and <k>.
+
+    ``fits``: the eta(<k>; N) fits (see :func:`_density_fits`).  Lifted points at the lift
+    times, in-container points at every snapshot time.  Columns: label, run, n, t, state,
+    mean_degree, S1, S2, chi, eta_eff, ``fit_n`` (the fitted N used: the run's own, the nearest
+    when N lies outside the fitted sizes, -1 when the two neighbouring sizes are interpolated),
+    ``n_extrapolated`` (N outside the fitted sizes), ``k_range`` (the <k> range the fit(s) used
+    were fitted on) and ``k_extrapolated`` (<k> outside it).
+    """
+    from ..fss import effective_density
+
+    f = _density_fits(fits)
+    sizes = sorted(f)
+    rows = []
+    lifts = lift_table(runs)
+    for label, folders in _groups(runs).items():
+        for run in folders:
+            n = int(_manifest(run)["params"]["n"])
+            parts = []
+            if "lifted" in states:
+                mine = lifts[lifts["run"] == str(run)]
+                parts.append(mine[["t", "mean_degree", "S1", "S2", "chi"]].assign(state="lifted"))
+            if "in-container" in states:
+                o = _observables(run)
+                parts.append(o[["t", "mean_degree", "S1", "S2", "chi"]].assign(state="in-container"))
+            # the fit effective_density uses: this N's, the nearest fitted size outside their range,
+            # or (fit_n = -1) the two neighbours interpolated in log N
+            fit_n = n if n in f else sizes[0] if n < sizes[0] else sizes[-1] if n > sizes[-1] else -1
+            ranges = [f[s].get("k_range", [-np.inf, np.inf]) for s in ([fit_n] if fit_n > 0 else sizes)]
+            k_lo, k_hi = max(r[0] for r in ranges), min(r[1] for r in ranges)
+            for df in parts:
+                for r in df.itertuples(index=False):
+                    k = float(r.mean_degree)
+                    rows.append({"label": label, "run": str(run), "n": n, "t": float(r.t), "state": r.state,
+                                 "mean_degree": k, "S1": float(r.S1), "S2": float(r.S2), "chi": float(r.chi),
+                                 "eta_eff": float(effective_density(k, n, f)), "fit_n": int(fit_n),
+                                 "n_extrapolated": fit_n not in (n, -1), "k_extrapolated": not (k_lo <= k <= k_hi),
+                                 "k_range": (float(k_lo), float(k_hi))})
+    return pd.DataFrame(rows)
+
+
+# ----------------------------------------------------------------------------------------------
+# 1. S1(t), chi(t) of the lifted clusters (Figs. 1f,g,i)
+# ----------------------------------------------------------------------------------------------
+
+def _locator(n=None, **kwargs):
+    from matplotlib.ticker import MaxNLocator
+
+    return MaxNLocator(n, **kwargs) if n is not None else MaxNLocator(**kwargs)
+
+
+def _save(ax_or_fig, path):
+    fig = ax_or_fig if hasattr(ax_or_fig, "savefig") else ax_or_fig.figure
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def lifted_vs_time(runs, column: str = "S1", ax=None, *, in_container: bool = False, path=None):
+    r"""Fig. 1f,g (``S1``) or 1i (``chi``): ``column`` of the lifted clusters against the shaking time
+    t, mean :math:`\pm` s.e. over replicas per label (empty markers); ``in_container`` adds the
+    in-container curve (filled markers, thin).  Returns the Axes."""
+    ax = new_axes(ax)
+    for i, (label, series) in enumerate(_time_series(runs, column).items()):
+        if in_container and "in-container" in series:
+            t, y, e, _ = series["in-container"]
+            band(ax, t, y, e, color=color(i), label=f"{label}, in-container", markersize=2.5, alpha=0.12)
+        if "lifted" in series:
+            t, y, e, _ = series["lifted"]
+            band(ax, t, y, e, color=color(i), label=f"{label}, lifted" if in_container else label, filled=False,
+                 marker=MARKERS[i % len(MARKERS)], markersize=5)
+    ax.set_xlabel(r"$t$ (s)")
+    ax.xaxis.set_major_locator(_locator(5, steps=[1, 2, 2.5, 5, 10]))
+    ax.set_ylabel(LABELS.get(column, column))
+    if column == "S1":
+        ax.set_ylim(-0.02, 1.02)
+    ax.legend(frameon=False, fontsize="small")
+    _save(ax, path)
+    return ax
+
+
+def lifted_time_panel(runs, *, path=None, in_container: bool = False):
+    """Figs. 1f,g,i side by side: lifted S1(t) and chi(t).  Returns the Figure."""
+    fig, axes = new_figure(7.6, 3.2, ncols=2)
+    for ax, col in zip(axes, ("S1", "chi")):
+        lifted_vs_time(runs, col, ax, in_container=in_container)
+        ax.set_title(f"lifted clusters: {LABELS[col]}", fontsize="medium")
+    return _save(fig, path)
+
+
+# ----------------------------------------------------------------------------------------------
+# 2. <k>(t) with Eq. 2 (Fig. 2d)
+# ----------------------------------------------------------------------------------------------
+
+def mean_degree_evolution(runs, ax=None, *, fits=True, path=None):
+    r"""Fig. 2d: :math:`\langle k\rangle(t)` of the in-container (filled) and lifted (empty) networks,
+    mean :math:`\pm` s.e. over replicas, with the Eq. 2 fits :math:`k_0 + \alpha\ln(1+t/t_0)` (curves,
+    :func:`mean_degree_fits`, or the dict it returned passed as ``fits``; False: no fits); a
+    series with fewer than 3 times gets no curve, and the note under the panel says why.  Returns
+    the Axes."""
+    ax = new_axes(ax, width=4.6)
+    fitted = fits if isinstance(fits, dict) else mean_degree_fits(runs) if fits else {}
+    notes = []
+    for i, (label, series) in enumerate(_time_series(runs, "mean_degree").items()):
+        for state, filled in (("in-container", True), ("lifted", False)):
+            if state not in series:
+                continue
+            t, y, e, _ = series[state]
+            band(ax, t, y, e, color=color(i), filled=filled, line=False, marker=MARKERS[i % len(MARKERS)],
+                 markersize=4.5, label=f"{label}, {state}")
+            f = fitted.get(label, {}).get(state)
+            if f is None:
+                continue
+            if isinstance(f, str):
+                notes.append(f"{label}, {state}: no fit ({f})")
+                continue
+            tt = np.linspace(0.0, float(np.max(t)), 200)
+            ax.plot(tt, f.predict(tt), color=color(i), lw=1.0, ls="-" if filled else "--")
+            notes.append(rf"{label}, {state}: $k_0$={f.k0:.2f}, $\alpha$={f.alpha:.2f}, $t_0$={f.t0:.2g} s"
+                         + (" (3 points: through them)" if f.extra.get("exact") else
+                            " ($t_0$ not determined by the data)" if f.t0_at_bound or not f.t0_relative_error < 1
+                            else ""))
+    ax.set_xlabel(r"$t$ (s)")
+    ax.xaxis.set_major_locator(_locator(5, steps=[1, 2, 2.5, 5, 10]))
+    ax.set_ylabel(LABELS["mean_degree"])
+    ax.legend(frameon=False, fontsize="x-small", loc="best")
+    if notes:
+        ax.set_title("curves: Eq. 2, " + r"$k_0+\alpha\ln(1+t/t_0)$", fontsize="small")
+        ax.text(0.0, -0.2, "\n".join(notes), transform=ax.transAxes, fontsize="x-small", va="top", ha="left")
+    _save(ax, path)
+    return ax
+
+
+# ----------------------------------------------------------------------------------------------
+# 3. P(k) before and after lifting (Fig. 2b,c, Extended Data Fig. 2)
+# ----------------------------------------------------------------------------------------------
+
+def degree_distribution_panel(runs, axes=None, *, log: bool = False, path=None):
+    r"""Fig. 2b,c / Extended Data Fig. 2: :math:`P(k)` of the in-container network (left, filled) and
+    of the lifted network (right, empty) at each lift time, with the Poisson law
+    :math:`e^{-\langle k\rangle}\langle k\rangle^k/k!` of the same :math:`\langle k\rangle` (curves, Eq. 1).
+    Data: :func:`degree_distributions`.  Returns the Figure."""
+    from scipy.stats import poisson
+
+    if axes is None:
+        fig, axes = new_figure(8.4, 3.4, ncols=2, sharey=True)
+    fig = axes[0].figure
+    dists = degree_distributions(runs)
+    keys = sorted({(d["label"], d["t"]) for d in dists}, key=lambda k: (list(_groups(runs)).index(k[0]), k[1]))
+    for ax, state, filled in ((axes[0], "in-container", True), (axes[1], "lifted", False)):
+        mine = [d for d in dists if d["state"] == state]
+        kmax = max([len(d["P_k"]) for d in mine] + [int(np.ceil(d["mean_degree"] + 4 * np.sqrt(d["mean_degree"]))) + 2
+                                                     for d in mine], default=1)
+        for d in mine:
+            i = keys.index((d["label"], d["t"]))
+            c = color(i)
+            pk = np.asarray(d["P_k"])
+            k = np.arange(pk.size)
+            err = np.asarray(d["P_k_err"])
+            ax.errorbar(k, pk, yerr=err if np.isfinite(err).any() else None, ls="none",
+                        marker=MARKERS[i % len(MARKERS)], ms=4.5, color=c, mfc=c if filled else "white",
+                        label=rf"{d['label']}, $t$ = {d['t']:g} s, $\langle k\rangle$ = {d['mean_degree']:.2f}")
+            kk = np.arange(0, kmax + 1)
+            ax.plot(kk, poisson.pmf(kk, d["mean_degree"]), color=c, lw=1.0)
+        ax.set_xlabel(LABELS["k"])
+        ax.xaxis.set_major_locator(_locator(integer=True))
+        ax.set_title(f"{state} network" + (" (before lifting)" if filled else " (after lifting)"), fontsize="medium")
+        ax.legend(frameon=False, fontsize="x-small", title="markers: DEM; curves: Poisson, same ⟨k⟩",
+                  title_fontsize="x-small")
+        if log:
+            ax.set_yscale("log")
+    axes[0].set_ylabel(LABELS["P_k"])
+    return _save(fig, path)
+
+
+# ----------------------------------------------------------------------------------------------
+# 4. S1 and chi against <k> with the ring CP curve (Fig. 3a,b, Extended Data Fig. 4)
+# ----------------------------------------------------------------------------------------------
+
+def _ring_table(ring):
+    if ring is None or isinstance(ring, pd.DataFrame):
+        return ring
+    p = Path(ring)
+    if p.is_dir():
+        p = p / "data" / "ring_broad_summary.csv"
+    return pd.read_csv(p)
+
+
+def percolation_vs_degree(runs, column: str = "S1", ax=None, *, ring=None, per_run: bool = True, path=None):
+    r"""Fig. 3a (``S1``) / 3b (``chi``) and Extended Data Fig. 4: ``column`` against
+    :math:`\langle k\rangle` for the in-container networks at every snapshot (filled) and the
+    lifted networks (empty), the mean :math:`\pm` s.e. over replicas per (label, t) (``per_run``:
+    also every run as a small dot, as Extended Data Fig. 4), against the ring CP model (black
+    curve with its s.e. band).  ``ring``: a curve table (:func:`tanglenet.ensembles.summarize`
+    rows with mean_degree, ``column``, ``column``_sem, n), a ``tanglenet reproduce`` folder (its
+    ``data/ring_broad_summary.csv``) or a CSV path; None draws no curve.  Returns the Axes."""
+    ax = new_axes(ax)
+    ring = _ring_table(ring)
+    if ring is not None and len(ring):
+        r = ring.sort_values("mean_degree")
+        ns = sorted(set(int(x) for x in r["n"])) if "n" in r else []
+        band(ax, r["mean_degree"], r[column], r.get(f"{column}_sem"), color=_BLACK, marker=None, alpha=0.2,
+             label="ring CP" + (f", N = {ns[0]}" if len(ns) == 1 else ""), zorder=1)
+    lifts = lift_table(runs)
+    for i, (label, folders) in enumerate(_groups(runs).items()):
+        ic = pd.concat([_observables(r)[["t", "mean_degree", column]].assign(run=str(r)) for r in folders],
+                       ignore_index=True)
+        lt = lifts[lifts["label"] == label][["t", "mean_degree", column, "run"]]
+        for state, df, filled in (("in-container", ic, True), ("lifted", lt, False)):
+            if not len(df):
+                continue
+            s = _mean_sem(df, ["t"], ["mean_degree", column])
+            c = color(i)
+            if per_run and s["replicas"].max() > 1:
+                ax.plot(df["mean_degree"], df[column], ls="none", marker=".", ms=2.5, color=c, alpha=0.4)
+            ax.errorbar(s["mean_degree"], s[column], xerr=s["mean_degree_sem"].where(s["replicas"] > 1),
+                        yerr=s[f"{column}_sem"].where(s["replicas"] > 1), ls="none", marker=MARKERS[i % len(MARKERS)],
+                        ms=5, color=c, mfc=c if filled else "white", label=f"{label}, {state}", zorder=3)
+    ax.set_xlabel(LABELS["mean_degree"])
+    ax.set_ylabel(LABELS.get(column, column))
+    if column == "S1":
+        ax.set_ylim(-0.02, 1.02)
+    ax.legend(frameon=False, fontsize="x-small")
+    _save(ax, path)
+    return ax
+
+
+def percolation_panel(runs, *, ring=None, path=None):
+    """Fig. 3a,b side by side: S1 and chi against <k> (:func:`percolation_vs_degree`).  Returns the Figure."""
+    fig, axes = new_figure(8.4, 3.4, ncols=2)
+    for ax, col in zip(axes, ("S1", "chi")):
+        percolation_vs_degree(runs, col, ax, ring=ring)
+    return _save(fig, path)
+
+
+# ----------------------------------------------------------------------------------------------
+# 5. L_z/D against eccentricity (Fig. 3c,d, Extended Data Fig. 5)
+# ----------------------------------------------------------------------------------------------
+
+def vertical_length_vs_eccentricity(runs, ax=None, *, eccentricity: str = "hook", path=None):
+    r"""Fig. 3c: the vertical length :math:`L_z/D` of every lifted cluster of every lift against the
+    eccentricity of its hooked (top) particle in the cluster's lifted network (``eccentricity="hook"``,
+    the clusters.csv column) or the cluster's node-averaged eccentricity (``"mean"``, the paper's
+    x axis), coloured by label; lines: the mean :math:`L_z/D` per eccentricity; the largest cluster
+    of each lift is drawn larger with a black edge; dotted: :math:`L_z/D = e`.  Points of one label
+    are shifted sideways by a fixed small offset so labels do not hide each other.  Returns the Axes."""
+    ax = new_axes(ax)
+    tab = cluster_table(runs, mean_eccentricity=eccentricity == "mean")
+    xcol = {"hook": "hook_eccentricity", "mean": "mean_eccentricity"}[eccentricity]
+    groups = list(_groups(runs))
+    m = len(groups)
+    hi = 0.0
+    for i, label in enumerate(groups):
+        g = tab[tab["label"] == label] if len(tab) else tab
+        if not len(g):
+            continue
+        c = color(i)
+        dx = (i - (m - 1) / 2) * 0.12 if eccentricity == "hook" else 0.0
+        x = g[xcol].to_numpy(float) + dx
+        y = g["L_z_over_D"].to_numpy(float)
+        big = g["rank"].to_numpy() == 1
+        ax.plot(x[~big], y[~big], ls="none", marker=MARKERS[i % len(MARKERS)], ms=3.5, color=c, alpha=0.6,
+                mec="none", label=f"{label}, other clusters" if (~big).any() else None)
+        ax.plot(x[big], y[big], ls="none", marker=MARKERS[i % len(MARKERS)], ms=6, color=c, mec=_BLACK, mew=0.8,
+                label=f"{label}, largest of a lift")
+        xm = np.round(g[xcol].to_numpy(float)) if eccentricity == "mean" else g[xcol].to_numpy(float)
+        mean = pd.Series(y).groupby(xm).mean()
+        ax.plot(mean.index.to_numpy() + dx, mean.to_numpy(), color=c, lw=1.2, label=f"{label}, mean per $e$")
+        hi = max(hi, float(np.nanmax(x)), float(np.nanmax(y)))
+    if hi > 0:
+        ax.plot([0, hi], [0, hi], color="0.5", ls=":", lw=1, label=r"$L_z/D = e$")
+    if eccentricity == "hook":
+        ax.xaxis.set_major_locator(_locator(integer=True))
+    ax.set_xlabel("eccentricity of the hooked particle $e$ (links)" if eccentricity == "hook"
+                  else r"mean eccentricity $\bar e$ of the cluster (links)")
+    ax.set_ylabel(r"$L_z/D$")
+    ax.legend(frameon=False, fontsize="x-small")
+    _save(ax, path)
+    return ax
+
+
+def largest_vertical_length(runs, ax=None, *, ring=None, k_half: dict | float | None = None, path=None):
+    r"""Fig. 3d: :math:`L_z/D` of the largest lifted cluster against the lifted
+    :math:`\langle k\rangle` (mean :math:`\pm` s.e. over replicas per label and t), with the ring CP
+    model's mean eccentricity of its largest cluster (black, ``ring``: a curve table with
+    ``eccentricity_mean``, a reproduce folder, or a CSV path).  With ``k_half`` (a number, or
+    label -> number; the ring curve uses the key ``"ring"`` or the number) the x axis is
+    :math:`\langle k\rangle/k_{1/2}` as in the paper.  Returns the Axes."""
+    ax = new_axes(ax)
+
+    def kh(key):
+        if k_half is None:
+            return 1.0
+        if isinstance(k_half, dict):
+            return float(k_half.get(key, np.nan))
+        return float(k_half)
+
+    if ring is not None:
+        r = ring if isinstance(ring, pd.DataFrame) else pd.read_csv(
+            Path(ring) / "data" / "ring_eccentricity_summary.csv" if Path(ring).is_dir() else ring)
+        r = r.sort_values("mean_degree")
+        ns = sorted(set(int(x) for x in r["n"])) if "n" in r else []
+        band(ax, r["mean_degree"] / kh("ring"), r["eccentricity_mean"], r.get("eccentricity_mean_sem"), color=_BLACK,
+             marker=None, alpha=0.2, label="ring CP, mean eccentricity" + (f", N = {ns[0]}" if len(ns) == 1 else ""),
+             zorder=1)
+    lifts = lift_table(runs)
+    for i, label in enumerate(_groups(runs)):
+        g = lifts[lifts["label"] == label]
+        if not len(g):
+            continue
+        s = _mean_sem(g, ["t"], ["mean_degree", "largest_L_z_over_D"])
+        rep = s["replicas"] > 1
+        c = color(i)
+        ax.errorbar(s["mean_degree"] / kh(label), s["largest_L_z_over_D"],
+                    xerr=(s["mean_degree_sem"] / kh(label)).where(rep), yerr=s["largest_L_z_over_D_sem"].where(rep),
+                    ls="none", marker=MARKERS[i % len(MARKERS)], ms=5, color=c, mfc="white",
+                    label=f"{label}, largest lifted cluster", zorder=3)
+    ax.set_xlabel(r"$\langle k\rangle / k_{1/2}$" if k_half is not None else r"lifted $\langle k\rangle$")
+    ax.set_ylabel(r"$L_z/D$ (largest cluster), $\bar e$ (ring CP)")
+    ax.legend(frameon=False, fontsize="x-small")
+    _save(ax, path)
+    return ax
+
+
+def vertical_length_panel(runs, *, ring=None, k_half=None, path=None):
+    """Fig. 3c,d side by side (:func:`vertical_length_vs_eccentricity`, :func:`largest_vertical_length`).
+    Returns the Figure."""
+    fig, axes = new_figure(8.4, 3.6, ncols=2)
+    vertical_length_vs_eccentricity(runs, axes[0])
+    largest_vertical_length(runs, axes[1], ring=ring, k_half=k_half)
+    return _save(fig, path)
+
+
+# ----------------------------------------------------------------------------------------------
+# 6. finite-size scaling with eta_eff (Fig. 4e,f, Extended Data Fig. 7e,f)
+# ----------------------------------------------------------------------------------------------
+
+def effective_density_collapse(runs, fits, axes=None, *, eta_c: float = PAPER_FSS["eta_c"],
+                               beta: float = PAPER_FSS["beta"], gamma: float = PAPER_FSS["gamma"],
+                               nu_bar: float = PAPER_FSS["nu_bar"], states=("lifted", "in-container"),
+                               extrapolate: bool = False, path=None):
+    r"""Extended Data Fig. 7e,f (top: :math:`S_1, S_2` and :math:`\chi` against
+    :math:`\eta_{\rm eff}`) and Fig. 4e,f (bottom: the collapse
+    :math:`S_i N^{\beta/\bar\nu}` and :math:`\chi N^{-\gamma/\bar\nu}` against
+    :math:`(\eta_{\rm eff}-\eta_c)N^{1/\bar\nu}`, paper Eqs. 6, 7).
+
+    :math:`\eta_{\rm eff}(\langle k\rangle; N)` is the ring-model density with the measured
+    :math:`\langle k\rangle`, from the fit :math:`\eta = p_1\langle k\rangle + p_2\langle k\rangle^{p_3}`
+    of the ring CP model (``fits``, Fig. 4a; :func:`effective_density_points`).  The paper draws
+    the lifted networks of θ = 20° for N = 500, 1400, 4000; here every label and N of ``runs``:
+    one colour per (label, N), circles for lifted and squares for in-container networks; in the
+    S panels S1 empty and S2 filled (Fig. 4e), in the χ panels lifted empty and in-container
+    filled.  Mean :math:`\pm` s.e. over replicas at each t (x: the mean of the per-run
+    :math:`\eta_{\rm eff}`).  Points whose <k> lies outside the range the fit was made on are left
+    out (the empirical fit does not extrapolate; ``extrapolate=True`` draws them faded); the
+    title says how many, and which fitted N stood in for a run's N.  Returns the Figure (2 x 2).
+    """
+    from matplotlib.lines import Line2D
+
+    if axes is None:
+        fig, axes = new_figure(8.8, 7.0, nrows=2, ncols=2)
+    axes = np.asarray(axes).reshape(2, 2)
+    fig = axes[0, 0].figure
+    pts = effective_density_points(runs, fits, states=states)
+    order = list(_groups(runs))
+    keys = sorted({(r.label, r.n) for r in pts.itertuples()}, key=lambda k: (order.index(k[0]), k[1]))
+    shape = {"lifted": "o", "in-container": "s"}
+    left_out = 0
+    for (label, n), g in pts.groupby(["label", "n"], sort=False):
+        c = color(keys.index((label, n)))
+        for state, gs in g.groupby("state"):
+            s = _mean_sem(gs.assign(k_extrapolated=gs["k_extrapolated"].astype(float)), ["t"],
+                          ["eta_eff", "S1", "S2", "chi", "k_extrapolated"])
+            faded = s["k_extrapolated"].to_numpy() > 0
+            if not extrapolate:
+                left_out += int(faded.sum())
+            rep = (s["replicas"] > 1).to_numpy()
+            xs = ((s["eta_eff"] - eta_c) * n ** (1.0 / nu_bar)).to_numpy()
+            for q, filled in (("S1", False), ("S2", True), ("chi", state == "in-container")):
+                y = s[q].to_numpy()
+                e = np.where(rep, s[f"{q}_sem"].to_numpy(), np.nan)
+                power = -gamma / nu_bar if q == "chi" else beta / nu_bar
+                col = 1 if q == "chi" else 0
+                for row, x, scale in ((0, s["eta_eff"].to_numpy(), 1.0), (1, xs, float(n) ** power)):
+                    for sel, alpha in ((~faded, 1.0), (faded, 0.3)):
+                        if not sel.any() or (alpha < 1 and not extrapolate):
+                            continue
+                        axes[row, col].errorbar(x[sel], y[sel] * scale,
+                                                yerr=e[sel] * scale if np.isfinite(e[sel]).any() else None,
+                                                ls="none", marker=shape[state], ms=4.5, color=c,
+                                                mfc=c if filled else "white", alpha=alpha)
+    for col in (0, 1):
+        axes[0, col].axvline(eta_c, color="#D55E00", ls="--", lw=1)
+        axes[1, col].axvline(0.0, color="0.5", ls=":", lw=1)
+        axes[0, col].set_xlabel(r"$\eta_{\rm eff}(\langle k\rangle; N)$")
+        axes[1, col].set_xlabel(r"$(\eta_{\rm eff} - \eta_c)\,N^{1/\bar\nu}$")
+    axes[0, 0].set_ylabel(r"$S_1$ (empty), $S_2$ (filled)")
+    axes[0, 1].set_ylabel(LABELS["chi"])
+    axes[1, 0].set_ylabel(r"$S_1\,N^{\beta/\bar\nu}$ (empty), $S_2\,N^{\beta/\bar\nu}$ (filled)")
+    axes[1, 1].set_ylabel(r"$\chi\,N^{-\gamma/\bar\nu}$")
+    # a compact legend: colour = (label, N), shape = network
+    handles = [Line2D([], [], ls="none", marker="o", color=color(i), label=f"{lab}, N = {n}")
+               for i, (lab, n) in enumerate(keys)]
+    handles += [Line2D([], [], ls="none", marker=shape[st], color="0.3", mfc="white", label=st) for st in states]
+    axes[0, 0].legend(handles=handles, frameon=False, fontsize="x-small")
+    axes[0, 1].legend(handles=[Line2D([], [], ls="none", marker=shape[st], color="0.3",
+                                      mfc="0.3" if st == "in-container" else "white", label=st) for st in states],
+                      frameon=False, fontsize="x-small")
+    notes = []
+    for n in sorted(set(pts["n"])) if len(pts) else []:
+        fn = int(pts.loc[pts["n"] == n, "fit_n"].iloc[0])
+        kr = pts.loc[pts["n"] == n, "k_range"].iloc[0]
+        how = "own fit" if fn == n else "fits interpolated in log N" if fn == -1 else f"fit of N = {fn}"
+        notes.append(f"N = {n}: {how}, fitted on <k> in [{kr[0]:.2f}, {kr[1]:.2f}]")
+    if left_out:
+        notes.append(f"{left_out} point(s) with <k> outside it left out")
+    elif extrapolate and len(pts) and pts["k_extrapolated"].any():
+        notes.append("faded: <k> outside it (extrapolated)")
+    fig.suptitle(rf"$\eta_c$ = {eta_c:.4g}, $\beta$ = {beta:g}, $\gamma$ = {gamma:g}, $\bar\nu$ = {nu_bar:g}"
+                 + (f"\n{'; '.join(notes)}" if notes else ""), fontsize="small")
+    return _save(fig, path)
+
+
+# ----------------------------------------------------------------------------------------------
+# 7. 3D picture of the lifted clusters (Fig. 1d)
+# ----------------------------------------------------------------------------------------------
+
+def _circles(centres, normals, radius: float, points: int = 40) -> np.ndarray:
+    """(n, points + 1, 3): closed polylines of the circles of ``radius`` about ``centres`` with unit ``normals``."""
+    c = np.asarray(centres, dtype=float).reshape(-1, 3)
+    nrm = np.asarray(normals, dtype=float).reshape(-1, 3)
+    nrm = nrm / np.linalg.norm(nrm, axis=1, keepdims=True)
+    ref = np.where(np.abs(nrm[:, [0]]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
+    u = np.cross(nrm, ref)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    v = np.cross(nrm, u)
+    phi = np.linspace(0.0, 2 * np.pi, points + 1)
+    cos, sin = np.cos(phi)[None, :, None], np.sin(phi)[None, :, None]
+    return c[:, None, :] + radius * (cos * u[:, None, :] + sin * v[:, None, :])
+
+
+def lifted_clusters_3d(lift, ax=None, *, clusters: int | list = 6, arrange: str = "row", points: int = 40, path=None):
+    r"""Fig. 1d: the first lifted clusters of one lift in 3D, each ring drawn as the circle of the
+    particle's centreline (centre and normal at the cluster's completion, radius R = D/2 of the run's
+    template; the C's opening is not stored, so full circles), one colour per cluster.
+
+    ``lift``: a :class:`Lift` or a ``lift_t<s>`` folder; ``clusters``: the first k in lift order or
+    a list of cluster ids.  ``arrange="row"`` hangs the clusters side by side from their hooked
+    particle (grey line: the hook), tops level, in lift order along x; ``"in_place"`` draws them
+    where they were completed (they overlap: each was lifted from the same container).  ``ax``
+    must be a 3D Axes.  Returns the Axes.
+    """
+    from matplotlib.figure import Figure
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+    lf = lift if isinstance(lift, Lift) else load_lift(lift)
+    new = ax is None
+    if new:
+        fig = Figure(figsize=(8.0, 4.0))
+        ax = fig.add_axes((0.0, 0.04, 0.8, 0.86), projection="3d")
+    elif not hasattr(ax, "zaxis"):
+        raise ValueError("lifted_clusters_3d needs a 3D Axes (projection='3d')")
+    ids = lf.clusters["cluster"].to_numpy()
+    ids = list(ids[:int(clusters)]) if isinstance(clusters, (int, np.integer)) else list(clusters)
+    rad = lf.ring_radius
+    x0 = 0.0
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    sizes, handles = [], []
+    for k, cid in enumerate(ids):
+        m = lf.members[lf.members["cluster"] == cid]
+        row = lf.clusters[lf.clusters["cluster"] == cid].iloc[0]
+        rings = _circles(m[["x", "y", "z"]].to_numpy(float), m[["nx", "ny", "nz"]].to_numpy(float), rad, points)
+        hook = m["particle"].to_numpy() == int(row["hook_particle"])
+        if arrange == "row":  # left end at x0, centred in y, top (of the highest ring) at z = 0
+            p = rings.reshape(-1, 3)
+            rings = rings + np.array([x0 - p[:, 0].min(), -p[:, 1].mean(), -p[:, 2].max()])
+            x0 = rings[..., 0].max() + rad  # one ring radius between clusters
+        elif arrange != "in_place":
+            raise ValueError(f"arrange must be 'row' or 'in_place', got {arrange!r}")
+        segs = np.stack([rings[:, :-1], rings[:, 1:]], axis=2).reshape(-1, 2, 3)
+        handles.append(Line3DCollection(segs, colors=color(k), linewidths=0.8, clip_on=False,
+                                        label=f"cluster {k + 1}: s = {int(row['size'])}"))
+        ax.add_collection3d(handles[-1])
+        pts = rings.reshape(-1, 3)
+        lo, hi = np.minimum(lo, pts.min(axis=0)), np.maximum(hi, pts.max(axis=0))
+        if hook.any():  # the hook: up from the top of the hooked ring
+            h = rings[np.flatnonzero(hook)[0]]
+            h = h[np.argmax(h[:, 2])]
+            ax.plot([h[0], h[0]], [h[1], h[1]], [h[2], h[2] + 1.5 * rad], color="0.45", lw=1.0, clip_on=False)
+            hi[2] = max(hi[2], h[2] + 1.5 * rad)
+        sizes.append(int(row["size"]))
+    if np.all(np.isfinite(lo)):
+        span = hi - lo
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_zlim(lo[2], hi[2])
+        if new:  # a figure about as tall as the clusters hang
+            ax.figure.set_size_inches(8.0, float(np.clip(6.6 * span[2] / max(span[0], 1e-9) + 1.4, 3.0, 7.0)))
+        r = span[2] / max(span[0], 1e-9)  # 3D axes leave a wide margin: zoom in on a flat row of clusters
+        ax.set_box_aspect(tuple(np.maximum(span, 1e-9)), zoom=1.4 if r < 0.35 else 1.15 if r < 0.8 else 0.95)
+    ax.set_xlabel(r"$x$ ($d$)", fontsize="small")
+    ax.set_ylabel(r"$y$ ($d$)", fontsize="small")
+    ax.set_zlabel(r"$z$ ($d$)", fontsize="small")
+    for axis in (ax.xaxis, ax.zaxis):
+        axis.set_major_locator(_locator(4))
+    ax.yaxis.set_major_locator(_locator(2))
+    ax.yaxis.set_ticklabels([])  # the clusters are a ring or two deep: y ticks would only crowd
+    ax.tick_params(labelsize="x-small")
+    ax.set_proj_type("ortho")
+    ax.view_init(elev=12, azim=-70)
+    (ax.figure if new else ax).legend(handles=handles, frameon=False, fontsize="x-small", loc="center right")
+    all_sizes = lf.clusters["size"].astype(int).tolist()
+    shown = ", ".join(f"$s_{{{i + 1}}}$={s}" for i, s in enumerate(sizes))
+    ax.set_title(f"θ = {lf.theta:g}°, N = {lf.n}, lifted after t = {lf.t:g} s: first {len(sizes)} of "
+                 f"{len(all_sizes)} clusters in lift order ({shown})", fontsize="small")
+    _save(ax, path)
+    return ax
