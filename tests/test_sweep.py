@@ -259,3 +259,153 @@ def test_property_wrapping_is_translation_invariant(shift, seed):
     a = sweep_configuration("ring", pos, nrm, box=box).first_wrap
     b = sweep_configuration("ring", moved, nrm, box=box).first_wrap
     assert a == b
+
+
+def _bfs_first_wrap(pos, edges, lengths):
+    """First-wrap numbers of objects (any, x, y, z, all) from a BFS unwrapping of every prefix."""
+    first = {k: -1 for k in ("any", "x", "y", "z", "all")}
+    for m in range(1, len(pos) + 1):
+        sub = edges[(edges[:, 0] < m) & (edges[:, 1] < m)] if len(edges) else edges
+        union, has_all = _bfs_wrap(pos[:m], sub, np.asarray(lengths))
+        for key, hit in (("any", union != 0), ("x", union & 1), ("y", union & 2), ("z", union & 4),
+                         ("all", has_all)):
+            if hit and first[key] < 0:
+                first[key] = m
+    return first
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(2, 40), st.floats(0.5, 3.0), st.tuples(*[st.floats(0.3, 6.0)] * 3),
+       st.tuples(*[st.floats(-50.0, 50.0)] * 3), st.floats(0.0, 0.5), st.integers(0, 2**32 - 1))
+def test_property_sweep_wrapping_matches_bfs_on_random_graphs(n, links_per_object, lengths, origin, outside, seed):
+    """Exact: the sweep's first-wrap events equal a BFS unwrapping of every prefix, for any edge list.
+
+    Random links between points of a periodic box with any lengths and origin, a fraction of
+    the points outside the box: every branch of the image-shift computation (bins decide, bins
+    undecided, object outside the box) and of the offset bookkeeping (path halving, merges)
+    meets the independent BFS, which applies s = -rint(dr / L) to every link directly.
+    """
+    g = np.random.default_rng(seed)
+    e = g.integers(0, n, (int(links_per_object * n), 2))
+    e = e[e[:, 0] != e[:, 1]]
+    frac = g.random((n, 3))
+    away = g.random(n) < outside
+    frac[away] = g.uniform(-1.5, 2.5, (int(away.sum()), 3))
+    pos = np.asarray(origin) + frac * np.asarray(lengths)
+    box = Box(lengths, periodic=True, origin=origin)
+    sw = sweep_configuration("sphere", pos, None, box=box, edges=e)
+    assert sw.first_wrap == _bfs_first_wrap(pos, e, lengths)
+
+
+def test_wrapping_far_from_the_origin_uses_the_formula():
+    """A box corner 1e8 lengths from the origin (no bins: r - origin is too coarse): same events as BFS."""
+    g = np.random.default_rng(2)
+    n, lengths, origin = 40, (1.0, 1.5, 2.0), (1e8, -3e8, 0.0)
+    e = g.integers(0, n, (60, 2))
+    e = e[e[:, 0] != e[:, 1]]
+    pos = np.asarray(origin) + g.random((n, 3)) * np.asarray(lengths)
+    sw = sweep_configuration("sphere", pos, None, box=Box(lengths, periodic=True, origin=origin), edges=e)
+    assert sw.first_wrap == _bfs_first_wrap(pos, e, lengths)
+    assert sw.first_wrap["any"] > 0
+
+
+def test_image_shift_from_bins_equals_formula_at_bin_edges():
+    """The bin shortcut gives -rint(dr / L) bit for bit, including points on and next to bin edges."""
+    from tanglenet.sweep import _BINS_UNKNOWN, _face_bins, _image_shift
+
+    L = 7.3
+    lengths = np.array([L, 2.9, 0.7])
+    origin = np.array([-3.1, 0.0, 12.5])
+    edges = [k * lengths / 8 for k in range(9)]
+    xs = []
+    for c in edges:
+        xs += [c, np.nextafter(c, -np.inf), np.nextafter(c, np.inf)]
+    xs = np.array(xs)
+    g = np.random.default_rng(0)
+    pts = np.vstack([xs, g.random((200, 3)) * lengths, [-0.0, -0.0, -0.0]]) + origin
+    checked = 0
+    for a in range(len(pts)):
+        ca = _face_bins(pts, a, origin, lengths)
+        for b in range(len(pts)):
+            cb = _face_bins(pts, b, origin, lengths)
+            for d in range(3):
+                want = -int(np.rint((pts[b, d] - pts[a, d]) / lengths[d]))
+                if (ca | cb) & _BINS_UNKNOWN:
+                    continue
+                got = _image_shift(((cb >> 3 * d) & 7) - ((ca >> 3 * d) & 7), pts, a, b, d, lengths)
+                assert got == want, (a, b, d)
+                checked += 1
+    assert checked > 100_000
+
+
+def _winding_chains(image_q):
+    """Two chains of 2100 objects from object 0 along x (steps of L/3, L = 3: one image every 3
+    objects), and one last object at x = 0.25 linked to the first chain's object at x = 2.25 in
+    image 511 (so it lies in image 512) and to the second chain's object at x = 0.25 in image
+    ``image_q``."""
+    chain = np.tile([0.25, 1.25, 2.25], 700)
+    x = np.concatenate([chain, chain, [0.25]])
+    pos = np.column_stack([x, np.full(len(x), 1.5), np.full(len(x), 1.5)])
+    k = len(chain)
+    e = [(i, i + 1) for i in range(k - 1)] + [(0, k)] + [(k + i, k + i + 1) for i in range(k - 1)]
+    e += [(3 * 511 + 2, 2 * k), (k + 3 * image_q, 2 * k)]
+    return pos, np.array(e)
+
+
+@pytest.mark.parametrize("image_q,winds", [(512, False), (511, True)])
+def test_wrapping_with_image_offsets_beyond_the_packed_range(image_q, winds):
+    """Exact: chains that wind 700 times around x, so image offsets to the root leave the 10-bit
+    range -512..511 of the compact node records (the pass is redone with 21-bit fields); the loop
+    closed by the last object, through offsets 511 and 512, winds once in x (or not at all), as a
+    BFS unwrapping finds."""
+    pos, e = _winding_chains(image_q)
+    n = len(pos)
+    box = Box.cube(3.0, periodic=True)
+    sw = sweep_configuration("sphere", pos, None, box=box, edges=e)
+    hit = n if winds else -1
+    assert sw.first_wrap == {"any": hit, "x": hit, "y": -1, "z": -1, "all": -1}
+    assert _bfs_wrap(pos, e, 3.0) == ((1 if winds else 0), False)
+    assert _bfs_wrap(pos[: n - 1], e[e.max(axis=1) < n - 1], 3.0) == (0, False)
+
+
+def test_packed_offsets_round_trip():
+    """Node offsets pack into fields of 10 (int32 records) or 21 bits (int64) exactly when they fit."""
+    from tanglenet.sweep import _fits_packed, _pack_offset, _unpack_offset
+
+    g = np.random.default_rng(1)
+    for width, dtype in ((10, np.int32), (21, np.int64)):
+        half = 1 << (width - 1)
+        edge = [0, 1, -1, half - 1, -half, half, -half - 1, 3 * half, -(2**31 - 1)]
+        vals = edge + list(g.integers(-2 * half, 2 * half, 20))
+        for o in [tuple(int(v) for v in g.choice(vals, 3)) for _ in range(500)]:
+            fits = all(-half <= v < half for v in o)
+            assert _fits_packed(*o, width) == fits
+            if fits:
+                v = np.array(_pack_offset(*o, width)).astype(dtype)  # stored in a record of that dtype
+                assert tuple(int(x) for x in _unpack_offset(np.int64(v), width)) == o
+
+
+def test_find_record_keeps_offsets_exact_under_path_halving():
+    """Repeated finds on a random forest of packed records return each node's true offset to its
+    root, also where path halving would sum offsets past the 10-bit fields (it then keeps the
+    pointer)."""
+    from tanglenet.sweep import _find_record, _pack_offset
+
+    g = np.random.default_rng(7)
+    n, width = 400, 10
+    parent = np.array([-1] + [int(g.integers(0, v)) if g.random() < 0.95 else -1 for v in range(1, n)])
+    off = g.integers(-300, 300, (n, 3))
+    off[parent < 0] = 0
+    true = np.zeros((n, 3), dtype=np.int64)
+    root = np.arange(n)
+    for v in range(n):  # parents precede children
+        if parent[v] >= 0:
+            true[v] = off[v] + true[parent[v]]
+            root[v] = root[parent[v]]
+    rec = np.zeros((n, 2), dtype=np.int32)
+    for v in range(n):
+        rec[v] = (parent[v], _pack_offset(*(int(x) for x in off[v]), width)) if parent[v] >= 0 else (-1, 0)
+    assert np.abs(true).max() > 511  # some sums leave the 10-bit range
+    for a in g.integers(0, n, 3000):
+        r, ox, oy, oz = _find_record(rec, int(a), width)
+        assert (r, ox, oy, oz) == (root[a], *true[a])

@@ -37,6 +37,19 @@ new loop winds around the torus, and the cluster wraps in every direction :math:
 Wrapping is monotone in :math:`m`, so one integer per event suffices: the number of objects
 at which a cluster first wraps in any direction, in each direction, and in all three.
 
+Implementation (periodic pass): one 8-byte record per object, the parent and the offset to it
+packed 10 bits per axis, a root holding ``(-size, wrap bits)``; path halving re-points a node
+at its grandparent and adds the parent's offset to its own (not where the sum would leave
+-512..511).  Should a link join two roots more than 511 images apart (a tree path winding that
+often around the torus) the pass is repeated with 16-byte records, 21 bits per axis.  Every
+link of step :math:`m` has object :math:`m` as one end, so its root and offset are carried
+along instead of searched for, and only its cluster can change its wrap bits.  Most image
+shifts need no coordinates of the earlier end: each object keeps the eighth of the box its
+coordinates lie in, and bins at most 2 apart along an axis give :math:`|\Delta r| < L/2`
+(:math:`s = 0`), at least 6 apart :math:`L/2 < |\Delta r| < L` (:math:`s = \mp 1`); other pairs,
+and objects outside the box, use :math:`s = -\mathrm{rint}(\Delta r / L)` itself, so the shifts
+are those of the formula bit for bit.
+
 **Fixed density** (Newman–Ziff convolution).  A Poisson process of intensity :math:`n` in the
 box is :math:`m \sim \mathrm{Poisson}(\lambda)`, :math:`\lambda = nV = \eta V/v_{\rm ex}`, uniform
 objects; hence for any observable :math:`Q`
@@ -53,7 +66,9 @@ lower incomplete gamma :math:`P(m_w, \lambda)` (Poisson) or :math:`I_p(m_w, N - 
 
 Cost: one link search of all :math:`N` objects (the same as one sample at
 :math:`\eta_{\max}`), a counting sort of the links by later end, and
-:math:`O(M\,\alpha(N))` union-find work; memory about 100 bytes per object beyond the sample.
+:math:`O(M\,\alpha(N))` union-find work; memory about 80 bytes per object beyond the sample
+(the four per-m arrays are 32 of them).  The fixed-density conversion runs the densities in
+parallel threads.
 """
 
 from __future__ import annotations
@@ -65,7 +80,6 @@ import numba
 import numpy as np
 from scipy import special
 
-from .clusters import find_root as _find
 from .geometry import Box
 from .models import excluded_volume, links_of
 from .random import make_rng
@@ -76,6 +90,8 @@ __all__ = ["NZSweep", "sweep_configuration", "sample_sweep", "wrapping_of", "box
 #: Default largest density of a sweep, per model (eta = n v_ex; ~1.4 eta_c).
 DEFAULT_MAX_DENSITY = {"ring": 3.0, "sphere": 3.8, "disk": 3.2}
 
+_BINS_UNKNOWN = 1 << 9  # bin code of an object outside the box (its image shifts come from the formula)
+
 
 # ---------------------------------------------------------------------------------------
 # Compiled kernels
@@ -83,7 +99,10 @@ DEFAULT_MAX_DENSITY = {"ring": 3.0, "sphere": 3.8, "disk": 3.2}
 
 @numba.njit(cache=True)
 def _csr_by_later(n, edges):
-    """Edges (i, j) regrouped by max(i, j): start (n+1,), earlier (M,), edge id (M,)."""
+    """Edges (i, j) regrouped by max(i, j): start (n+1,) and the earlier ends (M,), edges' dtype.
+
+    A counting sort: one pass counts links per later end, one writes the earlier ends in edge order.
+    """
     m = edges.shape[0]
     start = np.zeros(n + 1, dtype=np.int64)
     for e in range(m):
@@ -94,8 +113,7 @@ def _csr_by_later(n, edges):
     for v in range(n):
         start[v + 1] += start[v]
     fill = start[:-1].copy()
-    earlier = np.empty(m, dtype=np.int64)
-    eid = np.empty(m, dtype=np.int64)
+    earlier = np.empty(m, dtype=edges.dtype)
     for e in range(m):
         a = edges[e, 0]
         b = edges[e, 1]
@@ -103,11 +121,8 @@ def _csr_by_later(n, edges):
         lo = b if a > b else a
         k = fill[hi]
         earlier[k] = lo
-        eid[k] = e
         fill[hi] = k + 1
-    return start, earlier, eid
-
-
+    return start, earlier
 
 
 @numba.njit(cache=True, inline="always")
@@ -131,6 +146,77 @@ def _find_offset(parent, off, a):
         oz += off[x, 2]
         x = parent[x]
     return x, ox, oy, oz
+
+
+@numba.njit(cache=True, inline="always")
+def _fits_packed(ox, oy, oz, width):
+    """Whether all three offsets lie in -2^(width-1)..2^(width-1) - 1 (one field each)."""
+    half = 1 << (width - 1)
+    return ((ox + half) | (oy + half) | (oz + half)) >> width == 0
+
+
+@numba.njit(cache=True, inline="always")
+def _pack_offset(ox, oy, oz, width):
+    return ox + (oy << width) + (oz << (2 * width))
+
+
+@numba.njit(cache=True, inline="always")
+def _unpack_offset(v, width):
+    """The three fields of a packed offset (inverse of ``_pack_offset`` for offsets that fit)."""
+    half = 1 << (width - 1)
+    mask = (1 << width) - 1
+    ox = ((v + half) & mask) - half
+    r = (v - ox) >> width
+    oy = ((r + half) & mask) - half
+    return ox, oy, (r - oy) >> width
+
+
+@numba.njit(cache=True, inline="always")
+def _find_record(rec, a, width):
+    """Root of a and I(a) - I(root) in the node records of the periodic sweep, with path halving.
+
+    ``rec[x] = (parent, offset to the parent)`` for a non-root x, the offset packed ``width``
+    bits per axis; a root holds ``(-size, wrap bits)``.  Pointing x at its grandparent adds the
+    parent's offset to x's (skipped where the sum would not fit).
+    """
+    ox = 0
+    oy = 0
+    oz = 0
+    x = a
+    while True:
+        p = rec[x, 0]
+        if p < 0:
+            return x, ox, oy, oz
+        vx, vy, vz = _unpack_offset(np.int64(rec[x, 1]), width)
+        g = rec[p, 0]
+        if g >= 0:
+            ux, uy, uz = _unpack_offset(np.int64(rec[p, 1]), width)
+            if _fits_packed(vx + ux, vy + uy, vz + uz, width):
+                vx += ux
+                vy += uy
+                vz += uz
+                rec[x, 0] = g
+                rec[x, 1] = _pack_offset(vx, vy, vz, width)
+                p = g
+        ox += vx
+        oy += vy
+        oz += vz
+        x = p
+
+
+@numba.njit(cache=True, inline="always")
+def _find_sized(parent, a):
+    """Root of a with path halving; a root holds -size in ``parent``."""
+    x = a
+    while True:
+        p = parent[x]
+        if p < 0:
+            return x
+        g = parent[p]
+        if g < 0:
+            return p
+        parent[x] = g
+        x = g
 
 
 @numba.njit(cache=True, inline="always")
@@ -179,129 +265,229 @@ def _largest_size_upto(c0, c1, c2, c3, x):
     return 0
 
 
-@numba.njit(cache=True)
-def _sweep_kernel(n, start, earlier, pos, lengths, periodic):
-    """One object at a time; returns per-m arrays (index m = number of objects) and wrap events.
-
-    The image vector of link a -> b (periodic box) is s = -rint((r_b - r_a) / L).
-    """
-    parent = np.empty(n, dtype=np.int64)
-    size = np.ones(n, dtype=np.int64)
+@numba.njit(cache=True, inline="always")
+def _size_histogram(n):
     top = (n >> 18) + 1
-    c0 = np.zeros((top << 18) + 1, dtype=np.int64)
-    c1 = np.zeros((top << 12) + 1, dtype=np.int64)
-    c2 = np.zeros((top << 6) + 1, dtype=np.int64)
-    c3 = np.zeros(top + 1, dtype=np.int64)
-    mask = np.zeros(n if periodic else 1, dtype=np.int8)
-    off = np.zeros((n if periodic else 1, 3), dtype=np.int32)
-    largest = np.zeros(n + 1, dtype=np.int64)
-    second = np.zeros(n + 1, dtype=np.int64)
-    sumsq = np.zeros(n + 1, dtype=np.int64)
-    links = np.zeros(n + 1, dtype=np.int64)
+    return (np.zeros((top << 18) + 1, dtype=np.int64), np.zeros((top << 12) + 1, dtype=np.int64),
+            np.zeros((top << 6) + 1, dtype=np.int64), np.zeros(top + 1, dtype=np.int64))
+
+
+@numba.njit(cache=True, inline="always")
+def _add_singleton(c0, c1, c2, c3, s1, s2):
+    """A new object (a cluster of size 1) arrives: the updated (s1, s2)."""
+    _count_add(c0, c1, c2, c3, 1, 1)
+    if s1 < 1:
+        s1 = 1
+    if c0[s1] >= 2:
+        s2 = s1
+    elif 1 < s1 and s2 < 1:
+        s2 = 1
+    return s1, s2
+
+
+@numba.njit(cache=True, inline="always")
+def _merge_sizes(c0, c1, c2, c3, sa, sb, s1, s2):
+    """Clusters of sizes sa, sb merge: the updated (s1, s2) (module docstring)."""
+    t = sa + sb
+    _count_add(c0, c1, c2, c3, sa, -1)
+    _count_add(c0, c1, c2, c3, sb, -1)
+    _count_add(c0, c1, c2, c3, t, 1)
+    prev1 = s1
+    if t > s1:
+        s1 = t
+    if c0[s1] >= 2:
+        s2 = s1
+    else:
+        if t < s1 and t > s2:
+            s2 = t
+        if prev1 < s1 and prev1 > s2:
+            s2 = prev1
+        if s2 >= s1:
+            s2 = s1 - 1
+        if c0[s2] == 0:
+            s2 = _largest_size_upto(c0, c1, c2, c3, s2)
+    return s1, s2
+
+
+@numba.njit(cache=True)
+def _sweep_walled(n, start, earlier):
+    """One object at a time, no wrapping: per-m arrays (index m = number of objects)."""
+    parent = np.empty(n, dtype=np.int32)  # parent, or -size at a root
+    c0, c1, c2, c3 = _size_histogram(n)
+    largest = np.empty(n + 1, dtype=np.int64)
+    second = np.empty(n + 1, dtype=np.int64)
+    sumsq = np.empty(n + 1, dtype=np.int64)
+    links = np.empty(n + 1, dtype=np.int64)
+    largest[0] = 0
+    second[0] = 0
+    sumsq[0] = 0
+    links[0] = 0
+    s1 = 0
+    s2 = 0
+    ssq = 0
+    nl = 0
+    for a in range(n):
+        parent[a] = -1
+        s1, s2 = _add_singleton(c0, c1, c2, c3, s1, s2)
+        ssq += 1
+        ra = a  # the root of a, kept up to date: every link of this step has a as one end
+        for k in range(start[a], start[a + 1]):
+            nl += 1
+            rb = _find_sized(parent, earlier[k])
+            if ra == rb:
+                continue
+            sa = np.int64(-parent[ra])
+            sb = np.int64(-parent[rb])
+            if sa < sb or (sa == sb and rb < ra):
+                parent[ra] = rb
+                parent[rb] = -(sa + sb)
+                ra = rb
+            else:
+                parent[rb] = ra
+                parent[ra] = -(sa + sb)
+            ssq += 2 * sa * sb
+            s1, s2 = _merge_sizes(c0, c1, c2, c3, sa, sb, s1, s2)
+        largest[a + 1] = s1
+        second[a + 1] = s2
+        sumsq[a + 1] = ssq
+        links[a + 1] = nl
+    return largest, second, sumsq, links
+
+
+@numba.njit(cache=True, inline="always")
+def _face_bins(pos, a, origin, lengths):
+    """Eighth of the box (3 bits per axis) each coordinate of object a lies in; UNKNOWN outside it."""
+    c = 0
+    for d in range(3):
+        x = pos[a, d] - origin[d]
+        if x >= 0.0 and x < lengths[d]:
+            q = int(x * 8.0 / lengths[d])
+            c |= (q if q < 7 else 7) << (3 * d)
+        else:
+            c |= _BINS_UNKNOWN
+    return c
+
+
+@numba.njit(cache=True, inline="always")
+def _image_shift(dq, pos, a, b, d, lengths):
+    """Image shift s_d = -rint((r_b - r_a)_d / L_d) of link a -> b, from the bins' difference dq.
+
+    Bins at most 2 eighths apart: |dr| < 3L/8, s = 0; at least 6 apart: 5L/8 < |dr| < L, s = -+1
+    (the margins dwarf any rounding of the bins); otherwise the formula itself, the same
+    floating-point expression as without bins.
+    """
+    if -2 <= dq <= 2:
+        return 0
+    if dq >= 6:
+        return -1
+    if dq <= -6:
+        return 1
+    return -int(np.rint((pos[b, d] - pos[a, d]) / lengths[d]))
+
+
+@numba.njit(cache=True)
+def _sweep_periodic(n, start, earlier, pos, origin, lengths, use_bins, rec):
+    """One object at a time in a periodic box: per-m arrays, the first wrapping events, and
+    False where an offset between two roots does not fit the records' fields (the rest is then void).
+
+    ``rec`` (n, 2): room for the node records (``_find_record``): int32 (10-bit offset fields) or
+    int64 (21 bits).  The image vector of link a -> b is s = -rint((r_b - r_a) / L); ``use_bins`` lets the
+    eighth-of-box bins decide it without reading r_b (exact: see ``_image_shift``).
+    """
+    bins = np.empty(n, dtype=np.int16)  # _face_bins codes (10 bits)
+    width = 10 if rec.itemsize == 4 else 21  # a compile-time constant
+    c0, c1, c2, c3 = _size_histogram(n)
+    largest = np.empty(n + 1, dtype=np.int64)
+    second = np.empty(n + 1, dtype=np.int64)
+    sumsq = np.empty(n + 1, dtype=np.int64)
+    links = np.empty(n + 1, dtype=np.int64)
+    largest[0] = 0
+    second[0] = 0
+    sumsq[0] = 0
+    links[0] = 0
     wrap = np.full(5, -1, dtype=np.int64)  # any, x, y, z, all (number of objects at first event)
     s1 = 0
     s2 = 0
     ssq = 0
     nl = 0
     any_mask = 0
-    for v in range(n):
-        parent[v] = v
     for a in range(n):
-        _count_add(c0, c1, c2, c3, 1, 1)
+        rec[a, 0] = -1
+        rec[a, 1] = 0
+        ca = _face_bins(pos, a, origin, lengths) if use_bins else _BINS_UNKNOWN
+        bins[a] = ca
+        s1, s2 = _add_singleton(c0, c1, c2, c3, s1, s2)
         ssq += 1
-        if s1 < 1:
-            s1 = 1
-        # a new singleton: candidate for s2
-        if c0[s1] >= 2:
-            s2 = s1
-        elif 1 < s1 and s2 < 1:
-            s2 = 1
+        # root of a and I(a) - I(root), kept up to date: every link of this step has a as one end
+        ra = a
+        oax = 0
+        oay = 0
+        oaz = 0
         for k in range(start[a], start[a + 1]):
             b = earlier[k]
             nl += 1
-            if periodic:
+            cb = bins[b]
+            if (ca | cb) & _BINS_UNKNOWN:
                 shx = -int(np.rint((pos[b, 0] - pos[a, 0]) / lengths[0]))
                 shy = -int(np.rint((pos[b, 1] - pos[a, 1]) / lengths[1]))
                 shz = -int(np.rint((pos[b, 2] - pos[a, 2]) / lengths[2]))
-                ra, oax, oay, oaz = _find_offset(parent, off, a)
-                rb, obx, oby, obz = _find_offset(parent, off, b)
-                wx = oax + shx - obx
-                wy = oay + shy - oby
-                wz = oaz + shz - obz
-                if ra == rb:
-                    bits = mask[ra]
-                    if wx != 0:
-                        bits |= 1
-                    if wy != 0:
-                        bits |= 2
-                    if wz != 0:
-                        bits |= 4
-                    mask[ra] = bits
-                    continue
             else:
-                ra = _find(parent, a)
-                rb = _find(parent, b)
-                if ra == rb:
-                    continue
-                wx = 0
-                wy = 0
-                wz = 0
-            sa = size[ra]
-            sb = size[rb]
+                shx = _image_shift((cb & 7) - (ca & 7), pos, a, b, 0, lengths)
+                shy = _image_shift(((cb >> 3) & 7) - ((ca >> 3) & 7), pos, a, b, 1, lengths)
+                shz = _image_shift(((cb >> 6) & 7) - ((ca >> 6) & 7), pos, a, b, 2, lengths)
+            rb, obx, oby, obz = _find_record(rec, b, width)
+            wx = oax + shx - obx
+            wy = oay + shy - oby
+            wz = oaz + shz - obz
+            if ra == rb:
+                bits = rec[ra, 1]
+                if wx != 0:
+                    bits |= 1
+                if wy != 0:
+                    bits |= 2
+                if wz != 0:
+                    bits |= 4
+                rec[ra, 1] = bits
+                continue
+            if not _fits_packed(wx, wy, wz, width):
+                return largest, second, sumsq, links, wrap, False
+            sa = np.int64(-rec[ra, 0])
+            sb = np.int64(-rec[rb, 0])
+            bits = rec[ra, 1] | rec[rb, 1]
             if sa < sb or (sa == sb and rb < ra):
                 # attach ra under rb: off(ra) = I(ra) - I(rb) = -(Oa + s - Ob)
-                parent[ra] = rb
-                size[rb] = sa + sb
-                if periodic:
-                    off[ra, 0] = -wx
-                    off[ra, 1] = -wy
-                    off[ra, 2] = -wz
-                    mask[rb] |= mask[ra]
+                rec[ra, 0] = rb
+                rec[ra, 1] = _pack_offset(-wx, -wy, -wz, width)
+                rec[rb, 0] = -(sa + sb)
+                rec[rb, 1] = bits
+                oax -= wx
+                oay -= wy
+                oaz -= wz
+                ra = rb
             else:
-                parent[rb] = ra
-                size[ra] = sa + sb
-                if periodic:
-                    off[rb, 0] = wx
-                    off[rb, 1] = wy
-                    off[rb, 2] = wz
-                    mask[ra] |= mask[rb]
-            t = sa + sb
-            _count_add(c0, c1, c2, c3, sa, -1)
-            _count_add(c0, c1, c2, c3, sb, -1)
-            _count_add(c0, c1, c2, c3, t, 1)
+                rec[rb, 0] = ra
+                rec[rb, 1] = _pack_offset(wx, wy, wz, width)
+                rec[ra, 0] = -(sa + sb)
+                rec[ra, 1] = bits
             ssq += 2 * sa * sb
-            prev1 = s1
-            if t > s1:
-                s1 = t
-            if c0[s1] >= 2:
-                s2 = s1
-            else:
-                if t < s1 and t > s2:
-                    s2 = t
-                if prev1 < s1 and prev1 > s2:
-                    s2 = prev1
-                if s2 >= s1:
-                    s2 = s1 - 1
-                if c0[s2] == 0:
-                    s2 = _largest_size_upto(c0, c1, c2, c3, s2)
-        if periodic:
-            r = a  # no path halving here: it would break the image offsets
-            while parent[r] != r:
-                r = parent[r]
-            any_mask |= mask[r]
+            s1, s2 = _merge_sizes(c0, c1, c2, c3, sa, sb, s1, s2)
+        # only the cluster of a changed at this step
+        mask = rec[ra, 1]
+        if mask != 0:
             m = a + 1
-            if mask[r] != 0 and wrap[0] < 0:
+            any_mask |= mask
+            if wrap[0] < 0:
                 wrap[0] = m
             for d in range(3):
                 if (any_mask >> d) & 1 and wrap[1 + d] < 0:
                     wrap[1 + d] = m
-            if mask[r] == 7 and wrap[4] < 0:
+            if mask == 7 and wrap[4] < 0:
                 wrap[4] = m
         largest[a + 1] = s1
         second[a + 1] = s2
         sumsq[a + 1] = ssq
         links[a + 1] = nl
-    return largest, second, sumsq, links, wrap
+    return largest, second, sumsq, links, wrap, True
 
 
 @numba.njit(cache=True)
@@ -354,12 +540,16 @@ def _wrap_flags(n, edges, shift):
     return has_any, union_mask, has_all
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=True)
 def _convolve(values, lam, n, binomial, tail):
-    """sum_m w(m; lam) values[:, m] for each lam; NaN where the weight beyond n exceeds tail."""
+    """sum_m w(m; lam) values[:, m] for each lam; NaN where the weight beyond n exceeds tail.
+
+    The densities are independent: threads share them, each sum runs in one thread in the
+    same order whatever the number of threads.
+    """
     nq = values.shape[0]
     out = np.full((lam.shape[0], nq), np.nan)
-    for g in range(lam.shape[0]):
+    for g in numba.prange(lam.shape[0]):
         la = lam[g]
         if la <= 0.0:
             for q in range(nq):
@@ -599,10 +789,27 @@ def sweep_configuration(model: str, positions, normals, *, box: Box, diameter: f
     n = pos.shape[0]
     if edges is None:
         edges = links_of(model, pos, normals, box=box, diameter=diameter)
-    edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
-    start, earlier, _ = _csr_by_later(n, edges)
-    _, lengths = box.as_arrays()
-    largest, second, sumsq, links, wrap = _sweep_kernel(n, start, earlier, pos, lengths, bool(box.periodic))
+    if n >= 2**31 - 1:
+        raise ValueError(f"a sweep holds at most 2**31 - 2 objects, got {n}")
+    edges = np.asarray(edges)
+    if edges.dtype not in (np.int32, np.int64):
+        edges = edges.astype(np.int64)
+    edges = np.ascontiguousarray(edges).reshape(-1, 2)
+    start, earlier = _csr_by_later(n, edges)
+    if box.periodic:
+        origin, lengths = box.as_arrays()
+        # the bins decide image shifts exactly while r - origin is exact to far better than L/8
+        use_bins = bool(np.max(np.abs(origin)) <= 1e6 * np.min(lengths))
+        args = (n, start, earlier, pos, origin, lengths, use_bins)
+        *out, fits = _sweep_periodic(*args, np.empty((n, 2), dtype=np.int32))
+        if not fits:  # a cluster's tree winds more than 511 times: 21-bit fields
+            *out, fits = _sweep_periodic(*args, np.empty((n, 2), dtype=np.int64))
+            if not fits:
+                raise ValueError("image offsets beyond 2**20 box lengths: are the positions far outside the box?")
+        largest, second, sumsq, links, wrap = out
+    else:
+        largest, second, sumsq, links = _sweep_walled(n, start, earlier)
+        wrap = (-1,) * 5
     first = dict(zip(("any", "x", "y", "z", "all"), (int(w) for w in wrap)))
     return NZSweep(model=model, n=n, box=box, largest=largest, second=second, sum_squares=sumsq,
                    num_links=links, first_wrap=first, diameter=float(diameter))
