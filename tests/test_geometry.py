@@ -135,9 +135,9 @@ def _robust(ci, ni, cj, nj):
     nj = np.asarray(nj) / np.linalg.norm(nj)
     k = np.cross(ni, nj)
     k2 = k @ k
-    if k2 < 1e-6:
-        return True
     r = np.asarray(cj, float) - np.asarray(ci, float)
+    if k2 < 1e-6:  # (nearly) parallel planes: unlinked unless (nearly) coplanar, which is degenerate
+        return abs(ni @ r) > 1e-6
     hi2 = R * R - (nj @ r) ** 2 / k2
     hj2 = R * R - (ni @ r) ** 2 / k2
     if min(abs(hi2), abs(hj2)) < 1e-6:
