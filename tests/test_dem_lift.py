@@ -119,3 +119,206 @@ def test_lift_a_poured_run_sizes_sum_to_n_and_resume(tmp_path):
         lift_clusters(tmp_path / "empty", progress=False)
     with pytest.raises(DemError, match="no snapshot at t"):
         lift_clusters(a, t=5.0, progress=False)
+
+
+# --------------------------------------------------------------------------------- efficient mode
+@pytest.mark.parametrize("bad, message", [
+    ({"mode": "fast"}, "mode must be one of 'plain', 'efficient', got 'fast'"),
+    ({"mode": None}, "mode must be one of 'plain', 'efficient', got None"),
+    ({"freeze_distance": 0}, "freeze_distance must be finite and > 0, got 0"),
+    ({"freeze_distance": -2.0}, "freeze_distance must be finite and > 0, got -2.0"),
+    ({"freeze_distance": True}, "freeze_distance must be finite and > 0, got True"),
+    ({"freeze_margin": float("inf")}, "freeze_margin must be finite and > 0, got inf"),
+    ({"freeze_distance": 1.0, "freeze_margin": 1.0},
+     "freeze_margin = 1.0 D must be smaller than freeze_distance = 1.0"),
+    ({"exclude_frozen_pairs": 1}, "exclude_frozen_pairs must be True or False, got 1"),
+    ({"move_tol": 0.0}, "move_tol must be finite and > 0, got 0.0"),
+])
+def test_lift_config_bad_freeze_parameters(bad, message):
+    """Bad efficient-mode parameters: a ValueError naming the parameter and the bad value."""
+    import re
+
+    with pytest.raises(ValueError, match=re.escape("lift parameter " + message)):
+        LiftConfig(**bad)
+
+
+def test_involvement_gaps_and_moving_particles():
+    """Gaps are centre distances to the nearest involved particle less two reaches; a particle moves
+    when a sphere moved more than move_tol or is faster than speed_max."""
+    from tanglenet.dem.lift import involvement_gaps, moving_particles
+
+    c = np.array([[0.0, 0, 0], [10.0, 0, 0], [0, 0, -30.0], [3.0, 4.0, 0]])
+    g = involvement_gaps(c, [0], reach=2.0)
+    np.testing.assert_allclose(g, [-4.0, 6.0, 26.0, 1.0])
+    g = involvement_gaps(c, np.array([False, True, False, False]), reach=2.0)
+    np.testing.assert_allclose(g, [6.0, -4.0, np.hypot(10, 30) - 4.0, np.hypot(7, 4) - 4.0])
+    with pytest.raises(ValueError, match="at least one involved"):
+        involvement_gaps(c, [], reach=2.0)
+    x0 = np.zeros((3, 2, 3))
+    x = x0.copy()
+    x[1, 1, 2] = 0.2            # particle 1: one sphere moved 0.2 d
+    v = np.zeros_like(x)
+    v[2] = 0.1                   # particle 2: every sphere at speed sqrt(3) * 0.1 = 0.173
+    assert moving_particles(x, x0, v, move_tol=0.1, speed_max=0.17).tolist() == [False, True, True]
+    assert moving_particles(x, x0, v, move_tol=0.3, speed_max=0.18).tolist() == [False, False, False]
+
+
+def _spread_placements(theta=20.0):
+    """A Hopf-linked pair in the middle of a wide floor and three flat particles 18 d (ring centres)
+    around it: every pull leaves some particles far from everything that moves."""
+    from test_dem import _pair_placements
+    from scipy.spatial.transform import Rotation
+
+    from tanglenet.dem.particles import build_c_particle
+
+    com_body = build_c_particle(theta).centre_of_mass
+    rot = Rotation.from_rotvec([0, 0, np.pi])
+    rv = rot.as_rotvec()
+    flat = [(tuple(np.array(c) + rot.apply(com_body)), tuple(rv / np.linalg.norm(rv)), 180.0)
+            for c in ((-18.0, 0.0, 1.0), (0.0, 18.0, 1.0), (0.0, -18.0, 1.0))]
+    return _pair_placements(True, theta) + flat
+
+
+@pytest.fixture(scope="module")
+def spread_run(tmp_path_factory):
+    _lammps()
+    from tanglenet.dem import DemConfig, run_dem
+
+    cfg = DemConfig(theta=20.0, n=5, seed=1, times=(0.0,), bottom_diameter=50.0, pour_diameter_D=3.0,
+                    settle_ke=1e-3, observables=None, dump=False)
+    out = tmp_path_factory.mktemp("spread") / "run"
+    run_dem(cfg, out, progress=False, placements=_spread_placements())
+    return out
+
+
+#: a freeze distance small enough that the particles of the spread run get frozen
+SPREAD_FREEZE = dict(freeze_distance=0.4, freeze_margin=0.2)
+
+
+def _copy_run(src, dst):
+    import shutil
+
+    shutil.copytree(src, dst, ignore=shutil.ignore_patterns("lift_*"))
+    for p in (dst / "restart").glob("lift_*"):
+        p.unlink()
+    return dst
+
+
+def _members(res):
+    m = pd.read_parquet(res.out / "members.parquet")
+    return [sorted(g.particle) for _, g in m.groupby("cluster")]
+
+
+@pytest.mark.dem
+def test_efficient_lift_freezes_and_matches_plain(spread_run, tmp_path):
+    """Same snapshot, plain and efficient lifts: the efficient one freezes particles (far from the
+    pulled pair and from each later hook) and lifts the same clusters, particle for particle, in the
+    same order; plain freezes nothing.  A lift cannot change mode on resume."""
+    from tanglenet.dem.lift import lift_clusters
+
+    plain = lift_clusters(_copy_run(spread_run, tmp_path / "plain"), progress=False,
+                          config=LiftConfig(mode="plain", **SPREAD_FREEZE))
+    eff = lift_clusters(_copy_run(spread_run, tmp_path / "eff"), progress=False,
+                        config=LiftConfig(mode="efficient", **SPREAD_FREEZE))
+    assert plain.summary["cluster_sizes"][0] == 2 and sum(plain.summary["cluster_sizes"]) == 5
+    assert eff.summary["cluster_sizes"] == plain.summary["cluster_sizes"]
+    assert _members(eff) == _members(plain)
+    assert eff.clusters.num_frozen.iloc[0] == 3 and eff.clusters.num_frozen.max() > 0
+    assert eff.summary["num_frozen"] > 0 and eff.summary["freeze_breaches"] == 0
+    assert plain.clusters.num_frozen.sum() == 0 and plain.summary["num_frozen"] == 0
+    csv = pd.read_csv(eff.out / "clusters.csv")
+    assert {"num_frozen", "num_frozen_end", "num_unfreezes", "freeze_breaches"} <= set(csv.columns)
+    with pytest.raises(ValueError, match="mode: stored 'efficient', given 'plain'"):
+        lift_clusters(tmp_path / "eff", progress=False, config=LiftConfig(mode="plain", **SPREAD_FREEZE))
+
+
+@pytest.mark.dem
+def test_freeze_thaw_release_bookkeeping(spread_run, tmp_path):
+    """The LAMMPS side of freezing: frozen particles do not move (bit for bit) and carry the body
+    mass M per sphere; a thawed one is integrated again with mass 1; the release restores mass 1
+    everywhere and leaves a rigid fix for the next run."""
+    from tanglenet.dem.lift import _Lift
+
+    run = _copy_run(spread_run, tmp_path / "run")
+    job = _Lift(run, None, LiftConfig(mode="efficient", exclude_frozen_pairs=True, **SPREAD_FREEZE), False, None)
+    job._setup(job.snap["restart"], relax=False)
+    r = job.run
+    m = r.layout.template.num_spheres
+
+    def atoms():  # mol, mass, x sorted by atom id
+        lmp, n = r.lmp.numpy, int(r.lmp.get_natoms())
+        o = np.argsort(np.array(lmp.extract_atom("id"))[:n])
+        mol = np.array(lmp.extract_atom("molecule"), dtype=np.int64)[:n][o]
+        return mol, np.array(lmp.extract_atom("rmass"))[:n][o], np.array(lmp.extract_atom("x"))[:n][o]
+
+    try:
+        mols, sph = r.sphere_array()
+        hook = int(mols[np.argmax(sph[..., 2].max(axis=1))])
+        frozen = [3, 4, 5]
+        assert hook not in frozen
+        mol0, mass0, x0 = atoms()
+        job._set_hook(hook, len(mols), frozen_mols=frozen)
+        r.run_steps(600)
+        mol, mass, x = atoms()
+        sel = np.isin(mol, frozen)
+        assert np.all(mass[sel] == m) and np.all(mass[~sel & (mol != hook)] == 1.0)
+        assert np.array_equal(x[sel], x0[sel])            # not integrated: not a bit moved
+        assert not np.allclose(x[mol == hook], x0[mol == hook])
+        job._thaw([3])
+        r.run_steps(600)
+        mol, mass, _ = atoms()
+        assert np.all(mass[mol == 3] == 1.0) and np.all(mass[np.isin(mol, [4, 5])] == m)
+        assert job._frozen.tolist() == [4, 5]
+        job._release([1, 2])
+        mol, mass, _ = atoms()
+        assert sorted(set(mol.tolist())) == [3, 4, 5] and np.all(mass == 1.0)
+        r.run_steps(100)   # a rigid fix exists again
+    finally:
+        r.close()
+
+
+@pytest.mark.dem
+def test_efficient_lift_resumes(spread_run, tmp_path):
+    """An efficient lift killed after its first cluster resumes (the frozen set is rebuilt from the
+    restart) and gives the clusters and frozen counts of a lift in one go."""
+    from tanglenet.dem.lift import lift_clusters
+    from tanglenet.dem.run import Interrupted
+
+    cfg = LiftConfig(mode="efficient", **SPREAD_FREEZE)
+    whole = lift_clusters(_copy_run(spread_run, tmp_path / "whole"), progress=False, config=cfg)
+    b = _copy_run(spread_run, tmp_path / "resumed")
+    with pytest.raises(Interrupted):
+        lift_clusters(b, progress=False, config=cfg, stop_after=1)
+    resumed = lift_clusters(b, progress=False, config=cfg)
+    assert resumed.summary["cluster_sizes"] == whole.summary["cluster_sizes"]
+    assert _members(resumed) == _members(whole)
+    assert resumed.clusters.num_frozen.tolist() == whole.clusters.num_frozen.tolist()
+
+
+@pytest.mark.slow
+@pytest.mark.dem
+def test_efficient_lift_matches_plain_on_a_poured_packing(tmp_path):
+    """A poured, shaken packing of 12 particles on a wide floor (40 d): with a small freeze distance
+    the efficient lift freezes particles next to the pulled ones in several pulls (and has to
+    unfreeze some), with and without the frozen-frozen pair exclusion, and lifts the same clusters
+    in the same order as the plain one.  (This packing's plain lift is robust: re-making the rigid
+    fix every third check, a round-off perturbation, leaves its sizes unchanged; at N = 100 it does
+    not, see docs/dem.md.)"""
+    _lammps()
+    from test_dem import SMALL
+
+    from tanglenet.dem import DemConfig, run_dem
+    from tanglenet.dem.lift import lift_clusters
+
+    cfg = DemConfig(**dict(SMALL, n=12, bottom_diameter=40.0, times=(0.0, 0.02), dump=False))
+    src = tmp_path / "run"
+    run_dem(cfg, src, progress=False)
+    freeze = dict(freeze_distance=0.5, freeze_margin=0.25)
+    plain = lift_clusters(_copy_run(src, tmp_path / "plain"), progress=False, config=LiftConfig(mode="plain"))
+    assert len(plain.summary["cluster_sizes"]) > 3 and max(plain.summary["cluster_sizes"]) > 1
+    for exclude in (False, True):
+        eff = lift_clusters(_copy_run(src, tmp_path / f"eff{exclude}"), progress=False,
+                            config=LiftConfig(mode="efficient", exclude_frozen_pairs=exclude, **freeze))
+        assert (eff.clusters.num_frozen > 0).sum() >= 3, eff.clusters
+        assert eff.summary["cluster_sizes"] == plain.summary["cluster_sizes"]
+        assert _members(eff) == _members(plain)

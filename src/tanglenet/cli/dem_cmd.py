@@ -189,18 +189,34 @@ def _run_side_by_side(specs, *, jobs: int | None, ranks: int, progress: bool) ->
 @dem_app.command("lift")
 def lift(
     run_dir: Path = typer.Argument(..., help="Folder of a shaken run (`tanglenet dem run --out DIR`)."),
-    time_s: Optional[float] = typer.Option(None, "--time", help="Lift from the snapshot at this time (s); default the last."),
+    time_s: Optional[float] = typer.Option(None, "--time",
+                                           help="Lift from the snapshot at this time (s); default the last."),
     speed: float = typer.Option(0.5, help="Hook speed in units of sqrt(g D) (the paper's 0.5)."),
     gap: float = typer.Option(1.1, help="Completion gap in sphere diameters d (the paper's 1.1)."),
+    efficient: bool = typer.Option(
+        False, "--efficient/--plain",
+        help="Efficient mode: freeze the particles far from everything that moves in a pull (static obstacles, "
+             "not integrated; unfrozen when motion comes near). Default --plain: the lift is chaotic beyond a few "
+             "tens of particles, so the two modes agree exactly only on small systems (docs/dem.md, Lifting)."),
+    freeze_distance: float = typer.Option(3.0, help="Efficient mode: freeze particles farther than this (in D) "
+                                                     "from the hook and every moving particle."),
+    freeze_margin: float = typer.Option(1.5, help="Efficient mode: unfreeze when a moving particle comes within "
+                                                   "this (in D) of a frozen one; < --freeze-distance."),
+    exclude_frozen_pairs: bool = typer.Option(
+        False, "--exclude-frozen-pairs",
+        help="Efficient mode: also drop frozen-frozen pairs from the neighbour list (faster; loses their friction "
+             "history)."),
     progress: bool = typer.Option(True, "--progress/--no-progress"),
     json_out: bool = typer.Option(False, "--json", help="Print cluster_sizes (lift order), S1, chi, mean_degree."),
 ):
     """Lift the clusters one by one from the top of a shaken packing (restart-safe: resumes after the
-    last completed cluster)."""
+    last completed cluster; resume with the same mode and parameters)."""
     from ..dem.lift import LiftConfig, lift_clusters
     from ..dem.run import DemError
 
-    cfg = LiftConfig(speed=speed, gap=gap)
+    cfg = LiftConfig(speed=speed, gap=gap, mode="efficient" if efficient else "plain",
+                     freeze_distance=freeze_distance, freeze_margin=freeze_margin,
+                     exclude_frozen_pairs=exclude_frozen_pairs)
     _lammps_or_fail()
     try:
         res = lift_clusters(run_dir, t=time_s, config=cfg, progress=progress)
@@ -209,9 +225,14 @@ def lift(
     s = res.summary
     if json_out:
         echo_json({k: s[k] for k in ("t", "n", "cluster_sizes", "S1", "S2", "chi", "mean_degree", "num_links",
-                                     "in_container")} | {"out": str(res.out)})
+                                     "in_container", "num_frozen", "num_unfreezes", "freeze_breaches")}
+                  | {"mode": cfg.mode, "out": str(res.out)})
     else:
-        typer.echo(f"{len(s['cluster_sizes'])} clusters lifted from {run_dir} at t = {s['t']} s -> {res.out}")
+        typer.echo(f"{len(s['cluster_sizes'])} clusters lifted ({cfg.mode} mode) from {run_dir} at t = {s['t']} s "
+                   f"-> {res.out}")
+        if cfg.efficient:
+            typer.echo(f"  frozen: {s['num_frozen']} particle-hooks, {s['num_unfreezes']} unfreezes, "
+                       f"{s['freeze_breaches']} breaches")
         typer.echo(f"  lifted:       S1 = {s['S1']:.3f}  chi = {s['chi']:.3f}  <k> = {s['mean_degree']:.3f}")
         ic = s["in_container"]
         typer.echo(f"  in-container: S1 = {ic['S1']:.3f}  chi = {ic['chi']:.3f}  <k> = {ic['mean_degree']:.3f}")

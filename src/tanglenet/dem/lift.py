@@ -22,6 +22,44 @@ Outputs go to ``<run>/lift_t<seconds>/``: ``clusters.csv`` (one row per cluster 
 ``edges.parquet`` (cluster, i, j: lifted links, rows of the snapshot table), ``lift_state.json``
 (the commit point), ``summary.json`` and a restart after each completed cluster, so a killed lift
 resumes after the last completed cluster.
+
+Efficient mode (``LiftConfig(mode="efficient")``).  The only waiting in the lift is the initial
+relax, which already ends on kinetic energy (per particle below ``settle_ke``); completion is the
+geometric gap test above, checked every ``check_every`` of hook rise.  Both are the same in both
+modes, so the modes differ only by freezing.  At every hook, with :math:`I` the hooked particle
+and every particle not at rest (a sphere faster than sqrt(2 ``settle_ke``), the settling
+criterion as a speed), each particle whose distance to :math:`I` is more than
+``freeze_distance`` (3 D; a lower bound from the centres of mass, :func:`involvement_gaps`) is
+*frozen*:
+
+* it leaves the rigid-body integration (``fix rigid/small`` over the group ``active`` only) and
+  the funnel wall fix (which acts on a group ``walled``: its wall contact history is kept), its
+  velocities are set to zero (it was at rest by the same criterion);
+* its spheres get the mass of one particle (M = m x spheres), so a contact between an active body
+  and a frozen sphere has the same effective mass M_a M / (M_a + M) as between two bodies (the
+  granular pair style takes the atom's mass for atoms outside a rigid fix);
+* its contacts with active particles stay (it is a static obstacle); its contacts with other
+  frozen particles stay in the neighbour list too, their forces are computed and discarded and
+  their tangential history is unchanged (nothing moves).  ``exclude_frozen_pairs=True`` drops
+  those pairs (``neigh_modify exclude group frozen frozen``), which is faster but loses their
+  tangential (friction) history: once unfrozen, such a contact restarts from zero friction
+  (measured: the formerly frozen particles then slip by up to 0.02 d, median 0.002 d, against
+  0.001 d / 8e-5 d with the history kept, docs/dem.md).  The default keeps the pairs.
+
+At every completion check the particles that moved (a sphere more than ``move_tol`` = 0.05 d
+since the hook was set, or fast enough to do so within one check) are found; when one comes within
+``freeze_margin`` of a frozen particle, every frozen particle within ``freeze_distance`` of a
+moving one is unfrozen (``num_unfreezes``; the rigid fix is re-made, which starts the bodies
+from the current atom velocities, the integrated ones' own and zero for the unfrozen), and a
+check that finds a moving particle already overlapping a frozen one's bounding sphere counts a
+``freeze_breach``.  Everything is unfrozen when the cluster is released, so the restarts hold
+no frozen state: a resumed lift rebuilds it at the next hook from the stored positions and
+velocities.  ``clusters.csv`` records ``num_frozen`` (at the hook), ``num_frozen_end``,
+``num_unfreezes`` and ``freeze_breaches`` per cluster.
+
+The lift is chaotic beyond a few tens of particles: any change at the round-off level (one
+re-made rigid fix in the middle of a pull) changes the cluster sizes from that cluster on, so
+the two modes give identical sizes only where the plain lift itself is robust (docs/dem.md).
 """
 
 from __future__ import annotations
@@ -37,9 +75,14 @@ import pandas as pd
 
 from ..io import write_json, write_table
 from .particles import ring_frames
+from .inputs import resume_commands
 from .run import DemError, DemRun, Interrupted, in_container_network, read_state, snapshot_name
 
-__all__ = ["LiftConfig", "LiftResult", "lifted_set", "lift_clusters", "hook_eccentricity", "cluster_shape"]
+__all__ = ["LiftConfig", "LiftResult", "LIFT_MODES", "lifted_set", "lift_clusters", "hook_eccentricity",
+           "cluster_shape", "involvement_gaps", "moving_particles"]
+
+
+LIFT_MODES = ("plain", "efficient")
 
 
 @dataclass(frozen=True)
@@ -56,6 +99,25 @@ class LiftConfig:
         Give up (error) if the hook has risen this far (d) without completing a cluster.
     hook_mass : float
         Mass given to each sphere of the hooked particle (its motion is prescribed).
+    mode : str
+        ``"plain"``: every particle is integrated during every pull.  ``"efficient"``: particles
+        far from everything that is involved in the pull are frozen (see the module docstring
+        for exactly what changes).
+    freeze_distance : float
+        Efficient mode: at each hook, particles more than this (in D, a lower bound on the
+        surface distance, :func:`involvement_gaps`) from the hook and from every particle that
+        still moves are frozen.
+    freeze_margin : float
+        Efficient mode: when a moving particle comes within this (in D) of a frozen one, every
+        frozen particle within ``freeze_distance`` of a moving one is unfrozen (< ``freeze_distance``).
+    move_tol : float
+        Efficient mode: during a pull a particle counts as moving once one of its spheres has
+        moved more than this (in d) since the hook was set, or moves fast enough to do so within
+        one completion check.  At the hook only particles at rest are frozen: no sphere faster
+        than sqrt(2 settle_ke) d/tau (the run's settling criterion as a speed).
+    exclude_frozen_pairs : bool
+        Efficient mode: drop the pairs of two frozen particles from the neighbour list (faster;
+        their friction history is lost, see the module docstring).
     """
 
     speed: float = 0.5
@@ -63,12 +125,46 @@ class LiftConfig:
     check_every: float = 0.25
     max_rise: float = 400.0
     hook_mass: float = 1.0e4
+    mode: str = "plain"
+    freeze_distance: float = 3.0
+    freeze_margin: float = 1.5
+    move_tol: float = 0.05
+    exclude_frozen_pairs: bool = False
 
     def __post_init__(self):
-        for name in ("speed", "gap", "check_every", "max_rise", "hook_mass"):
+        for name in ("speed", "gap", "check_every", "max_rise", "hook_mass", "freeze_distance", "freeze_margin",
+                     "move_tol"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"lift parameter {name} must be finite and > 0, got {v!r}")
+        if not isinstance(self.exclude_frozen_pairs, bool):
+            raise ValueError("lift parameter exclude_frozen_pairs must be True or False, got "
+                             f"{self.exclude_frozen_pairs!r}")
+        if self.mode not in LIFT_MODES:
+            raise ValueError(f"lift parameter mode must be one of {', '.join(map(repr, LIFT_MODES))}, "
+                             f"got {self.mode!r}")
+        if self.freeze_margin >= self.freeze_distance:
+            raise ValueError(f"lift parameter freeze_margin = {self.freeze_margin!r} D must be smaller than "
+                             f"freeze_distance = {self.freeze_distance!r} D (frozen particles are released before "
+                             "a moving one reaches them)")
+
+    @property
+    def efficient(self) -> bool:
+        return self.mode == "efficient"
+
+
+#: parameters that only the efficient mode uses (a lift stored before it existed was a plain one)
+_EFFICIENT_KEYS = ("freeze_distance", "freeze_margin", "move_tol", "exclude_frozen_pairs")
+
+
+def _config_differences(stored: dict, given: dict) -> list[str]:
+    """Names of the lift parameters in which a stored lift and the given config differ (the
+    efficient-only ones count only when either is an efficient lift)."""
+    stored = {"mode": "plain", **stored}
+    keys = set(stored) | set(given)
+    if stored["mode"] == given["mode"] == "plain":
+        keys -= set(_EFFICIENT_KEYS)
+    return sorted(k for k in keys if stored.get(k) != given.get(k))
 
 
 @dataclass(frozen=True)
@@ -98,6 +194,51 @@ def lifted_set(bottoms, tops, hook: int, *, gap: float = 1.1, floor: float = 0.0
         if low[k] - top_rest[k] > gap:
             return np.sort(order[:k + 1])
     return None
+
+
+def involvement_gaps(centres, involved, *, reach: float) -> np.ndarray:
+    r"""(n,) lower bound on the surface distance from each particle to the nearest involved one (d).
+
+    Every sphere of particle i lies within ``reach`` (its largest sphere-centre distance from the
+    centre of mass plus d/2) of its centre of mass :math:`c_i`, so with :math:`I` the involved
+    particles (the hook and everything that moves)
+
+    .. math:: g_i = \min_{j \in I} |c_i - c_j| - 2\,\mathrm{reach} \le \text{the distance between their spheres}.
+
+    The efficient lift freezes the particles with :math:`g_i > ` ``freeze_distance``.  ``centres``
+    (n, 3); ``involved``: a boolean mask or indices (at least one).  Cost O(n log n) (a k-d tree).
+    """
+    from scipy.spatial import cKDTree
+
+    c = np.asarray(centres, dtype=np.float64)
+    idx = np.asarray(involved)
+    sub = c[idx] if idx.dtype == bool else c[idx.astype(np.int64)]
+    if len(sub) == 0:
+        raise ValueError("involvement_gaps needs at least one involved particle (the hook)")
+    dist, _ = cKDTree(sub).query(c, k=1)
+    return dist - 2.0 * reach
+
+
+def moving_particles(spheres, reference, velocities, *, move_tol: float, speed_max: float) -> np.ndarray:
+    """Boolean (n,): particles with a sphere more than ``move_tol`` (d) from where it was in
+    ``reference``, or moving faster than ``speed_max`` (d/tau).  Arrays ``(n, m, 3)``."""
+    x = np.asarray(spheres, dtype=np.float64)
+    moved = np.sqrt(((x - np.asarray(reference)) ** 2).sum(-1)).max(axis=1) > move_tol
+    speed = np.sqrt((np.asarray(velocities, dtype=np.float64) ** 2).sum(-1)).max(axis=1)
+    return moved | (speed > speed_max)
+
+
+def _ranges(ids) -> str:
+    """Molecule IDs as LAMMPS ranges (``3:7 9 12:13``) for ``group ... molecule``."""
+    ids = np.unique(np.asarray(ids, dtype=np.int64))
+    out, start = [], None
+    for k, v in enumerate(ids):
+        if start is None:
+            start = v
+        if k + 1 == len(ids) or ids[k + 1] != v + 1:
+            out.append(str(start) if start == v else f"{start}:{v}")
+            start = None
+    return " ".join(out)
 
 
 def cluster_shape(spheres, *, sphere_diameter: float = 1.0) -> tuple[float, float]:
@@ -152,6 +293,9 @@ class _Lift:
         self.table = pd.read_parquet(self.out / "snapshots" / f"{snapshot_name(self.t)}.parquet")
         self.index_of_mol = {int(m): int(i) for i, m in zip(self.table.particle, self.table["mol"])}
         self.zf = float(self.snap["row"]["wall_z"])
+        self._frozen = np.zeros(0, dtype=np.int64)   # mol ids frozen during the current pull
+        self._frozen_group = False                   # the LAMMPS group "frozen" exists
+        self._moving = False
 
     # ------------------------------------------------------------------ helpers
     def _lift_state(self) -> dict | None:
@@ -167,7 +311,10 @@ class _Lift:
         """Start LAMMPS from ``restart_rel`` with the container frozen; with ``relax``, first let the
         shaken packing come to rest (the settling criterion of the run).  Returns the relax steps."""
         r = self.run
-        r.attach(restart_rel)
+        if self.cfg.efficient:
+            self._attach(restart_rel)
+        else:
+            r.attach(restart_rel)
         r.cmd(f"variable zw equal {self.zf!r}")   # the container stays where shaking left it
         r._pre = True
         steps = self._relax() if relax else 0
@@ -175,6 +322,26 @@ class _Lift:
         self.box_top = float(r.lmp.extract_box()[1][2])
         r._pre = True
         return steps
+
+    def _attach(self, restart_rel: str) -> None:
+        """:meth:`DemRun.attach`, but with the funnel wall acting on the group ``walled`` (all atoms but
+        the frozen ones) instead of ``all``: the wall contact history of a frozen particle is kept, and
+        it costs nothing while frozen.  With ``walled`` = all this is the run's own input."""
+        r = self.run
+        path = r.out / restart_rel
+        if not path.exists():
+            raise DemError(f"restart file {path} is missing")
+        cmds = resume_commands(r.cfg, r.layout, path, shake_start=self.state["shake_start"], ranks=r.ranks)
+        head = "fix wall all wall/gran/region "
+        k = [i for i, c in enumerate(cmds) if c.startswith(head)]
+        if len(k) != 1:
+            raise DemError("the efficient lift expects one `fix wall all wall/gran/region ...` in the run's LAMMPS "
+                           f"input (tanglenet.dem.inputs), found {len(k)}; lift with mode='plain'")
+        cmds[k[0]] = "fix wall walled wall/gran/region " + cmds[k[0]][len(head):]
+        cmds.insert(k[0], "group walled union all")
+        r._start_lammps()
+        r.cmds(cmds)
+        r._pre = True
 
     def _relax(self) -> int:
         """Run until the kinetic energy per particle is below the run's ``settle_ke`` (M g d): the
@@ -193,21 +360,95 @@ class _Lift:
             if steps * c.timestep > c.settle_max:
                 raise DemError(f"the shaken packing did not come to rest within settle_max = {c.settle_max} tau")
 
-    def _set_hook(self, mol: int, n_left: int, move: bool = True) -> None:
+    def _gather(self, velocities: bool = False):
+        """(mol ids (n,), sphere positions (n, m, 3)[, sphere velocities (n, m, 3)]) in template order."""
+        r = self.run
+        if not velocities:
+            return r.sphere_array()
+        lmp = r.lmp
+        natoms = int(lmp.get_natoms())
+        m = r.layout.template.num_spheres
+
+        def get(name, kind, width):
+            a = np.ctypeslib.as_array(lmp.gather_atoms_concat(name, kind, width), shape=(natoms * width,))
+            return a.reshape(natoms, width) if width > 1 else a
+
+        o = np.argsort(get("id", 0, 1).astype(np.int64))
+        mol = get("molecule", 0, 1).astype(np.int64)[o]
+        typ = get("type", 0, 1).astype(np.int64)[o]
+        x, v = get("x", 1, 3)[o], get("v", 1, 3)[o]
+        mols, inv = np.unique(mol, return_inverse=True)
+        if np.any(np.bincount(inv, minlength=len(mols)) != m) or typ.min() < 1 or typ.max() > m:
+            raise DemError(f"atoms do not form complete C-particles of {m} spheres")
+        sph = np.full((len(mols), m, 3), np.nan)
+        vel = np.zeros((len(mols), m, 3))
+        sph[inv, typ - 1] = x
+        vel[inv, typ - 1] = v
+        return mols, sph, vel
+
+    def _set_hook(self, mol: int, n_left: int, move: bool = True, frozen_mols=()) -> None:
+        """Hook particle ``mol``; the others (less ``frozen_mols``) become rigid bodies under gravity."""
         r = self.run
         v = self.cfg.speed * math.sqrt(r.cfg.ring_diameter)
         r.cmds([f"group hook molecule {mol}"])
+        self._frozen = np.zeros(0, dtype=np.int64)
         if move:
             # (``set ... mass`` while fix rigid/small holds the hook crashed LAMMPS: unfix first)
             r.cmds(["unfix rigid", f"set group hook mass {self.cfg.hook_mass!r}",
-                    "group rest subtract all hook", "fix rigid rest rigid/small molecule",
-                    f"fix hookmove hook move linear 0 0 {v!r}"])
+                    "group rest subtract all hook"])
+            if len(frozen_mols):
+                self._freeze(frozen_mols)
+            else:
+                r.cmds(["group active union rest"])
+            r.cmds(["fix rigid active rigid/small molecule", f"fix hookmove hook move linear 0 0 {v!r}"])
         self._moving = move
+        r._pre = True
+
+    def _freeze(self, mols) -> None:
+        """Freeze ``mols`` (the rigid fix must be off): zero velocity, out of the rigid-body
+        integration and the wall fix (``exclude_frozen_pairs``: their mutual pairs out of the
+        neighbour list), each sphere given its body's mass so that a contact with an active body
+        has the same effective mass as between two bodies."""
+        r = self.run
+        self._frozen = np.unique(np.asarray(mols, dtype=np.int64))
+        self._frozen_group = True
+        m = float(r.layout.template.num_spheres)
+        r.cmds([f"group frozen molecule {_ranges(self._frozen)}",
+                f"set group frozen mass {m!r} vx 0.0 vy 0.0 vz 0.0 omega 0.0 0.0 0.0",
+                "group active subtract rest frozen", "group walled subtract all frozen"])
+        if self.cfg.exclude_frozen_pairs:
+            r.cmds(["neigh_modify exclude group frozen frozen"])
+
+    def _thaw(self, mols) -> None:
+        """Unfreeze ``mols`` during a pull: back into the rigid-body integration (bodies re-made from the
+        current atom velocities: zero for these, the integrated ones' own for the rest)."""
+        r = self.run
+        mols = np.unique(np.asarray(mols, dtype=np.int64))
+        self._frozen = np.setdiff1d(self._frozen, mols)
+        r.cmds(["unfix rigid", f"group thaw molecule {_ranges(mols)}", "set group thaw mass 1.0",
+                "group frozen subtract frozen thaw", "group active union active thaw",
+                "group walled union walled thaw", "group thaw delete"])
+        if self.cfg.exclude_frozen_pairs:
+            r.cmds(["neigh_modify exclude none", "neigh_modify exclude molecule/intra all"])
+            if len(self._frozen):
+                r.cmds(["neigh_modify exclude group frozen frozen"])
+        r.cmds(["fix rigid active rigid/small molecule"])
         r._pre = True
 
     def _release(self, mols) -> None:
         r = self.run
-        r.cmds(["unfix hookmove", "unfix rigid", "group rest delete"] if self._moving else ["unfix rigid"])
+        if self._moving:
+            r.cmds(["unfix hookmove", "unfix rigid"])
+            if self._frozen_group:  # (it may be empty by now: all thawed)
+                r.cmds(["set group frozen mass 1.0", "group walled union all"])
+                if self.cfg.exclude_frozen_pairs:
+                    r.cmds(["neigh_modify exclude none", "neigh_modify exclude molecule/intra all"])
+                r.cmds(["group frozen delete"])
+                self._frozen_group = False
+            r.cmds(["group active delete", "group rest delete"])
+        else:
+            r.cmds(["unfix rigid"])
+        self._frozen = np.zeros(0, dtype=np.int64)
         r.cmds([f"group lifted molecule {' '.join(str(int(m)) for m in mols)}",
                 "delete_atoms group lifted mol yes", "group lifted delete", "group hook delete"])
         if int(r.lmp.get_natoms()) > 0:
@@ -223,9 +464,15 @@ class _Lift:
             ls = {"t": self.t, "lift": asdict(self.cfg), "clusters": [], "restart": None, "done": False}
             write_json(self.folder / "lift_config.json", {"t": self.t, "lift": asdict(self.cfg),
                                                           "snapshot_restart": self.snap["restart"]})
-        elif ls.get("lift") != asdict(self.cfg):
-            raise ValueError(f"{self.folder} holds a lift with other parameters {ls.get('lift')}; "
-                             "use the same ones to resume or remove the folder")
+        else:
+            stored = {"mode": "plain", **(ls.get("lift") or {})}
+            given = asdict(self.cfg)
+            diff = _config_differences(stored, given)
+            if diff:
+                raise ValueError(f"{self.folder} holds a lift with other parameters ("
+                                 + ", ".join(f"{k}: stored {stored.get(k)!r}, given {given.get(k)!r}" for k in diff)
+                                 + "); use the same ones to resume (a lift cannot change mode half-way) or remove "
+                                   "the folder")
         rows = [c["row"] for c in ls["clusters"]]
         members, edges_all = [], []
         for name, acc in (("members", members), ("edges", edges_all)):
@@ -249,8 +496,16 @@ class _Lift:
     def _loop(self, ls, rows, members, edges_all) -> None:
         r, cfg = self.run, self.cfg
         tpl = r.layout.template
+        half = 0.5 * tpl.sphere_diameter
+        dist, margin = cfg.freeze_distance * tpl.ring_diameter, cfg.freeze_margin * tpl.ring_diameter
+        reach = r.layout.com_radius + half
+        # at rest (may be frozen): no sphere faster than sqrt(2 settle_ke), the kinetic energy per
+        # unit mass of the settling criterion; moving during a pull: a sphere moved more than
+        # move_tol since the hook was set, or moves fast enough to do so within one check
+        rest_speed = math.sqrt(2.0 * r.cfg.settle_ke)
         v = cfg.speed * math.sqrt(r.cfg.ring_diameter)
         check = max(1, int(round(cfg.check_every / v / r.cfg.timestep)))
+        move_speed = cfg.move_tol / (check * r.cfg.timestep)
         max_checks = int(math.ceil(cfg.max_rise / cfg.check_every))
         new = 0
         bar = None
@@ -263,12 +518,14 @@ class _Lift:
         try:
             while int(r.lmp.get_natoms()) > 0:
                 t0 = time.perf_counter()
-                mols, sph = r.sphere_array()
-                tops = sph[..., 2].max(axis=1) + 0.5 * tpl.sphere_diameter
+                state = self._gather(cfg.efficient)
+                mols, sph = state[0], state[1]
+                tops = sph[..., 2].max(axis=1) + half
                 hook = int(np.argmax(tops))
                 hook_mol = int(mols[hook])
                 steps = 0
                 lifted = None
+                freeze = {"num_frozen": 0, "num_frozen_end": 0, "num_unfreezes": 0, "freeze_breaches": 0}
                 if len(mols) == 1:
                     # the last particle comes up alone; no need to pull it (and LAMMPS must keep a
                     # rigid-body fix while pair and wall styles hold a pointer to one)
@@ -276,7 +533,16 @@ class _Lift:
                     hook_i = 0
                     self._set_hook(hook_mol, 1, move=False)
                 else:
-                    self._set_hook(hook_mol, len(mols))
+                    frozen_mols = ()
+                    if cfg.efficient:
+                        # involved: the hook and whatever is not at rest
+                        ref = sph
+                        involved = moving_particles(sph, ref, state[2], move_tol=cfg.move_tol, speed_max=rest_speed)
+                        involved[hook] = True
+                        gaps = involvement_gaps(sph.mean(axis=1), involved, reach=reach)
+                        frozen_mols = mols[gaps > dist]
+                    self._set_hook(hook_mol, len(mols), frozen_mols=frozen_mols)
+                    freeze["num_frozen"] = len(frozen_mols)
                 checks = 0
                 while lifted is None:
                     if checks >= max_checks:
@@ -285,16 +551,34 @@ class _Lift:
                     checks += 1
                     r.run_steps(check)
                     steps += check
-                    mols, sph = r.sphere_array()
+                    state = self._gather(cfg.efficient)
+                    mols, sph = state[0], state[1]
                     hook_i = int(np.searchsorted(mols, hook_mol))  # mols are sorted
-                    bottoms = sph[..., 2].min(axis=1) - 0.5 * tpl.sphere_diameter
-                    tops = sph[..., 2].max(axis=1) + 0.5 * tpl.sphere_diameter
+                    bottoms = sph[..., 2].min(axis=1) - half
+                    tops = sph[..., 2].max(axis=1) + half
                     lifted = lifted_set(bottoms, tops, hook_i, gap=cfg.gap, floor=self.zf)
                     if lifted is None and tops[hook_i] > self.box_top - 2.0:
                         raise DemError(f"the hooked particle reached the top of the simulation box (z = "
                                        f"{self.box_top:.1f} d) without lifting a complete cluster")
+                    if lifted is None and len(self._frozen):
+                        # safety: unfreeze before anything that moves gets near a frozen particle
+                        frozen = np.isin(mols, self._frozen)
+                        moving = moving_particles(sph, ref, state[2], move_tol=cfg.move_tol, speed_max=move_speed)
+                        moving &= ~frozen
+                        moving[hook_i] = True
+                        gaps = involvement_gaps(sph.mean(axis=1), moving, reach=reach)
+                        if np.any(gaps[frozen] < margin):
+                            if np.any(gaps[frozen] < 0.0):
+                                freeze["freeze_breaches"] += 1   # (a contact was possible)
+                            self._thaw(mols[frozen & (gaps <= dist)])
+                            freeze["num_unfreezes"] += 1
+                if len(self._frozen) and np.isin(mols[lifted], self._frozen).any():
+                    raise DemError("a frozen particle ended up in a lifted cluster: the efficient lift's freeze "
+                                   "margin was too small; lift again with mode='plain' or a larger freeze_distance")
+                freeze["num_frozen_end"] = len(self._frozen)
                 row, mem, edg = self._record(len(ls["clusters"]), mols, sph, lifted, hook_i, steps,
                                              time.perf_counter() - t0)
+                row.update(freeze)
                 self._release(mols[lifted])
                 rows.append(row)
                 members.append(mem)
@@ -353,7 +637,10 @@ class _Lift:
         summary = {"t": self.t, "n": n, "cluster_sizes": sizes, "S1": s.S1, "S2": s.S2, "chi": s.chi,
                    "mean_degree": s.mean_degree, "num_links": links, "num_clusters": len(sizes),
                    "in_container": {k: self.snap["row"][k] for k in ("S1", "chi", "mean_degree")},
-                   "lift": asdict(self.cfg), "wall_s": float(clusters["wall_s"].sum()) if len(clusters) else 0.0}
+                   "lift": asdict(self.cfg), "wall_s": float(clusters["wall_s"].sum()) if len(clusters) else 0.0,
+                   "steps": int(clusters["steps"].sum()) if len(clusters) else 0}
+        for key in ("num_frozen", "num_unfreezes", "freeze_breaches"):
+            summary[key] = int(clusters[key].fillna(0).sum()) if key in clusters else 0
         write_json(self.folder / "summary.json", summary)
         return LiftResult(out=self.folder, clusters=clusters, summary=summary)
 
