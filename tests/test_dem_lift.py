@@ -322,3 +322,21 @@ def test_efficient_lift_matches_plain_on_a_poured_packing(tmp_path):
         assert (eff.clusters.num_frozen > 0).sum() >= 3, eff.clusters
         assert eff.summary["cluster_sizes"] == plain.summary["cluster_sizes"]
         assert _members(eff) == _members(plain)
+
+
+@pytest.mark.dem
+def test_box_grows_when_the_hook_nears_its_top(spread_run, tmp_path, monkeypatch):
+    """A hook that nears the top of the simulation box raises it (``run 0`` + ``change_box``) and
+    the lift goes on: forced here at every check by a huge margin; the clusters are the ones of a
+    lift without growth, the box ends taller, and the growths are counted in lift_state.json."""
+    from tanglenet.dem import lift as lift_mod
+    from tanglenet.dem.lift import lift_clusters
+
+    ref = lift_clusters(_copy_run(spread_run, tmp_path / "ref"), progress=False)
+    monkeypatch.setattr(lift_mod._Lift, "_box_margin", 1.0e4)
+    grown = lift_clusters(_copy_run(spread_run, tmp_path / "grown"), progress=False)
+    assert _members(grown) == _members(ref)
+    state = json.loads((grown.out / "lift_state.json").read_text())
+    assert state["box_growths"] > 0
+    with pytest.raises(ValueError, match="box_growth"):
+        LiftConfig(box_growth=0.0)

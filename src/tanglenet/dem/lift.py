@@ -99,6 +99,9 @@ class LiftConfig:
         Give up (error) if the hook has risen this far (d) without completing a cluster.
     hook_mass : float
         Mass given to each sphere of the hooked particle (its motion is prescribed).
+    box_growth : float
+        When the hooked particle nears the top of the simulation box, the box is raised to this
+        many D above it (``change_box``; the pull is bounded by ``max_rise`` in any case).
     mode : str
         ``"plain"``: every particle is integrated during every pull.  ``"efficient"``: particles
         far from everything that is involved in the pull are frozen (see the module docstring
@@ -125,6 +128,7 @@ class LiftConfig:
     check_every: float = 0.25
     max_rise: float = 400.0
     hook_mass: float = 1.0e4
+    box_growth: float = 10.0
     mode: str = "plain"
     freeze_distance: float = 3.0
     freeze_margin: float = 1.5
@@ -132,8 +136,8 @@ class LiftConfig:
     exclude_frozen_pairs: bool = False
 
     def __post_init__(self):
-        for name in ("speed", "gap", "check_every", "max_rise", "hook_mass", "freeze_distance", "freeze_margin",
-                     "move_tol"):
+        for name in ("speed", "gap", "check_every", "max_rise", "hook_mass", "box_growth", "freeze_distance",
+                     "freeze_margin", "move_tol"):
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"lift parameter {name} must be finite and > 0, got {v!r}")
@@ -160,7 +164,7 @@ _EFFICIENT_KEYS = ("freeze_distance", "freeze_margin", "move_tol", "exclude_froz
 def _config_differences(stored: dict, given: dict) -> list[str]:
     """Names of the lift parameters in which a stored lift and the given config differ (the
     efficient-only ones count only when either is an efficient lift)."""
-    stored = {"mode": "plain", **stored}
+    stored = {"mode": "plain", "box_growth": LiftConfig.box_growth, **stored}  # lifts stored before these existed
     keys = set(stored) | set(given)
     if stored["mode"] == given["mode"] == "plain":
         keys -= set(_EFFICIENT_KEYS)
@@ -322,6 +326,23 @@ class _Lift:
         self.box_top = float(r.lmp.extract_box()[1][2])
         r._pre = True
         return steps
+
+    #: the box grows when the hooked particle comes this close (d) to its top
+    _box_margin = 2.0
+
+    def _grow_box(self, hook_top: float) -> None:
+        """Raise the top of the simulation box by ``box_growth`` D above the hooked particle.
+
+        A run's box ends 12 D above the container; a long cluster (large theta) hanging from the
+        hook needs more.  LAMMPS refuses ``change_box`` after ``read_restart`` until every fix has
+        claimed its per-atom restart data, hence the ``run 0`` first (a setup, no time step: the
+        trajectory is unchanged).  The restarts written afterwards carry the taller box."""
+        r = self.run
+        lo, hi = r.lmp.extract_box()[:2]
+        new_top = max(float(hi[2]), float(hook_top)) + self.cfg.box_growth * r.cfg.ring_diameter
+        r.cmds(["run 0 post no", f"change_box all z final {float(lo[2])!r} {new_top!r} units box"])
+        r._pre = True
+        self.box_top = float(r.lmp.extract_box()[1][2])
 
     def _attach(self, restart_rel: str) -> None:
         """:meth:`DemRun.attach`, but with the funnel wall acting on the group ``walled`` (all atoms but
@@ -557,9 +578,9 @@ class _Lift:
                     bottoms = sph[..., 2].min(axis=1) - half
                     tops = sph[..., 2].max(axis=1) + half
                     lifted = lifted_set(bottoms, tops, hook_i, gap=cfg.gap, floor=self.zf)
-                    if lifted is None and tops[hook_i] > self.box_top - 2.0:
-                        raise DemError(f"the hooked particle reached the top of the simulation box (z = "
-                                       f"{self.box_top:.1f} d) without lifting a complete cluster")
+                    if lifted is None and tops[hook_i] > self.box_top - self._box_margin:
+                        self._grow_box(tops[hook_i])
+                        ls["box_growths"] = int(ls.get("box_growths", 0)) + 1
                     if lifted is None and len(self._frozen):
                         # safety: unfreeze before anything that moves gets near a frozen particle
                         frozen = np.isin(mols, self._frozen)
