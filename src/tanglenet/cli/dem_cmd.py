@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
-import tempfile
 from pathlib import Path
 from typing import Optional
 
@@ -144,46 +141,27 @@ def run(
 
 
 def _run_side_by_side(specs, *, jobs: int | None, ranks: int, progress: bool) -> list[dict]:
-    """Each run in its own process (`python -m tanglenet.dem.worker`), at most `jobs` at once."""
+    """Each run in its own process (`python -m tanglenet.dem.worker`, under mpiexec with ranks > 1),
+    at most `jobs` at once (:func:`tanglenet.dem.worker.run_workers`)."""
     import pandas as pd
 
     from ..dem.engine import mpiexec_path
+    from ..dem.worker import run_workers
 
     if ranks > 1 and not mpiexec_path():
         fail("--mpi needs mpiexec (it comes with the mpich wheel of the tanglenet[dem] extra)")
     jobs = jobs or max(1, (os.cpu_count() or 1) // ranks)
-    tmp = Path(tempfile.mkdtemp(prefix="tanglenet-dem-"))
-    queue, running, results = list(enumerate(specs)), [], {}
-    while queue or running:
-        while queue and len(running) < jobs:
-            k, (cfg, folder) = queue.pop(0)
-            Path(folder).mkdir(parents=True, exist_ok=True)
-            spec = tmp / f"spec{k}.json"
-            spec.write_text(json.dumps({"config": cfg.to_dict(), "out": str(folder), "ranks": ranks,
-                                        "progress": progress}))
-            cmd = [sys.executable, "-m", "tanglenet.dem.worker", str(spec)]
-            if ranks > 1:
-                cmd = [mpiexec_path(), "-n", str(ranks)] + cmd
-            log = open(Path(folder) / "worker.log", "a")
-            running.append((k, cfg, folder, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT), log))
-        for item in list(running):
-            k, cfg, folder, proc, log = item
-            if proc.poll() is None:
-                continue
-            log.close()
-            running.remove(item)
-            if proc.returncode != 0:
-                tail = (Path(folder) / "worker.log").read_text()[-500:]
-                results[k] = {"out": str(folder), "theta": cfg.theta, "error": tail.strip()}
-            else:
-                obs = pd.read_csv(Path(folder) / "observables.csv")
-                results[k] = {"out": str(folder), "theta": cfg.theta,
-                              "observables": obs[["t", "S1", "chi", "mean_degree"]].to_dict("records")}
-        if running:
-            import time
-
-            time.sleep(0.5)
-    return [results[k] for k in sorted(results)]
+    done = run_workers([{"config": cfg.to_dict(), "out": str(folder), "ranks": ranks, "progress": progress}
+                        for cfg, folder in specs], jobs=jobs, ranks=ranks)
+    results = []
+    for (cfg, folder), d in zip(specs, done):
+        if "error" in d:
+            results.append({"out": str(folder), "theta": cfg.theta, "error": d["error"]})
+        else:
+            obs = pd.read_csv(Path(folder) / "observables.csv")
+            results.append({"out": str(folder), "theta": cfg.theta,
+                            "observables": obs[["t", "S1", "chi", "mean_degree"]].to_dict("records")})
+    return results
 
 
 @dem_app.command("lift")

@@ -59,10 +59,18 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def run_workers(specs: list[dict], *, jobs: int = 1, poll_s: float = 0.2) -> list[dict]:
+def run_workers(specs: list[dict], *, jobs: int = 1, ranks: int = 1, poll_s: float = 0.2) -> list[dict]:
     """Run each spec (the dict of a SPEC.json) as ``python -m tanglenet.dem.worker``, at most ``jobs``
-    at once; the output of each goes to ``<out>/worker.log``.  Returns, in the order of ``specs``,
-    ``{"out", "returncode", "wall_s"}`` plus ``"error"`` (the log's tail) for a failed run."""
+    at once, each under ``mpiexec -n ranks`` when ``ranks`` > 1; the output of each goes to
+    ``<out>/worker.log``.  Returns, in the order of ``specs``, ``{"out", "returncode", "wall_s"}``
+    plus ``"error"`` (the log's tail) for a failed run."""
+    launcher = []
+    if int(ranks) > 1:
+        from .engine import mpiexec_path
+
+        if not mpiexec_path():
+            raise RuntimeError("MPI ranks need mpiexec (it comes with the mpich wheel of the tanglenet[dem] extra)")
+        launcher = [mpiexec_path(), "-n", str(int(ranks))]
     tmp = Path(tempfile.mkdtemp(prefix="tanglenet-dem-"))
     queue, running, results = list(enumerate(specs)), [], {}
     try:
@@ -74,8 +82,8 @@ def run_workers(specs: list[dict], *, jobs: int = 1, poll_s: float = 0.2) -> lis
                 path = tmp / f"spec{k}.json"
                 path.write_text(json.dumps(spec))
                 log = open(folder / "worker.log", "a")
-                proc = subprocess.Popen([sys.executable, "-m", "tanglenet.dem.worker", str(path)], stdout=log,
-                                        stderr=subprocess.STDOUT)
+                proc = subprocess.Popen(launcher + [sys.executable, "-m", "tanglenet.dem.worker", str(path)],
+                                        stdout=log, stderr=subprocess.STDOUT)
                 running.append((k, folder, proc, log, time.perf_counter()))
             for item in list(running):
                 k, folder, proc, log, t0 = item
