@@ -273,6 +273,16 @@ def _size_histogram(n):
 
 
 @numba.njit(cache=True, inline="always")
+def _per_m_arrays(n):
+    """largest, second, sum of squares and links for m = 0..n objects (zero at m = 0)."""
+    out = (np.empty(n + 1, dtype=np.int64), np.empty(n + 1, dtype=np.int64), np.empty(n + 1, dtype=np.int64),
+           np.empty(n + 1, dtype=np.int64))
+    for a in out:
+        a[0] = 0
+    return out
+
+
+@numba.njit(cache=True, inline="always")
 def _add_singleton(c0, c1, c2, c3, s1, s2):
     """A new object (a cluster of size 1) arrives: the updated (s1, s2)."""
     _count_add(c0, c1, c2, c3, 1, 1)
@@ -314,14 +324,7 @@ def _sweep_walled(n, start, earlier):
     """One object at a time, no wrapping: per-m arrays (index m = number of objects)."""
     parent = np.empty(n, dtype=np.int32)  # parent, or -size at a root
     c0, c1, c2, c3 = _size_histogram(n)
-    largest = np.empty(n + 1, dtype=np.int64)
-    second = np.empty(n + 1, dtype=np.int64)
-    sumsq = np.empty(n + 1, dtype=np.int64)
-    links = np.empty(n + 1, dtype=np.int64)
-    largest[0] = 0
-    second[0] = 0
-    sumsq[0] = 0
-    links[0] = 0
+    largest, second, sumsq, links = _per_m_arrays(n)
     s1 = 0
     s2 = 0
     ssq = 0
@@ -397,14 +400,7 @@ def _sweep_periodic(n, start, earlier, pos, origin, lengths, use_bins, rec):
     bins = np.empty(n, dtype=np.int16)  # _face_bins codes (10 bits)
     width = 10 if rec.itemsize == 4 else 21  # a compile-time constant
     c0, c1, c2, c3 = _size_histogram(n)
-    largest = np.empty(n + 1, dtype=np.int64)
-    second = np.empty(n + 1, dtype=np.int64)
-    sumsq = np.empty(n + 1, dtype=np.int64)
-    links = np.empty(n + 1, dtype=np.int64)
-    largest[0] = 0
-    second[0] = 0
-    sumsq[0] = 0
-    links[0] = 0
+    largest, second, sumsq, links = _per_m_arrays(n)
     wrap = np.full(5, -1, dtype=np.int64)  # any, x, y, z, all (number of objects at first event)
     s1 = 0
     s2 = 0

@@ -403,6 +403,16 @@ def _save(ax_or_fig, path):
     return fig
 
 
+def _finish(ax, column: str, path, *, fontsize: str):
+    """y label (and the [0, 1] range of S1), legend, save."""
+    ax.set_ylabel(LABELS.get(column, column))
+    if column == "S1":
+        ax.set_ylim(-0.02, 1.02)
+    ax.legend(frameon=False, fontsize=fontsize)
+    _save(ax, path)
+    return ax
+
+
 def lifted_vs_time(runs, column: str = "S1", ax=None, *, in_container: bool = False, path=None):
     r"""Fig. 1f,g (``S1``) or 1i (``chi``): ``column`` of the lifted clusters against the shaking time
     t, mean :math:`\pm` s.e. over replicas per label (empty markers); ``in_container`` adds the
@@ -418,12 +428,7 @@ def lifted_vs_time(runs, column: str = "S1", ax=None, *, in_container: bool = Fa
                  marker=MARKERS[i % len(MARKERS)], markersize=5)
     ax.set_xlabel(r"$t$ (s)")
     ax.xaxis.set_major_locator(_locator(5, steps=[1, 2, 2.5, 5, 10]))
-    ax.set_ylabel(LABELS.get(column, column))
-    if column == "S1":
-        ax.set_ylim(-0.02, 1.02)
-    ax.legend(frameon=False, fontsize="small")
-    _save(ax, path)
-    return ax
+    return _finish(ax, column, path, fontsize="small")
 
 
 def lifted_time_panel(runs, *, path=None, in_container: bool = False):
@@ -564,12 +569,7 @@ def percolation_vs_degree(runs, column: str = "S1", ax=None, *, ring=None, per_r
                         yerr=s[f"{column}_sem"].where(s["replicas"] > 1), ls="none", marker=MARKERS[i % len(MARKERS)],
                         ms=5, color=c, mfc=c if filled else "white", label=f"{label}, {state}", zorder=3)
     ax.set_xlabel(LABELS["mean_degree"])
-    ax.set_ylabel(LABELS.get(column, column))
-    if column == "S1":
-        ax.set_ylim(-0.02, 1.02)
-    ax.legend(frameon=False, fontsize="x-small")
-    _save(ax, path)
-    return ax
+    return _finish(ax, column, path, fontsize="x-small")
 
 
 def percolation_panel(runs, *, ring=None, path=None):
