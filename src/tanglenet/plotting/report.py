@@ -39,6 +39,13 @@ def _row(quantity, value, err, *, paper=None, literature=None, source="", method
             "diff_paper_sigma": d_paper, "diff_literature_sigma": d_lit, "source": source, "method": method}
 
 
+def _mean_of_pairs_row(rows: list, threshold: dict, quantity: str, paper, source: str, method: str) -> None:
+    """Append the mean-of-pairs crossing row of a ring threshold result, when it has one."""
+    mp = threshold.get("mean_of_pairs", {})
+    if mp:
+        rows.append(_row(quantity, mp.get("eta_c"), mp.get("eta_c_err"), paper=paper, source=source, method=method))
+
+
 def _interp_with_err(x, xs, ys, es):
     o = np.argsort(np.asarray(xs, dtype=float))
     xs, ys, es = (np.asarray(a, dtype=float)[o] for a in (xs, ys, es))
@@ -64,21 +71,15 @@ def report_rows(out, results: dict) -> list[dict]:
                      source=PAPER["eta_c_ring"][2],
                      method=f"{t.get('estimate', 'crossing')} of <S2>/<S1> (fixed-m single-pass curves), non-periodic "
                             f"cubes, N = {sizes}, crossings searched in eta in {t.get('window')}; bootstrap over sweeps"))
-    mp = t.get("mean_of_pairs", {})
-    if mp:
-        rows.append(_row("eta_c ring (S2/S1, single-pass, mean of pairs)", mp.get("eta_c"), mp.get("eta_c_err"),
-                         paper=p, source=PAPER["eta_c_ring"][2],
-                         method=f"mean of the crossings of consecutive N ({sizes}); bootstrap over sweeps"))
+    _mean_of_pairs_row(rows, t, "eta_c ring (S2/S1, single-pass, mean of pairs)", p, PAPER["eta_c_ring"][2],
+                       f"mean of the crossings of consecutive N ({sizes}); bootstrap over sweeps")
     t = r.get("ring_fss", {}).get("threshold", {})
     rows.append(_row("eta_c ring (S2/S1, fixed eta)", t.get("eta_c"), t.get("eta_c_err"), paper=p,
                      source=PAPER["eta_c_ring"][2],
                      method=f"the paper's method: fixed-eta samples, {t.get('estimate', 'crossing')}, searched in "
                             f"eta in {t.get('window')}; bootstrap over trials"))
-    mp = t.get("mean_of_pairs", {})
-    if mp:
-        rows.append(_row("eta_c ring (S2/S1, fixed eta, mean of pairs)", mp.get("eta_c"), mp.get("eta_c_err"),
-                         paper=p, source=PAPER["eta_c_ring"][2],
-                         method="fixed-eta samples, mean of the crossings of consecutive N; bootstrap over trials"))
+    _mean_of_pairs_row(rows, t, "eta_c ring (S2/S1, fixed eta, mean of pairs)", p, PAPER["eta_c_ring"][2],
+                       "fixed-eta samples, mean of the crossings of consecutive N; bootstrap over trials")
     w = r.get("nz_periodic", {}).get("ring", {})
     rows.append(_row("eta_c ring (periodic wrapping)", w.get("crossing", {}).get("eta_c"),
                      w.get("crossing", {}).get("eta_c_err"), paper=p, source=PAPER["eta_c_ring"][2],
