@@ -1,6 +1,7 @@
 """Lifting clusters out of the container (issue 6): the gap criterion (pure) and small LAMMPS runs."""
 
 import json
+import re
 
 import numpy as np
 import pandas as pd
@@ -119,6 +120,56 @@ def test_lift_a_poured_run_sizes_sum_to_n_and_resume(tmp_path):
         lift_clusters(tmp_path / "empty", progress=False)
     with pytest.raises(DemError, match="no snapshot at t"):
         lift_clusters(a, t=5.0, progress=False)
+
+
+@pytest.mark.dem
+def test_near_wall_group_is_exact(tmp_path):
+    """The funnel wall fix on the near-wall spheres only (``wall_shell``, the default) gives the
+    lift of the wall fix on every sphere bit for bit (a poured run of 8 in a 20 d funnel: the
+    particles touch floor and side); during a pull most spheres are outside the group; a sphere
+    that reaches the wall from outside the group is an error; a resume may change wall_shell."""
+    _lammps()
+    from test_dem import SMALL
+
+    from tanglenet.dem import DemConfig, DemError, run_dem
+    from tanglenet.dem.lift import _Lift, lift_clusters
+    from tanglenet.dem.run import Interrupted
+
+    cfg = DemConfig(**dict(SMALL, theta=20.0, n=8, times=(0.0, 0.02), dump=False))
+    src = tmp_path / "run"
+    run_dem(cfg, src, progress=False)
+    every = lift_clusters(_copy_run(src, tmp_path / "all"), progress=False, config=LiftConfig(wall_shell=None))
+    b = _copy_run(src, tmp_path / "shell")
+    with pytest.raises(Interrupted):
+        lift_clusters(b, progress=False, config=LiftConfig(wall_shell=3.0), stop_after=1)
+    near = lift_clusters(b, progress=False)             # resumed with the default 2 d
+    assert near.summary["cluster_sizes"] == every.summary["cluster_sizes"]
+    assert _members(near) == _members(every)
+    for col in ("steps", "L_z", "W"):
+        assert near.clusters[col].tolist() == every.clusters[col].tolist(), col   # exact, not approx
+
+    job = _Lift(_copy_run(src, tmp_path / "count"), None, LiftConfig(), False, None)
+    job._setup(job.snap["restart"], relax=True)          # (at rest on the floor and the side)
+    r = job.run
+    try:
+        mols, sph = r.sphere_array()
+        assert (job._wall_distance(sph)[0] < 0.5).sum() >= 3
+        job._set_hook(int(mols[np.argmax(sph[..., 2].max(axis=1))]), len(mols))
+        job._advance(200)
+        r.cmd("variable nwall equal count(walled)")
+        n_walled, n_all = r.lmp.extract_variable("nwall"), int(r.lmp.get_natoms())
+        assert 0 < n_walled < 0.8 * n_all, (n_walled, n_all)
+        job._near = (job._near[0], np.zeros_like(job._near[1]))   # pretend nothing was near the wall
+        with pytest.raises(DemError, match=r"reached the funnel wall from outside the near-wall group"):
+            job._advance(10)
+    finally:
+        r.close()
+
+
+@pytest.mark.parametrize("bad", [0.5, 0.0, -1.0, float("nan"), True, "2"])
+def test_wall_shell_bad_values(bad):
+    with pytest.raises(ValueError, match=r"wall_shell must be None or a finite number of d > 0.75.*got " + re.escape(repr(bad))):
+        LiftConfig(wall_shell=bad)
 
 
 # --------------------------------------------------------------------------------- efficient mode

@@ -121,6 +121,14 @@ class LiftConfig:
     exclude_frozen_pairs : bool
         Efficient mode: drop the pairs of two frozen particles from the neighbour list (faster;
         their friction history is lost, see the module docstring).
+    wall_shell : float
+        Both modes: the funnel wall fix acts only on the spheres whose centre is within this (d)
+        of the wall (floor or side), refreshed before every stretch of steps short enough that no
+        other sphere can reach the wall in it (see :meth:`_Lift._advance`).  This is exact (a sphere
+        farther than its radius from the wall feels no wall force and holds no wall history): the
+        trajectory is the same bit for bit, at about half the cost of the wall fix on everything.
+        ``None`` applies the wall fix to every sphere.  Not a physical parameter: a lift may resume
+        with another value.
     """
 
     speed: float = 0.5
@@ -134,6 +142,7 @@ class LiftConfig:
     freeze_margin: float = 1.5
     move_tol: float = 0.05
     exclude_frozen_pairs: bool = False
+    wall_shell: float | None = 2.0
 
     def __post_init__(self):
         for name in ("speed", "gap", "check_every", "max_rise", "hook_mass", "box_growth", "freeze_distance",
@@ -141,6 +150,11 @@ class LiftConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"lift parameter {name} must be finite and > 0, got {v!r}")
+        ws = self.wall_shell
+        if ws is not None and (isinstance(ws, bool) or not (isinstance(ws, (int, float)) and math.isfinite(ws)
+                                                             and ws > 0.75)):
+            raise ValueError(f"lift parameter wall_shell must be None or a finite number of d > 0.75 (more than a "
+                             f"sphere radius, with room to move), got {ws!r}")
         if not isinstance(self.exclude_frozen_pairs, bool):
             raise ValueError("lift parameter exclude_frozen_pairs must be True or False, got "
                              f"{self.exclude_frozen_pairs!r}")
@@ -159,13 +173,15 @@ class LiftConfig:
 
 #: parameters that only the efficient mode uses (a lift stored before it existed was a plain one)
 _EFFICIENT_KEYS = ("freeze_distance", "freeze_margin", "move_tol", "exclude_frozen_pairs")
+#: parameters that change the cost of a lift but not its trajectory (a resume may change them)
+_EXACT_KEYS = ("wall_shell",)
 
 
 def _config_differences(stored: dict, given: dict) -> list[str]:
     """Names of the lift parameters in which a stored lift and the given config differ (the
     efficient-only ones count only when either is an efficient lift)."""
     stored = {"mode": "plain", "box_growth": LiftConfig.box_growth, **stored}  # lifts stored before these existed
-    keys = set(stored) | set(given)
+    keys = (set(stored) | set(given)) - set(_EXACT_KEYS)
     if stored["mode"] == given["mode"] == "plain":
         keys -= set(_EFFICIENT_KEYS)
     return sorted(k for k in keys if stored.get(k) != given.get(k))
@@ -300,6 +316,7 @@ class _Lift:
         self._frozen = np.zeros(0, dtype=np.int64)   # mol ids frozen during the current pull
         self._frozen_group = False                   # the LAMMPS group "frozen" exists
         self._moving = False
+        self._near = None                            # (mols, (n, m) near-wall mask) at the last refresh
 
     # ------------------------------------------------------------------ helpers
     def _lift_state(self) -> dict | None:
@@ -315,10 +332,7 @@ class _Lift:
         """Start LAMMPS from ``restart_rel`` with the container frozen; with ``relax``, first let the
         shaken packing come to rest (the settling criterion of the run).  Returns the relax steps."""
         r = self.run
-        if self.cfg.efficient:
-            self._attach(restart_rel)
-        else:
-            r.attach(restart_rel)
+        self._attach(restart_rel)
         r.cmd(f"variable zw equal {self.zf!r}")   # the container stays where shaking left it
         r._pre = True
         steps = self._relax() if relax else 0
@@ -326,6 +340,9 @@ class _Lift:
         self.box_top = float(r.lmp.extract_box()[1][2])
         r._pre = True
         return steps
+
+    #: a stretch of ``_advance`` assumes no sphere gets faster than this times the fastest one now (+ g tau)
+    _speed_factor = 2.0
 
     #: the box grows when the hooked particle comes this close (d) to its top
     _box_margin = 2.0
@@ -345,9 +362,11 @@ class _Lift:
         self.box_top = float(r.lmp.extract_box()[1][2])
 
     def _attach(self, restart_rel: str) -> None:
-        """:meth:`DemRun.attach`, but with the funnel wall acting on the group ``walled`` (all atoms but
-        the frozen ones) instead of ``all``: the wall contact history of a frozen particle is kept, and
-        it costs nothing while frozen.  With ``walled`` = all this is the run's own input."""
+        """:meth:`DemRun.attach`, but with the funnel wall acting on the group ``walled`` instead of
+        ``all``: the spheres near the wall (``wall_shell``) less the frozen ones.  The wall contact
+        history of the others is kept (the fix stores it for every atom and skips the atoms outside
+        its group), so with ``walled`` = all this is the run's own input; the region ``near_wall``
+        (outside the funnel shrunk by ``wall_shell`` along the wall normals) defines the near-wall spheres."""
         r = self.run
         path = r.out / restart_rel
         if not path.exists():
@@ -360,9 +379,67 @@ class _Lift:
                            f"input (tanglenet.dem.inputs), found {len(k)}; lift with mode='plain'")
         cmds[k[0]] = "fix wall walled wall/gran/region " + cmds[k[0]][len(head):]
         cmds.insert(k[0], "group walled union all")
+        ws = self.cfg.wall_shell
+        if ws is not None:
+            f = r.layout.funnel
+            ca, ta = math.cos(math.radians(f.half_angle)), math.tan(math.radians(f.half_angle))
+            rlo = float(f.bottom_radius + ws * ta - ws / ca)
+            rhi = float(f.top_radius - ws / ca)
+            if rlo <= 0.0 or ws >= f.height:
+                raise DemError(f"wall_shell = {ws!r} d does not fit in the funnel (floor radius "
+                               f"{f.bottom_radius:.3g} d, height {f.height:.3g} d); lift with wall_shell=None")
+            cmds.insert(k[0], f"region near_wall cone z 0 0 {rlo!r} {rhi!r} {float(ws)!r} {float(f.height)!r} "
+                              "side out move NULL NULL v_zw units box")
         r._start_lammps()
         r.cmds(cmds)
         r._pre = True
+
+    def _wall_distance(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """(distance of each sphere centre ``x`` (..., 3) from the funnel wall, floor or side (d),
+        whether it is above the funnel's open top), with the container where shaking left it."""
+        f = self.run.layout.funnel
+        z = x[..., 2] - self.zf
+        side = (f.radius_at(z) - np.hypot(x[..., 0], x[..., 1])) * math.cos(math.radians(f.half_angle))
+        return np.minimum(z, side), z > f.height
+
+    def _advance(self, nsteps: int) -> None:
+        """Run ``nsteps`` time steps.  With ``wall_shell``, in stretches: before each the group
+        ``walled`` is set to the spheres within ``wall_shell`` of the wall (or above the open top,
+        where the wall fix skips them anyway) less the frozen ones, and the stretch is short enough
+        that no other sphere can reach the wall: with v the fastest sphere now, it lasts at most
+        (wall_shell - d/2) / (2 v + g tau) (a factor 2 on the speed, plus what gravity adds in one
+        tau).  After each stretch a sphere touching the wall that was outside the group is an error
+        (it cannot happen within that bound; the trajectory would no longer be the plain one)."""
+        r = self.run
+        ws = self.cfg.wall_shell
+        if ws is None:
+            r.run_steps(nsteps)
+            return
+        radius = 0.5 * r.layout.template.sphere_diameter
+        dt = r.cfg.timestep
+        done = 0
+        while True:
+            mols, sph, vel = self._gather(True)
+            dist, above = self._wall_distance(sph)
+            if self._near is not None:
+                pm, prev = self._near
+                k = np.searchsorted(pm, mols)   # particles are only ever deleted
+                miss = (dist < radius) & ~above & ~prev[k]
+                if miss.any():
+                    raise DemError(f"{int(miss.sum())} sphere(s) reached the funnel wall from outside the near-wall "
+                                   f"group (wall_shell = {ws!r} d) within one stretch; lift with a larger wall_shell "
+                                   "or wall_shell=None")
+            if done >= nsteps:
+                return
+            self._near = (mols, (dist < ws) | above)
+            vmax = float(np.sqrt((vel ** 2).sum(-1)).max()) if vel.size else 0.0
+            n = min(nsteps - done, max(1, int((ws - radius) / ((self._speed_factor * vmax + 1.0) * dt))))
+            cmds = ["group walled clear", "group walled region near_wall"]
+            if self._frozen_group:
+                cmds.append("group walled subtract walled frozen")
+            r.cmds(cmds)
+            r.run_steps(n)
+            done += n
 
     def _relax(self) -> int:
         """Run until the kinetic energy per particle is below the run's ``settle_ke`` (M g d): the
@@ -374,7 +451,7 @@ class _Lift:
         steps = 0
         n = int(r.lmp.get_natoms()) // mass
         while True:
-            r.run_steps(every)
+            self._advance(every)
             steps += every
             if r.kinetic_energy() / (n * mass) < c.settle_ke:
                 return steps
@@ -570,7 +647,7 @@ class _Lift:
                         raise DemError(f"the hooked particle rose {cfg.max_rise} d without lifting a complete "
                                        "cluster")
                     checks += 1
-                    r.run_steps(check)
+                    self._advance(check)
                     steps += check
                     state = self._gather(cfg.efficient)
                     mols, sph = state[0], state[1]
