@@ -5,13 +5,19 @@ the top particle is hooked and pulled for ``--steps`` steps, once with ``wall_sh
 run's own LAMMPS input: the wall fix on all atoms; the baseline) and once with the default
 near-wall group (``LiftConfig.wall_shell``, refreshed by ``_Lift._advance``).  Reported: CPU and
 wall seconds per run, atom-steps per CPU second, the speed-up, and whether the final sphere
-positions agree bit for bit (they must: the near-wall group is exact).  Writes
+positions agree bit for bit (they must: the near-wall group is exact).
+
+With ``--clusters K`` (> 0), also the two lift modes: from the same relaxed packing (the
+lift's own relax, not timed), the first K clusters are lifted once plainly and once in the
+efficient mode (both with the near-wall group); reported per mode: CPU seconds per step of the
+pulls, the frozen counts per cluster, unfreezes, breaches and the largest force change that
+triggered a thaw.  (The cluster sizes may differ: the lift is chaotic, docs/dem.md.)  Writes
 ``benchmarks/results/lift.json``.
 
 Timings on a shared 2-core machine are noisy; CPU time (``time.process_time``) is affected
 less than wall time by other jobs.  Needs a shaken run (``tanglenet dem run``), e.g.
 
-    python benchmarks/bench_lift.py --run RUN_DIR [--time 0.5] [--steps 3000] [--repeat 2]
+    python benchmarks/bench_lift.py --run RUN_DIR [--time 0.5] [--steps 3000] [--repeat 2] [--clusters 3]
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from tanglenet.dem.lift import LiftConfig, _Lift
+from tanglenet.dem.run import Interrupted
 from tanglenet.io import write_json
 
 
@@ -46,12 +53,49 @@ def pull(run: Path, t: float | None, steps: int, wall_shell) -> dict:
             "atom_steps_per_cpu_s": natoms * steps / cpu, "x": x}
 
 
+def modes(run: Path, t: float | None, clusters: int, work: Path) -> list[dict]:
+    import shutil
+
+    out = []
+    for mode in ("plain", "efficient"):
+        dst = work / mode
+        shutil.rmtree(dst, ignore_errors=True)
+        shutil.copytree(run, dst, ignore=shutil.ignore_patterns("lift_*", "dump"))
+        for p in (dst / "restart").glob("lift_*"):
+            p.unlink()
+        job = _Lift(dst, t, LiftConfig(mode=mode), False, clusters)
+        job.folder.mkdir(parents=True, exist_ok=True)
+        relax = job._setup(job.snap["restart"], relax=True)
+        ls = {"t": job.t, "lift": {}, "clusters": [], "restart": None, "done": False}
+        rows: list = []
+        c0 = time.process_time()
+        try:
+            job._loop(ls, rows, [], [])
+        except Interrupted:
+            pass
+        finally:
+            job.run.close()
+        cpu = time.process_time() - c0
+        steps = sum(r["steps"] for r in rows)
+        out.append({"mode": mode, "relax_steps": relax, "clusters": len(rows), "sizes": [r["size"] for r in rows],
+                    "steps": steps, "cpu_s": cpu, "cpu_ms_per_step": 1e3 * cpu / steps,
+                    "num_frozen": [r["num_frozen"] for r in rows],
+                    "num_frozen_end": [r["num_frozen_end"] for r in rows],
+                    "num_unfreezes": [r["num_unfreezes"] for r in rows],
+                    "freeze_breaches": [r["freeze_breaches"] for r in rows],
+                    "thaw_force_max": [r["thaw_force_max"] for r in rows]})
+        print(json.dumps(out[-1]))
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--run", type=Path, required=True, help="a shaken run folder")
     ap.add_argument("--time", type=float, default=None, help="snapshot time (s); default the last")
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--clusters", type=int, default=0, help="also lift this many clusters in each mode")
+    ap.add_argument("--workdir", type=Path, default=Path("/tmp/bench_lift"))
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "lift.json")
     a = ap.parse_args()
     rows = []
@@ -68,9 +112,13 @@ def main() -> None:
            "load_average": list(__import__("os").getloadavg()),
            "runs": [{k: v for k, v in r.items() if k != "x"} for r in rows],
            "best_cpu_s": best, "speedup_cpu": best["all"] / best["near"], "bit_identical": bool(identical)}
+    if a.clusters > 0:
+        m = modes(a.run, a.time, a.clusters, a.workdir)
+        out["modes"] = m
+        out["mode_speedup_cpu_per_step"] = m[0]["cpu_ms_per_step"] / m[1]["cpu_ms_per_step"]
     write_json(a.out, out)
     print(json.dumps({k: out[k] for k in ("natoms", "steps", "best_cpu_s", "speedup_cpu", "bit_identical",
-                                          "load_average")}, indent=1))
+                                          "load_average", "mode_speedup_cpu_per_step") if k in out}, indent=1))
 
 
 if __name__ == "__main__":

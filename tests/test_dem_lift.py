@@ -193,18 +193,26 @@ def test_lift_config_bad_freeze_parameters(bad, message):
         LiftConfig(**bad)
 
 
-def test_involvement_gaps_and_moving_particles():
-    """Gaps are centre distances to the nearest involved particle less two reaches; a particle moves
-    when a sphere moved more than move_tol or is faster than speed_max."""
-    from tanglenet.dem.lift import involvement_gaps, moving_particles
+def test_surface_gaps_and_moving_particles():
+    """Gaps are the smallest sphere-to-sphere distance to an involved particle less d (exact
+    small cases); a particle moves when a sphere moved more than move_tol or is faster than
+    speed_max."""
+    from tanglenet.dem.lift import moving_particles, surface_gaps
 
-    c = np.array([[0.0, 0, 0], [10.0, 0, 0], [0, 0, -30.0], [3.0, 4.0, 0]])
-    g = involvement_gaps(c, [0], reach=2.0)
-    np.testing.assert_allclose(g, [-4.0, 6.0, 26.0, 1.0])
-    g = involvement_gaps(c, np.array([False, True, False, False]), reach=2.0)
-    np.testing.assert_allclose(g, [6.0, -4.0, np.hypot(10, 30) - 4.0, np.hypot(7, 4) - 4.0])
+    # four particles of two spheres (d = 1) along x, one 30 d below
+    spheres = np.array([[[0.0, 0, 0], [1.0, 0, 0]],
+                        [[4.0, 0, 0], [5.0, 0, 0]],
+                        [[0.0, 0, -30.0], [0.0, 0, -29.0]],
+                        [[1.0, 3.0, 0], [1.0, 4.0, 0]]])
+    g = surface_gaps(spheres, [0])
+    np.testing.assert_allclose(g, [-1.0, 2.0, 28.0, 2.0])
+    g = surface_gaps(spheres, np.array([False, True, False, False]), sphere_diameter=0.5)
+    np.testing.assert_allclose(g, [2.5, -0.5, np.hypot(4, 29) - 0.5, np.hypot(3, 3) - 0.5])
+    # the nearest pair of spheres, not of centres: a long particle beside a short one
+    g = surface_gaps(spheres, [1, 3])
+    np.testing.assert_allclose(g, [2.0, -1.0, np.sqrt(1 + 9 + 29 ** 2) - 1.0, -1.0])
     with pytest.raises(ValueError, match="at least one involved"):
-        involvement_gaps(c, [], reach=2.0)
+        surface_gaps(spheres, [])
     x0 = np.zeros((3, 2, 3))
     x = x0.copy()
     x[1, 1, 2] = 0.2            # particle 1: one sphere moved 0.2 d
@@ -377,17 +385,102 @@ def test_efficient_lift_matches_plain_on_a_poured_packing(tmp_path):
 
 @pytest.mark.dem
 def test_box_grows_when_the_hook_nears_its_top(spread_run, tmp_path, monkeypatch):
-    """A hook that nears the top of the simulation box raises it (``run 0`` + ``change_box``) and
-    the lift goes on: forced here at every check by a huge margin; the clusters are the ones of a
-    lift without growth, the box ends taller, and the growths are counted in lift_state.json."""
+    """A sphere that nears a side or the top of the simulation box widens it there (``run 0`` +
+    ``change_box``) and the lift goes on: forced here on every face at the first stretch by a huge
+    margin; the clusters are the ones of a lift without growth, the box ends wider and taller by
+    box_growth D, and the growths are counted in lift_state.json."""
     from tanglenet.dem import lift as lift_mod
     from tanglenet.dem.lift import lift_clusters
 
     ref = lift_clusters(_copy_run(spread_run, tmp_path / "ref"), progress=False)
-    monkeypatch.setattr(lift_mod._Lift, "_box_margin", 1.0e4)
+    grow = lift_mod._Lift._grow_box
+
+    def grow_once(self, spheres):
+        if self.box_growths or getattr(self, "_grown", False):
+            return grow(self, spheres)
+        self._box_margin, self._grown = 1.0e4, True     # every face is "near", once
+        try:
+            return grow(self, spheres)
+        finally:
+            del self._box_margin
+
+    monkeypatch.setattr(lift_mod._Lift, "_grow_box", grow_once)
     grown = lift_clusters(_copy_run(spread_run, tmp_path / "grown"), progress=False)
     assert _members(grown) == _members(ref)
     state = json.loads((grown.out / "lift_state.json").read_text())
     assert state["box_growths"] > 0
+    manifest = json.loads((spread_run / "manifest.json").read_text())["layout"]
+    lo, hi = np.array(state["box"][0]), np.array(state["box"][1])
+    g = 10.0 * 8.8   # box_growth D
+    np.testing.assert_allclose(lo[:2], np.array(manifest["box_lo"][:2]) - g)
+    np.testing.assert_allclose(hi, np.array(manifest["box_hi"]) + g)
+    assert lo[2] == manifest["box_lo"][2]
     with pytest.raises(ValueError, match="box_growth"):
         LiftConfig(box_growth=0.0)
+
+
+@pytest.mark.dem
+def test_a_particle_that_falls_out_is_recorded_alone(spread_run, tmp_path, monkeypatch):
+    """A particle that leaves the container over the rim falls past the floor with nothing to stop
+    it (a real run lost atoms through the box bottom this way): once it is entirely below the floor
+    it is deleted and recorded as a cluster of one (``spilled``), and the lift goes on; sizes still
+    sum to N.  Staged here by moving a floor particle below the floor after the relax."""
+    from tanglenet.dem import lift as lift_mod
+    from tanglenet.dem.lift import lift_clusters
+
+    relax = lift_mod._Lift._relax
+    thrown = []
+
+    def relax_then_throw(self):
+        steps = relax(self)
+        mols, sph = self.run.sphere_array()
+        tops = sph[..., 2].max(axis=1)
+        low = int(np.argmin(tops))
+        thrown.append(int(mols[low]))
+        self.run.cmds([f"group out molecule {thrown[0]}",
+                       f"displace_atoms out move 0 0 {float(self.zf - tops[low] - 2.0)!r} units box", "group out delete"])
+        self.run._pre = True
+        return steps
+
+    monkeypatch.setattr(lift_mod._Lift, "_relax", relax_then_throw)
+    res = lift_clusters(_copy_run(spread_run, tmp_path / "spill"), progress=False)
+    sizes = res.summary["cluster_sizes"]
+    assert sum(sizes) == 5 and res.summary["num_spilled"] == 1
+    spilled = res.clusters[res.clusters.spilled.astype(bool)]
+    assert len(spilled) == 1 and spilled["size"].iloc[0] == 1 and spilled.hook_mol.iloc[0] == thrown[0]
+    assert not res.clusters.spilled.astype(bool).iloc[-1]
+    assert sorted(pd.read_parquet(res.out / "members.parquet").particle) == list(range(5))
+
+
+@pytest.mark.dem
+def test_cli_dem_lift_json_and_bad_input(tmp_path, capsys):
+    """`tanglenet dem lift DIR --json` on a linked pair: cluster_sizes in lift order, S1, chi and the
+    lifted mean degree; a speed <= 0, a bad wall shell, a run that was never shaken and a corrupted
+    restart are clear errors (exit 2) that leave the shaken run as it was."""
+    _lammps()
+    from tanglenet.cli.main import main
+
+    run = _settled_pair(tmp_path, True)
+    state_before = (run / "state.json").read_bytes()
+    for bad, message in ((["--speed", "0"], "speed must be finite and > 0, got 0.0"),
+                         (["--speed", "-1"], "speed must be finite and > 0, got -1.0"),
+                         (["--wall-shell", "0.5"], "wall_shell must be None or a finite number")):
+        assert main(["dem", "lift", str(run), "--no-progress", *bad]) == 2
+        assert message in capsys.readouterr().err
+    assert (run / "state.json").read_bytes() == state_before
+    good = _copy_run(run, tmp_path / "good")
+    assert main(["dem", "lift", str(good), "--no-progress", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["cluster_sizes"] == [2] and d["S1"] == 1.0 and d["chi"] == 0.0 and d["mean_degree"] == 1.0
+    assert d["mode"] == "plain" and d["in_container"]["mean_degree"] == 1.0
+    # corrupted restart of the snapshot: an error naming LAMMPS' complaint; the run folder is kept
+    broken = _copy_run(run, tmp_path / "broken")
+    snap = json.loads((broken / "state.json").read_text())["snapshots"][-1]["restart"]
+    (broken / snap).write_bytes(b"not a restart")
+    assert main(["dem", "lift", str(broken), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "tanglenet: error:" in err and "read_restart" in err, err
+    assert (broken / "state.json").exists() and (broken / snap).read_bytes() == b"not a restart"
+    (tmp_path / "empty").mkdir()
+    assert main(["dem", "lift", str(tmp_path / "empty"), "--no-progress"]) == 2
+    assert "manifest" in capsys.readouterr().err

@@ -176,10 +176,15 @@ def lift(
         help="Efficient mode: freeze the particles far from everything that moves in a pull (static obstacles, "
              "not integrated; unfrozen when motion comes near). Default --plain: the lift is chaotic beyond a few "
              "tens of particles, so the two modes agree exactly only on small systems (docs/dem.md, Lifting)."),
-    freeze_distance: float = typer.Option(3.0, help="Efficient mode: freeze particles farther than this (in D) "
-                                                     "from the hook and every moving particle."),
-    freeze_margin: float = typer.Option(1.5, help="Efficient mode: unfreeze when a moving particle comes within "
-                                                   "this (in D) of a frozen one; < --freeze-distance."),
+    freeze_distance: float = typer.Option(3.0, help="Efficient mode: freeze particles at rest farther than this "
+                                                     "(surface distance, in D) from the hook."),
+    freeze_margin: float = typer.Option(1.5, help="Efficient mode: unfreeze what is within this (in D) of a moving "
+                                                   "particle; none is frozen this close to one not at rest; "
+                                                   "< --freeze-distance."),
+    thaw_force: float = typer.Option(0.1, help="Efficient mode: unfreeze a particle when the force on one of its "
+                                               "spheres changes by more than this many particle weights."),
+    wall_shell: float = typer.Option(2.0, help="Run the funnel wall fix on the spheres within this (d) of the wall "
+                                               "only (exact, faster); 0 = on every sphere."),
     exclude_frozen_pairs: bool = typer.Option(
         False, "--exclude-frozen-pairs",
         help="Efficient mode: also drop frozen-frozen pairs from the neighbour list (faster; loses their friction "
@@ -193,8 +198,8 @@ def lift(
     from ..dem.run import DemError
 
     cfg = LiftConfig(speed=speed, gap=gap, mode="efficient" if efficient else "plain",
-                     freeze_distance=freeze_distance, freeze_margin=freeze_margin,
-                     exclude_frozen_pairs=exclude_frozen_pairs)
+                     freeze_distance=freeze_distance, freeze_margin=freeze_margin, thaw_force=thaw_force,
+                     exclude_frozen_pairs=exclude_frozen_pairs, wall_shell=wall_shell if wall_shell else None)
     _lammps_or_fail()
     try:
         res = lift_clusters(run_dir, t=time_s, config=cfg, progress=progress)
@@ -203,14 +208,16 @@ def lift(
     s = res.summary
     if json_out:
         echo_json({k: s[k] for k in ("t", "n", "cluster_sizes", "S1", "S2", "chi", "mean_degree", "num_links",
-                                     "in_container", "num_frozen", "num_unfreezes", "freeze_breaches")}
+                                     "in_container", "num_frozen", "num_unfreezes", "freeze_breaches",
+                                     "thaw_force_max")}
                   | {"mode": cfg.mode, "out": str(res.out)})
     else:
         typer.echo(f"{len(s['cluster_sizes'])} clusters lifted ({cfg.mode} mode) from {run_dir} at t = {s['t']} s "
                    f"-> {res.out}")
         if cfg.efficient:
             typer.echo(f"  frozen: {s['num_frozen']} particle-hooks, {s['num_unfreezes']} unfreezes, "
-                       f"{s['freeze_breaches']} breaches")
+                       f"{s['freeze_breaches']} breaches, largest force change at a thaw "
+                       f"{s['thaw_force_max']:.3g} particle weights")
         typer.echo(f"  lifted:       S1 = {s['S1']:.3f}  chi = {s['chi']:.3f}  <k> = {s['mean_degree']:.3f}")
         ic = s["in_container"]
         typer.echo(f"  in-container: S1 = {ic['S1']:.3f}  chi = {ic['chi']:.3f}  <k> = {ic['mean_degree']:.3f}")

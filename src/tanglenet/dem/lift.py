@@ -26,11 +26,10 @@ resumes after the last completed cluster.
 Efficient mode (``LiftConfig(mode="efficient")``).  The only waiting in the lift is the initial
 relax, which already ends on kinetic energy (per particle below ``settle_ke``); completion is the
 geometric gap test above, checked every ``check_every`` of hook rise.  Both are the same in both
-modes, so the modes differ only by freezing.  At every hook, with :math:`I` the hooked particle
-and every particle not at rest (a sphere faster than sqrt(2 ``settle_ke``), the settling
-criterion as a speed), each particle whose distance to :math:`I` is more than
-``freeze_distance`` (3 D; a lower bound from the centres of mass, :func:`involvement_gaps`) is
-*frozen*:
+modes, so the modes differ only by freezing.  At every hook, a particle at rest (no sphere
+faster than sqrt(2 ``settle_ke``), the settling criterion as a speed) whose surface distance
+(:func:`surface_gaps`, sphere to sphere) to the hooked particle is more than ``freeze_distance``
+(3 D) and to every particle not at rest more than ``freeze_margin`` (1.5 D) is *frozen*:
 
 * it leaves the rigid-body integration (``fix rigid/small`` over the group ``active`` only) and
   the funnel wall fix (which acts on a group ``walled``: its wall contact history is kept), its
@@ -46,16 +45,22 @@ criterion as a speed), each particle whose distance to :math:`I` is more than
   (measured: the formerly frozen particles then slip by up to 0.02 d, median 0.002 d, against
   0.001 d / 8e-5 d with the history kept, docs/dem.md).  The default keeps the pairs.
 
-At every completion check the particles that moved (a sphere more than ``move_tol`` = 0.05 d
-since the hook was set, or fast enough to do so within one check) are found; when one comes within
-``freeze_margin`` of a frozen particle, every frozen particle within ``freeze_distance`` of a
-moving one is unfrozen (``num_unfreezes``; the rigid fix is re-made, which starts the bodies
-from the current atom velocities, the integrated ones' own and zero for the unfrozen), and a
-check that finds a moving particle already overlapping a frozen one's bounding sphere counts a
-``freeze_breach``.  Everything is unfrozen when the cluster is released, so the restarts hold
-no frozen state: a resumed lift rebuilds it at the next hook from the stored positions and
-velocities.  ``clusters.csv`` records ``num_frozen`` (at the hook), ``num_frozen_end``,
-``num_unfreezes`` and ``freeze_breaches`` per cluster.
+Right after freezing, the forces on the frozen spheres are taken (``run 0``: a setup, no
+step).  While nothing active touches a frozen particle differently they stay exactly these
+(its contacts with other frozen particles do not change).  At every completion check the
+particles that moved (a sphere more than ``move_tol`` = 0.05 d since the hook was set, or fast
+enough to do so within one check) are found; a frozen particle *triggers* when a moving one
+comes within ``freeze_margin`` of it or when the force on one of its spheres differs from its
+frozen value by more than ``thaw_force`` (0.1) particle weights M g (it is being pushed).  Then
+every frozen particle within ``freeze_margin`` of a moving or triggered one is unfrozen
+(``num_unfreezes``; the rigid fix is re-made, which starts the bodies from the current atom
+velocities, the integrated ones' own and zero for the unfrozen).  ``freeze_breaches`` counts
+the frozen particles found touching a moving one at a check (it may have been pushed within
+the check), ``thaw_force_max`` the largest force change (M g) that triggered a thaw.
+Everything is unfrozen when the cluster is released, so the restarts hold no frozen state: a
+resumed lift rebuilds it at the next hook from the stored positions and velocities.
+``clusters.csv`` records ``num_frozen`` (at the hook), ``num_frozen_end``, ``num_unfreezes``,
+``freeze_breaches`` and ``thaw_force_max`` per cluster.
 
 The lift is chaotic beyond a few tens of particles: any change at the round-off level (one
 re-made rigid fix in the middle of a pull) changes the cluster sizes from that cluster on, so
@@ -79,7 +84,7 @@ from .inputs import resume_commands
 from .run import DemError, DemRun, Interrupted, in_container_network, read_state, snapshot_name
 
 __all__ = ["LiftConfig", "LiftResult", "LIFT_MODES", "lifted_set", "lift_clusters", "hook_eccentricity",
-           "cluster_shape", "involvement_gaps", "moving_particles"]
+           "cluster_shape", "surface_gaps", "moving_particles"]
 
 
 LIFT_MODES = ("plain", "efficient")
@@ -107,12 +112,12 @@ class LiftConfig:
         far from everything that is involved in the pull are frozen (see the module docstring
         for exactly what changes).
     freeze_distance : float
-        Efficient mode: at each hook, particles more than this (in D, a lower bound on the
-        surface distance, :func:`involvement_gaps`) from the hook and from every particle that
-        still moves are frozen.
+        Efficient mode: at each hook, the particles at rest whose surface distance
+        (:func:`surface_gaps`) to the hook is more than this (in D), and to every particle not at
+        rest more than ``freeze_margin``, are frozen.
     freeze_margin : float
-        Efficient mode: when a moving particle comes within this (in D) of a frozen one, every
-        frozen particle within ``freeze_distance`` of a moving one is unfrozen (< ``freeze_distance``).
+        Efficient mode: a frozen particle within this (in D) of a moving one is unfrozen, and at
+        the hook none is frozen this close to a particle not at rest (< ``freeze_distance``).
     move_tol : float
         Efficient mode: during a pull a particle counts as moving once one of its spheres has
         moved more than this (in d) since the hook was set, or moves fast enough to do so within
@@ -121,6 +126,11 @@ class LiftConfig:
     exclude_frozen_pairs : bool
         Efficient mode: drop the pairs of two frozen particles from the neighbour list (faster;
         their friction history is lost, see the module docstring).
+    thaw_force : float
+        Efficient mode: a frozen particle is unfrozen (with every frozen one within
+        ``freeze_margin`` of it) as soon as the contact force on one of its spheres differs from
+        the force it had when frozen by more than this many particle weights M g (something active
+        pushes it; frozen-frozen contacts do not change).
     wall_shell : float
         Both modes: the funnel wall fix acts only on the spheres whose centre is within this (d)
         of the wall (floor or side), refreshed before every stretch of steps short enough that no
@@ -142,11 +152,12 @@ class LiftConfig:
     freeze_margin: float = 1.5
     move_tol: float = 0.05
     exclude_frozen_pairs: bool = False
+    thaw_force: float = 0.1
     wall_shell: float | None = 2.0
 
     def __post_init__(self):
         for name in ("speed", "gap", "check_every", "max_rise", "hook_mass", "box_growth", "freeze_distance",
-                     "freeze_margin", "move_tol"):
+                     "freeze_margin", "move_tol", "thaw_force"):
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"lift parameter {name} must be finite and > 0, got {v!r}")
@@ -172,7 +183,7 @@ class LiftConfig:
 
 
 #: parameters that only the efficient mode uses (a lift stored before it existed was a plain one)
-_EFFICIENT_KEYS = ("freeze_distance", "freeze_margin", "move_tol", "exclude_frozen_pairs")
+_EFFICIENT_KEYS = ("freeze_distance", "freeze_margin", "move_tol", "exclude_frozen_pairs", "thaw_force")
 #: parameters that change the cost of a lift but not its trajectory (a resume may change them)
 _EXACT_KEYS = ("wall_shell",)
 
@@ -216,27 +227,24 @@ def lifted_set(bottoms, tops, hook: int, *, gap: float = 1.1, floor: float = 0.0
     return None
 
 
-def involvement_gaps(centres, involved, *, reach: float) -> np.ndarray:
-    r"""(n,) lower bound on the surface distance from each particle to the nearest involved one (d).
+def surface_gaps(spheres, involved, *, sphere_diameter: float = 1.0) -> np.ndarray:
+    r"""(n,) surface distance from each particle to the nearest involved one (d): the smallest
+    distance between a sphere of particle i and a sphere of an involved particle, less one sphere
+    diameter (negative: two spheres overlap, i.e. touch; -d for the involved ones themselves).
 
-    Every sphere of particle i lies within ``reach`` (its largest sphere-centre distance from the
-    centre of mass plus d/2) of its centre of mass :math:`c_i`, so with :math:`I` the involved
-    particles (the hook and everything that moves)
-
-    .. math:: g_i = \min_{j \in I} |c_i - c_j| - 2\,\mathrm{reach} \le \text{the distance between their spheres}.
-
-    The efficient lift freezes the particles with :math:`g_i > ` ``freeze_distance``.  ``centres``
-    (n, 3); ``involved``: a boolean mask or indices (at least one).  Cost O(n log n) (a k-d tree).
-    """
+    ``spheres`` (n, m, 3); ``involved``: a boolean mask or indices (at least one).  The efficient
+    lift freezes the particles with a gap above ``freeze_distance`` D.  Cost O(n m log(n m)) (a
+    k-d tree over the involved spheres)."""
     from scipy.spatial import cKDTree
 
-    c = np.asarray(centres, dtype=np.float64)
+    x = np.asarray(spheres, dtype=np.float64)
+    n, m = x.shape[:2]
     idx = np.asarray(involved)
-    sub = c[idx] if idx.dtype == bool else c[idx.astype(np.int64)]
-    if len(sub) == 0:
-        raise ValueError("involvement_gaps needs at least one involved particle (the hook)")
-    dist, _ = cKDTree(sub).query(c, k=1)
-    return dist - 2.0 * reach
+    mask = idx.astype(bool) if idx.dtype == bool else np.isin(np.arange(n), idx.astype(np.int64))
+    if not mask.any():
+        raise ValueError("surface_gaps needs at least one involved particle (the hook)")
+    dist, _ = cKDTree(x[mask].reshape(-1, 3)).query(x.reshape(-1, 3), k=1)
+    return dist.reshape(n, m).min(axis=1) - sphere_diameter
 
 
 def moving_particles(spheres, reference, velocities, *, move_tol: float, speed_max: float) -> np.ndarray:
@@ -317,6 +325,8 @@ class _Lift:
         self._frozen_group = False                   # the LAMMPS group "frozen" exists
         self._moving = False
         self._near = None                            # (mols, (n, m) near-wall mask) at the last refresh
+        self._spilled: list = []                     # (mol, spheres) spilled and not yet recorded
+        self.box_growths = 0
 
     # ------------------------------------------------------------------ helpers
     def _lift_state(self) -> dict | None:
@@ -337,7 +347,6 @@ class _Lift:
         r._pre = True
         steps = self._relax() if relax else 0
         r.cmds(["thermo_style custom step atoms", "uncompute ke", "uncompute bodies"])
-        self.box_top = float(r.lmp.extract_box()[1][2])
         r._pre = True
         return steps
 
@@ -347,19 +356,34 @@ class _Lift:
     #: the box grows when the hooked particle comes this close (d) to its top
     _box_margin = 2.0
 
-    def _grow_box(self, hook_top: float) -> None:
-        """Raise the top of the simulation box by ``box_growth`` D above the hooked particle.
+    def _grow_box(self, spheres) -> bool:
+        """Widen the simulation box by ``box_growth`` D on every side face and on the top that a sphere
+        of ``spheres`` (..., 3) is within ``_box_margin`` of; True if it grew.
 
-        A run's box ends 12 D above the container; a long cluster (large theta) hanging from the
-        hook needs more.  LAMMPS refuses ``change_box`` after ``read_restart`` until every fix has
+        A run's box ends 12 D above the container and 0.5 D beside its rim; a long cluster (large
+        theta) hanging from the hook needs more, and a particle thrown off a lifted cluster can
+        leave sideways.  LAMMPS refuses ``change_box`` after ``read_restart`` until every fix has
         claimed its per-atom restart data, hence the ``run 0`` first (a setup, no time step: the
-        trajectory is unchanged).  The restarts written afterwards carry the taller box."""
+        trajectory is unchanged).  The restarts written afterwards carry the larger box."""
         r = self.run
-        lo, hi = r.lmp.extract_box()[:2]
-        new_top = max(float(hi[2]), float(hook_top)) + self.cfg.box_growth * r.cfg.ring_diameter
-        r.cmds(["run 0 post no", f"change_box all z final {float(lo[2])!r} {new_top!r} units box"])
+        x = np.asarray(spheres, dtype=np.float64).reshape(-1, 3)
+        lo, hi = (np.array(v, dtype=np.float64) for v in r.lmp.extract_box()[:2])
+        g, m = self.cfg.box_growth * r.cfg.ring_diameter, self._box_margin
+        new_lo, new_hi = lo.copy(), hi.copy()
+        for k in (0, 1):
+            if x[:, k].min() < lo[k] + m:
+                new_lo[k] = min(lo[k], x[:, k].min()) - g
+            if x[:, k].max() > hi[k] - m:
+                new_hi[k] = max(hi[k], x[:, k].max()) + g
+        if x[:, 2].max() > hi[2] - m:
+            new_hi[2] = max(hi[2], x[:, 2].max()) + g
+        if np.array_equal(new_lo, lo) and np.array_equal(new_hi, hi):
+            return False
+        r.cmds(["run 0 post no", "change_box all " + " ".join(f"{'xyz'[k]} final {float(new_lo[k])!r} "
+                                                              f"{float(new_hi[k])!r}" for k in range(3)) + " units box"])
         r._pre = True
-        self.box_top = float(r.lmp.extract_box()[1][2])
+        self.box_growths += 1
+        return True
 
     def _attach(self, restart_rel: str) -> None:
         """:meth:`DemRun.attach`, but with the funnel wall acting on the group ``walled`` instead of
@@ -402,26 +426,31 @@ class _Lift:
         side = (f.radius_at(z) - np.hypot(x[..., 0], x[..., 1])) * math.cos(math.radians(f.half_angle))
         return np.minimum(z, side), z > f.height
 
-    def _advance(self, nsteps: int) -> None:
-        """Run ``nsteps`` time steps.  With ``wall_shell``, in stretches: before each the group
-        ``walled`` is set to the spheres within ``wall_shell`` of the wall (or above the open top,
-        where the wall fix skips them anyway) less the frozen ones, and the stretch is short enough
-        that no other sphere can reach the wall: with v the fastest sphere now, it lasts at most
-        (wall_shell - d/2) / (2 v + g tau) (a factor 2 on the speed, plus what gravity adds in one
-        tau).  After each stretch a sphere touching the wall that was outside the group is an error
-        (it cannot happen within that bound; the trajectory would no longer be the plain one)."""
+    def _advance(self, nsteps: int) -> tuple[int, np.ndarray]:
+        """Run up to ``nsteps`` time steps in stretches; returns (steps run, mol ids of spilled
+        particles).  Each stretch is short enough that no sphere moves more than
+        ``wall_shell`` - d/2 (2 d when ``wall_shell`` is None) in it: with v the fastest sphere at
+        its start it lasts at most that over (2 v + g tau) (a factor 2 on the speed, plus what
+        gravity adds in one tau).  Before each stretch:
+
+        * with ``wall_shell``, the group ``walled`` is set to the spheres within ``wall_shell`` of
+          the wall (or above the open top, where the wall fix skips them anyway) less the frozen
+          ones; a sphere found touching the wall after a stretch that was outside the group is an
+          error (it cannot happen within the bound; the trajectory would no longer be the plain one);
+        * a sphere within ``_box_margin`` of a side or the top of the simulation box widens the
+          box there (:meth:`_grow_box`): nothing is lost through a face;
+        * a particle entirely below the floor has fallen out over the rim (outside the funnel
+          nothing stops it): the steps stop there and its mol id is returned (*spilled*)."""
         r = self.run
         ws = self.cfg.wall_shell
-        if ws is None:
-            r.run_steps(nsteps)
-            return
         radius = 0.5 * r.layout.template.sphere_diameter
+        room = (ws if ws is not None else 2.0) - radius
         dt = r.cfg.timestep
         done = 0
         while True:
             mols, sph, vel = self._gather(True)
             dist, above = self._wall_distance(sph)
-            if self._near is not None:
+            if ws is not None and self._near is not None:
                 pm, prev = self._near
                 k = np.searchsorted(pm, mols)   # particles are only ever deleted
                 miss = (dist < radius) & ~above & ~prev[k]
@@ -429,17 +458,45 @@ class _Lift:
                     raise DemError(f"{int(miss.sum())} sphere(s) reached the funnel wall from outside the near-wall "
                                    f"group (wall_shell = {ws!r} d) within one stretch; lift with a larger wall_shell "
                                    "or wall_shell=None")
-            if done >= nsteps:
-                return
-            self._near = (mols, (dist < ws) | above)
+            spilled = mols[sph[..., 2].max(axis=1) < self.zf]
+            if done >= nsteps or len(spilled):
+                return done, spilled
+            self._grow_box(sph)
             vmax = float(np.sqrt((vel ** 2).sum(-1)).max()) if vel.size else 0.0
-            n = min(nsteps - done, max(1, int((ws - radius) / ((self._speed_factor * vmax + 1.0) * dt))))
-            cmds = ["group walled clear", "group walled region near_wall"]
-            if self._frozen_group:
-                cmds.append("group walled subtract walled frozen")
-            r.cmds(cmds)
+            n = min(nsteps - done, max(1, int(room / ((self._speed_factor * vmax + 1.0) * dt))))
+            if ws is not None:
+                self._near = (mols, (dist < ws) | above)
+                cmds = ["group walled clear", "group walled region near_wall"]
+                if self._frozen_group:
+                    cmds.append("group walled subtract walled frozen")
+                r.cmds(cmds)
             r.run_steps(n)
             done += n
+
+    def _spill(self, mols) -> None:
+        """Delete the spilled particles ``mols`` during a pull (the rigid fix is re-made over what is
+        left of the active group; the bodies restart from the current atom velocities)."""
+        r = self.run
+        mols = np.asarray(mols, dtype=np.int64)
+        all_mols, sph = r.sphere_array()
+        for m in mols:
+            self._spilled.append((int(m), sph[int(np.searchsorted(all_mols, m))].copy()))
+        r.cmds(["unfix rigid", f"group spilled molecule {_ranges(mols)}", "delete_atoms group spilled mol yes",
+                "group spilled delete", f"fix rigid {'active' if self._moving else 'all'} rigid/small molecule"])
+        r._pre = True
+        self._near = None
+
+    def _record_spilled(self, ls, rows, members, edges_all) -> None:
+        """Record the particles spilled since the last call as clusters of one, in lift order
+        (``spilled`` True: the experiment would pick each up as a piece of its own)."""
+        for m, sph in self._spilled:
+            row, mem, edg = self._record(len(ls["clusters"]), np.array([m]), sph[None], np.array([0]), 0, 0, 0.0)
+            row["spilled"] = True
+            rows.append(row)
+            members.append(mem)
+            edges_all.append(edg)
+            ls["clusters"].append({"row": row})
+        self._spilled = []
 
     def _relax(self) -> int:
         """Run until the kinetic energy per particle is below the run's ``settle_ke`` (M g d): the
@@ -451,17 +508,23 @@ class _Lift:
         steps = 0
         n = int(r.lmp.get_natoms()) // mass
         while True:
-            self._advance(every)
+            done = 0
+            while done < every:
+                k, spilled = self._advance(every - done)
+                done += k
+                if len(spilled):
+                    self._spill(spilled)
             steps += every
             if r.kinetic_energy() / (n * mass) < c.settle_ke:
                 return steps
             if steps * c.timestep > c.settle_max:
                 raise DemError(f"the shaken packing did not come to rest within settle_max = {c.settle_max} tau")
 
-    def _gather(self, velocities: bool = False):
-        """(mol ids (n,), sphere positions (n, m, 3)[, sphere velocities (n, m, 3)]) in template order."""
+    def _gather(self, velocities: bool = False, forces: bool = False):
+        """(mol ids (n,), sphere positions (n, m, 3)[, sphere velocities (n, m, 3)[, sphere forces
+        (n, m, 3)]]) in template order (``forces`` implies ``velocities``)."""
         r = self.run
-        if not velocities:
+        if not (velocities or forces):
             return r.sphere_array()
         lmp = r.lmp
         natoms = int(lmp.get_natoms())
@@ -482,7 +545,11 @@ class _Lift:
         vel = np.zeros((len(mols), m, 3))
         sph[inv, typ - 1] = x
         vel[inv, typ - 1] = v
-        return mols, sph, vel
+        if not forces:
+            return mols, sph, vel
+        frc = np.zeros((len(mols), m, 3))
+        frc[inv, typ - 1] = get("f", 1, 3)[o]
+        return mols, sph, vel, frc
 
     def _set_hook(self, mol: int, n_left: int, move: bool = True, frozen_mols=()) -> None:
         """Hook particle ``mol``; the others (less ``frozen_mols``) become rigid bodies under gravity."""
@@ -583,8 +650,9 @@ class _Lift:
             relax_steps = self._setup(ls["restart"] or self.snap["restart"], relax=fresh)
             if fresh:
                 ls["relax_steps"] = relax_steps
+                self._record_spilled(ls, rows, members, edges_all)   # (thrown out while settling)
                 ls["restart"] = self.run._restart(f"lift_{snapshot_name(self.t)}_relaxed")
-                write_json(self.folder / "lift_state.json", ls)
+                self._commit(ls, rows, members, edges_all)
             try:
                 self._loop(ls, rows, members, edges_all)
             finally:
@@ -596,7 +664,7 @@ class _Lift:
         tpl = r.layout.template
         half = 0.5 * tpl.sphere_diameter
         dist, margin = cfg.freeze_distance * tpl.ring_diameter, cfg.freeze_margin * tpl.ring_diameter
-        reach = r.layout.com_radius + half
+        weight = float(tpl.num_spheres)   # M g of one particle (m = g = 1)
         # at rest (may be frozen): no sphere faster than sqrt(2 settle_ke), the kinetic energy per
         # unit mass of the settling criterion; moving during a pull: a sphere moved more than
         # move_tol since the hook was set, or moves fast enough to do so within one check
@@ -623,7 +691,8 @@ class _Lift:
                 hook_mol = int(mols[hook])
                 steps = 0
                 lifted = None
-                freeze = {"num_frozen": 0, "num_frozen_end": 0, "num_unfreezes": 0, "freeze_breaches": 0}
+                freeze = {"num_frozen": 0, "num_frozen_end": 0, "num_unfreezes": 0, "freeze_breaches": 0,
+                          "thaw_force_max": 0.0}
                 if len(mols) == 1:
                     # the last particle comes up alone; no need to pull it (and LAMMPS must keep a
                     # rigid-body fix while pair and wall styles hold a pointer to one)
@@ -633,42 +702,60 @@ class _Lift:
                 else:
                     frozen_mols = ()
                     if cfg.efficient:
-                        # involved: the hook and whatever is not at rest
-                        ref = sph
-                        involved = moving_particles(sph, ref, state[2], move_tol=cfg.move_tol, speed_max=rest_speed)
-                        involved[hook] = True
-                        gaps = involvement_gaps(sph.mean(axis=1), involved, reach=reach)
-                        frozen_mols = mols[gaps > dist]
+                        # frozen: at rest, far from the hook, and clear of everything not at rest
+                        ref, ref_mols = sph, mols
+                        restless = moving_particles(sph, ref, state[2], move_tol=cfg.move_tol, speed_max=rest_speed)
+                        hook_gap = surface_gaps(sph, [hook], sphere_diameter=tpl.sphere_diameter)
+                        ok = ~restless & (hook_gap > dist)
+                        if restless.any():
+                            ok &= surface_gaps(sph, restless, sphere_diameter=tpl.sphere_diameter) > margin
+                        frozen_mols = mols[ok]
                     self._set_hook(hook_mol, len(mols), frozen_mols=frozen_mols)
                     freeze["num_frozen"] = len(frozen_mols)
+                    if len(frozen_mols):
+                        # the forces on the frozen spheres as frozen (a setup, no time step): while
+                        # nothing active touches them differently they stay exactly these
+                        r.cmds(["run 0 post no"])
+                        f_ref = self._gather(forces=True)[3]
                 checks = 0
                 while lifted is None:
                     if checks >= max_checks:
                         raise DemError(f"the hooked particle rose {cfg.max_rise} d without lifting a complete "
                                        "cluster")
                     checks += 1
-                    self._advance(check)
+                    done = 0
+                    while done < check:
+                        k, spilled = self._advance(check - done)
+                        done += k
+                        if len(spilled):
+                            self._spill(spilled)
+                            self._record_spilled(ls, rows, members, edges_all)
                     steps += check
-                    state = self._gather(cfg.efficient)
+                    state = self._gather(cfg.efficient, forces=bool(len(self._frozen)))
                     mols, sph = state[0], state[1]
                     hook_i = int(np.searchsorted(mols, hook_mol))  # mols are sorted
                     bottoms = sph[..., 2].min(axis=1) - half
                     tops = sph[..., 2].max(axis=1) + half
                     lifted = lifted_set(bottoms, tops, hook_i, gap=cfg.gap, floor=self.zf)
-                    if lifted is None and tops[hook_i] > self.box_top - self._box_margin:
-                        self._grow_box(tops[hook_i])
-                        ls["box_growths"] = int(ls.get("box_growths", 0)) + 1
                     if lifted is None and len(self._frozen):
-                        # safety: unfreeze before anything that moves gets near a frozen particle
+                        # unfreeze before anything that moves gets near a frozen particle, and as
+                        # soon as the force on a frozen one changes (something active pushes it)
                         frozen = np.isin(mols, self._frozen)
-                        moving = moving_particles(sph, ref, state[2], move_tol=cfg.move_tol, speed_max=move_speed)
+                        at = np.searchsorted(ref_mols, mols)   # (a spill may have deleted some since the hook)
+                        moving = moving_particles(sph, ref[at], state[2], move_tol=cfg.move_tol,
+                                                  speed_max=move_speed)
                         moving &= ~frozen
                         moving[hook_i] = True
-                        gaps = involvement_gaps(sph.mean(axis=1), moving, reach=reach)
-                        if np.any(gaps[frozen] < margin):
-                            if np.any(gaps[frozen] < 0.0):
-                                freeze["freeze_breaches"] += 1   # (a contact was possible)
-                            self._thaw(mols[frozen & (gaps <= dist)])
+                        gaps = surface_gaps(sph, moving, sphere_diameter=tpl.sphere_diameter)
+                        push = np.zeros(len(mols))
+                        push[frozen] = np.sqrt(((state[3][frozen] - f_ref[at][frozen]) ** 2).sum(-1)).max(axis=1) / weight
+                        trigger = frozen & ((gaps < margin) | (push > cfg.thaw_force))
+                        if trigger.any():
+                            # a breach: a moving particle touches a frozen one (it may have pushed it)
+                            freeze["freeze_breaches"] += int(np.count_nonzero(frozen & (gaps < 0.0)))
+                            freeze["thaw_force_max"] = max(freeze["thaw_force_max"], float(push[trigger].max()))
+                            near = surface_gaps(sph, moving | trigger, sphere_diameter=tpl.sphere_diameter)
+                            self._thaw(mols[frozen & (near < margin)])
                             freeze["num_unfreezes"] += 1
                 if len(self._frozen) and np.isin(mols[lifted], self._frozen).any():
                     raise DemError("a frozen particle ended up in a lifted cluster: the efficient lift's freeze "
@@ -677,19 +764,16 @@ class _Lift:
                 row, mem, edg = self._record(len(ls["clusters"]), mols, sph, lifted, hook_i, steps,
                                              time.perf_counter() - t0)
                 row.update(freeze)
+                row["spilled"] = False
                 self._release(mols[lifted])
                 rows.append(row)
                 members.append(mem)
                 edges_all.append(edg)
                 k = len(ls["clusters"])
-                rel = r._restart(f"lift_{snapshot_name(self.t)}_{k:05d}")
-                write_table(self.folder / "members.parquet", pd.concat(members, ignore_index=True))
-                write_table(self.folder / "edges.parquet", pd.concat(edges_all, ignore_index=True))
-                write_table(self.folder / "clusters.csv", pd.DataFrame(rows))
                 ls["clusters"].append({"row": row})
-                ls["restart"] = rel
+                ls["restart"] = r._restart(f"lift_{snapshot_name(self.t)}_{k:05d}")
                 ls["done"] = int(r.lmp.get_natoms()) == 0
-                write_json(self.folder / "lift_state.json", ls)
+                self._commit(ls, rows, members, edges_all)
                 if bar is not None:
                     bar.update(row["size"])
                 new += 1
@@ -699,6 +783,19 @@ class _Lift:
             if bar is not None:
                 bar.close()
         ls["done"] = True
+        write_json(self.folder / "lift_state.json", ls)
+
+    def _commit(self, ls, rows, members, edges_all) -> None:
+        """Write the tables and then ``lift_state.json`` (the commit point; a restart of the state
+        it names is already on disk)."""
+        ls["box_growths"] = int(ls.get("box_growths", 0)) + self.box_growths
+        self.box_growths = 0
+        lo, hi = self.run.lmp.extract_box()[:2]
+        ls["box"] = [[float(v) for v in lo], [float(v) for v in hi]]
+        if rows:
+            write_table(self.folder / "members.parquet", pd.concat(members, ignore_index=True))
+            write_table(self.folder / "edges.parquet", pd.concat(edges_all, ignore_index=True))
+            write_table(self.folder / "clusters.csv", pd.DataFrame(rows))
         write_json(self.folder / "lift_state.json", ls)
 
     def _record(self, k, mols, sph, lifted, hook_i, steps, wall):
@@ -739,6 +836,9 @@ class _Lift:
                    "steps": int(clusters["steps"].sum()) if len(clusters) else 0}
         for key in ("num_frozen", "num_unfreezes", "freeze_breaches"):
             summary[key] = int(clusters[key].fillna(0).sum()) if key in clusters else 0
+        summary["num_spilled"] = int(clusters["spilled"].fillna(False).astype(bool).sum()) if "spilled" in clusters else 0
+        summary["thaw_force_max"] = (float(clusters["thaw_force_max"].fillna(0).max())
+                                     if "thaw_force_max" in clusters and len(clusters) else 0.0)
         write_json(self.folder / "summary.json", summary)
         return LiftResult(out=self.folder, clusters=clusters, summary=summary)
 
