@@ -69,6 +69,23 @@ def test_resume_after_interruption(interrupted_and_resumed):
     assert list(again.observables["step"]) == list(rb.observables["step"])
 
 
+def test_near_wall_group_gives_the_same_run_bit_for_bit(interrupted_and_resumed, tmp_path, monkeypatch):
+    """Pouring, settling and shaking with the funnel wall fix on every sphere (``wall_shell=None``)
+    and on the near-wall spheres only (the default, re-set before every stretch of steps): the
+    snapshots agree to the last bit (the small run: 10 particles in a 20 d funnel, shaken at
+    2.4 g, so spheres come and go at the floor and the side)."""
+    from tanglenet.dem.run import DemRun
+
+    cfg, ra, _, _ = interrupted_and_resumed
+    monkeypatch.setattr(DemRun, "wall_shell", None)
+    rn = run_dem(cfg, tmp_path / "all", progress=False)
+    assert list(rn.observables["step"]) == list(ra.observables["step"])
+    for t in ("t0.000000", "t0.020000", "t0.040000"):
+        pa = pd.read_parquet(ra.out / "snapshots" / f"{t}.parquet")
+        pn = pd.read_parquet(rn.out / "snapshots" / f"{t}.parquet")
+        assert pa[["x", "y", "z", "nx", "ny", "nz"]].equals(pn[["x", "y", "z", "nx", "ny", "nz"]]), t
+
+
 def test_outputs_and_manifest(interrupted_and_resumed):
     cfg, ra, _, _ = interrupted_and_resumed
     man = json.loads((ra.out / "manifest.json").read_text())

@@ -153,13 +153,21 @@ def test_near_wall_group_is_exact(tmp_path):
     r = job.run
     try:
         mols, sph = r.sphere_array()
-        assert (job._wall_distance(sph)[0] < 0.5).sum() >= 3
+        assert (r.wall_distance(sph)[0] < 0.5).sum() >= 3
         job._set_hook(int(mols[np.argmax(sph[..., 2].max(axis=1))]), len(mols))
         job._advance(200)
         r.cmd("variable nwall equal count(walled)")
         n_walled, n_all = r.lmp.extract_variable("nwall"), int(r.lmp.get_natoms())
         assert 0 < n_walled < 0.8 * n_all, (n_walled, n_all)
-        job._near = (job._near[0], np.zeros_like(job._near[1]))   # pretend nothing was near the wall
+        calls = []
+        true_distance = type(r).wall_distance
+
+        def far_at_first(self, x):   # the group is set as if every sphere were far from the wall
+            d, above = true_distance(self, x)
+            calls.append(1)
+            return (np.full_like(d, 10.0), above) if len(calls) == 1 else (d, above)
+
+        r.wall_distance = far_at_first.__get__(r)
         with pytest.raises(DemError, match=r"reached the funnel wall from outside the near-wall group"):
             job._advance(10)
     finally:

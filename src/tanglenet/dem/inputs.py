@@ -29,7 +29,7 @@ from .container import Funnel, build_funnel
 from .particles import CParticle, build_c_particle
 
 __all__ = ["Layout", "build_layout", "molecule_file_text", "setup_commands", "pour_commands",
-           "interaction_commands", "resume_commands", "shake_start_commands", "NEVER"]
+           "interaction_commands", "resume_commands", "shake_start_commands", "near_wall_commands", "NEVER"]
 
 NEVER = 10 ** 15  #: the shaking start step before shaking starts
 
@@ -191,3 +191,30 @@ def resume_commands(cfg: DemConfig, layout: Layout, restart: Path, *, shake_star
 def shake_start_commands(cfg: DemConfig, step: int) -> list[str]:
     """Start shaking at the current step."""
     return _variables(cfg, step)[:1]
+
+
+def near_wall_commands(cmds: list[str], layout: Layout, wall_shell: float | None) -> list[str]:
+    """``cmds`` (the output of :func:`interaction_commands`, possibly after a restart's lines) with
+    the funnel wall fix acting on a group ``walled`` instead of ``all`` (same fix ID and style: its
+    wall contact history still comes back from a restart), ``walled`` = all at first, and with
+    ``wall_shell`` (d) a region ``near_wall``: outside the funnel shrunk by ``wall_shell`` along
+    its normals (floor raised, side moved in), moving with the container.  The caller re-sets
+    ``walled`` to the atoms in ``near_wall`` before each stretch of steps (``DemRun.advance``)."""
+    head = "fix wall all wall/gran/region "
+    k = [i for i, c in enumerate(cmds) if c.startswith(head)]
+    if len(k) != 1:
+        raise ValueError(f"expected one `{head}...` in the LAMMPS input, found {len(k)}")
+    out = list(cmds)
+    out[k[0]] = "fix wall walled wall/gran/region " + out[k[0]][len(head):]
+    out.insert(k[0], "group walled union all")
+    if wall_shell is not None:
+        f = layout.funnel
+        ca, ta = math.cos(math.radians(f.half_angle)), math.tan(math.radians(f.half_angle))
+        rlo = float(f.bottom_radius + wall_shell * ta - wall_shell / ca)
+        rhi = float(f.top_radius - wall_shell / ca)
+        if rlo <= 0.0 or wall_shell >= f.height:
+            raise ValueError(f"wall_shell = {wall_shell!r} d does not fit in the funnel (floor radius "
+                             f"{f.bottom_radius:.3g} d, height {f.height:.3g} d); use wall_shell=None")
+        out.insert(k[0], f"region near_wall cone z 0 0 {_g(rlo)} {_g(rhi)} {_g(wall_shell)} {_g(f.height)} "
+                         "side out move NULL NULL v_zw units box")
+    return out

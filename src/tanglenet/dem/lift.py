@@ -80,7 +80,6 @@ import pandas as pd
 
 from ..io import write_json, write_table
 from .particles import ring_frames
-from .inputs import resume_commands
 from .run import DemError, DemRun, Interrupted, in_container_network, read_state, snapshot_name
 
 __all__ = ["LiftConfig", "LiftResult", "LIFT_MODES", "lifted_set", "lift_clusters", "hook_eccentricity",
@@ -134,7 +133,7 @@ class LiftConfig:
     wall_shell : float
         Both modes: the funnel wall fix acts only on the spheres whose centre is within this (d)
         of the wall (floor or side), refreshed before every stretch of steps short enough that no
-        other sphere can reach the wall in it (see :meth:`_Lift._advance`).  This is exact (a sphere
+        other sphere can reach the wall in it (see :meth:`DemRun.advance`).  This is exact (a sphere
         farther than its radius from the wall feels no wall force and holds no wall history): the
         trajectory is the same bit for bit, at about half the cost of the wall fix on everything.
         ``None`` applies the wall fix to every sphere.  Not a physical parameter: a lift may resume
@@ -301,6 +300,7 @@ def hook_eccentricity(k: int, edges, hook: int) -> int:
 class _Lift:
     def __init__(self, out, t: float | None, cfg: LiftConfig, progress: bool, stop_after: int | None):
         self.run = DemRun.from_folder(out, progress=False)
+        self.run.wall_shell = cfg.wall_shell
         self.out = Path(out)
         self.cfg = cfg
         self.progress = progress
@@ -324,7 +324,6 @@ class _Lift:
         self._frozen = np.zeros(0, dtype=np.int64)   # mol ids frozen during the current pull
         self._frozen_group = False                   # the LAMMPS group "frozen" exists
         self._moving = False
-        self._near = None                            # (mols, (n, m) near-wall mask) at the last refresh
         self._spilled: list = []                     # (mol, spheres) spilled and not yet recorded
         self.box_growths = 0
 
@@ -342,16 +341,13 @@ class _Lift:
         """Start LAMMPS from ``restart_rel`` with the container frozen; with ``relax``, first let the
         shaken packing come to rest (the settling criterion of the run).  Returns the relax steps."""
         r = self.run
-        self._attach(restart_rel)
+        r.attach(restart_rel)
         r.cmd(f"variable zw equal {self.zf!r}")   # the container stays where shaking left it
         r._pre = True
         steps = self._relax() if relax else 0
         r.cmds(["thermo_style custom step atoms", "uncompute ke", "uncompute bodies"])
         r._pre = True
         return steps
-
-    #: a stretch of ``_advance`` assumes no sphere gets faster than this times the fastest one now (+ g tau)
-    _speed_factor = 2.0
 
     #: the box grows when the hooked particle comes this close (d) to its top
     _box_margin = 2.0
@@ -385,93 +381,25 @@ class _Lift:
         self.box_growths += 1
         return True
 
-    def _attach(self, restart_rel: str) -> None:
-        """:meth:`DemRun.attach`, but with the funnel wall acting on the group ``walled`` instead of
-        ``all``: the spheres near the wall (``wall_shell``) less the frozen ones.  The wall contact
-        history of the others is kept (the fix stores it for every atom and skips the atoms outside
-        its group), so with ``walled`` = all this is the run's own input; the region ``near_wall``
-        (outside the funnel shrunk by ``wall_shell`` along the wall normals) defines the near-wall spheres."""
-        r = self.run
-        path = r.out / restart_rel
-        if not path.exists():
-            raise DemError(f"restart file {path} is missing")
-        cmds = resume_commands(r.cfg, r.layout, path, shake_start=self.state["shake_start"], ranks=r.ranks)
-        head = "fix wall all wall/gran/region "
-        k = [i for i, c in enumerate(cmds) if c.startswith(head)]
-        if len(k) != 1:
-            raise DemError("the efficient lift expects one `fix wall all wall/gran/region ...` in the run's LAMMPS "
-                           f"input (tanglenet.dem.inputs), found {len(k)}; lift with mode='plain'")
-        cmds[k[0]] = "fix wall walled wall/gran/region " + cmds[k[0]][len(head):]
-        cmds.insert(k[0], "group walled union all")
-        ws = self.cfg.wall_shell
-        if ws is not None:
-            f = r.layout.funnel
-            ca, ta = math.cos(math.radians(f.half_angle)), math.tan(math.radians(f.half_angle))
-            rlo = float(f.bottom_radius + ws * ta - ws / ca)
-            rhi = float(f.top_radius - ws / ca)
-            if rlo <= 0.0 or ws >= f.height:
-                raise DemError(f"wall_shell = {ws!r} d does not fit in the funnel (floor radius "
-                               f"{f.bottom_radius:.3g} d, height {f.height:.3g} d); lift with wall_shell=None")
-            cmds.insert(k[0], f"region near_wall cone z 0 0 {rlo!r} {rhi!r} {float(ws)!r} {float(f.height)!r} "
-                              "side out move NULL NULL v_zw units box")
-        r._start_lammps()
-        r.cmds(cmds)
-        r._pre = True
-
-    def _wall_distance(self, x) -> tuple[np.ndarray, np.ndarray]:
-        """(distance of each sphere centre ``x`` (..., 3) from the funnel wall, floor or side (d),
-        whether it is above the funnel's open top), with the container where shaking left it."""
-        f = self.run.layout.funnel
-        z = x[..., 2] - self.zf
-        side = (f.radius_at(z) - np.hypot(x[..., 0], x[..., 1])) * math.cos(math.radians(f.half_angle))
-        return np.minimum(z, side), z > f.height
-
     def _advance(self, nsteps: int) -> tuple[int, np.ndarray]:
-        """Run up to ``nsteps`` time steps in stretches; returns (steps run, mol ids of spilled
-        particles).  Each stretch is short enough that no sphere moves more than
-        ``wall_shell`` - d/2 (2 d when ``wall_shell`` is None) in it: with v the fastest sphere at
-        its start it lasts at most that over (2 v + g tau) (a factor 2 on the speed, plus what
-        gravity adds in one tau).  Before each stretch:
+        """Run up to ``nsteps`` time steps (:meth:`DemRun.advance`: in stretches, the wall fix on the
+        near-wall spheres less the frozen ones); returns (steps run, mol ids of spilled particles).
+        Before every stretch a sphere within ``_box_margin`` of a side or the top of the box widens
+        it there (:meth:`_grow_box`: nothing is lost through a face; a stretch moves no sphere more
+        than 1.5 d), and a particle entirely below the floor has fallen out over the rim (outside
+        the funnel nothing stops it): the steps stop there and its mol id is returned."""
+        spilled = []
 
-        * with ``wall_shell``, the group ``walled`` is set to the spheres within ``wall_shell`` of
-          the wall (or above the open top, where the wall fix skips them anyway) less the frozen
-          ones; a sphere found touching the wall after a stretch that was outside the group is an
-          error (it cannot happen within the bound; the trajectory would no longer be the plain one);
-        * a sphere within ``_box_margin`` of a side or the top of the simulation box widens the
-          box there (:meth:`_grow_box`): nothing is lost through a face;
-        * a particle entirely below the floor has fallen out over the rim (outside the funnel
-          nothing stops it): the steps stop there and its mol id is returned (*spilled*)."""
-        r = self.run
-        ws = self.cfg.wall_shell
-        radius = 0.5 * r.layout.template.sphere_diameter
-        room = (ws if ws is not None else 2.0) - radius
-        dt = r.cfg.timestep
-        done = 0
-        while True:
-            mols, sph, vel = self._gather(True)
-            dist, above = self._wall_distance(sph)
-            if ws is not None and self._near is not None:
-                pm, prev = self._near
-                k = np.searchsorted(pm, mols)   # particles are only ever deleted
-                miss = (dist < radius) & ~above & ~prev[k]
-                if miss.any():
-                    raise DemError(f"{int(miss.sum())} sphere(s) reached the funnel wall from outside the near-wall "
-                                   f"group (wall_shell = {ws!r} d) within one stretch; lift with a larger wall_shell "
-                                   "or wall_shell=None")
-            spilled = mols[sph[..., 2].max(axis=1) < self.zf]
-            if done >= nsteps or len(spilled):
-                return done, spilled
+        def inspect(mols, sph, vel):
+            out = mols[sph[..., 2].max(axis=1) < self.zf]
+            if len(out):
+                spilled.append(out)
+                return True
             self._grow_box(sph)
-            vmax = float(np.sqrt((vel ** 2).sum(-1)).max()) if vel.size else 0.0
-            n = min(nsteps - done, max(1, int(room / ((self._speed_factor * vmax + 1.0) * dt))))
-            if ws is not None:
-                self._near = (mols, (dist < ws) | above)
-                cmds = ["group walled clear", "group walled region near_wall"]
-                if self._frozen_group:
-                    cmds.append("group walled subtract walled frozen")
-                r.cmds(cmds)
-            r.run_steps(n)
-            done += n
+            return False
+
+        done = self.run.advance(nsteps, exclude="frozen" if self._frozen_group else None, inspect=inspect)
+        return done, (spilled[0] if spilled else np.zeros(0, dtype=np.int64))
 
     def _spill(self, mols) -> None:
         """Delete the spilled particles ``mols`` during a pull (the rigid fix is re-made over what is
@@ -484,7 +412,6 @@ class _Lift:
         r.cmds(["unfix rigid", f"group spilled molecule {_ranges(mols)}", "delete_atoms group spilled mol yes",
                 "group spilled delete", f"fix rigid {'active' if self._moving else 'all'} rigid/small molecule"])
         r._pre = True
-        self._near = None
 
     def _record_spilled(self, ls, rows, members, edges_all) -> None:
         """Record the particles spilled since the last call as clusters of one, in lift order
@@ -523,33 +450,7 @@ class _Lift:
     def _gather(self, velocities: bool = False, forces: bool = False):
         """(mol ids (n,), sphere positions (n, m, 3)[, sphere velocities (n, m, 3)[, sphere forces
         (n, m, 3)]]) in template order (``forces`` implies ``velocities``)."""
-        r = self.run
-        if not (velocities or forces):
-            return r.sphere_array()
-        lmp = r.lmp
-        natoms = int(lmp.get_natoms())
-        m = r.layout.template.num_spheres
-
-        def get(name, kind, width):
-            a = np.ctypeslib.as_array(lmp.gather_atoms_concat(name, kind, width), shape=(natoms * width,))
-            return a.reshape(natoms, width) if width > 1 else a
-
-        o = np.argsort(get("id", 0, 1).astype(np.int64))
-        mol = get("molecule", 0, 1).astype(np.int64)[o]
-        typ = get("type", 0, 1).astype(np.int64)[o]
-        x, v = get("x", 1, 3)[o], get("v", 1, 3)[o]
-        mols, inv = np.unique(mol, return_inverse=True)
-        if np.any(np.bincount(inv, minlength=len(mols)) != m) or typ.min() < 1 or typ.max() > m:
-            raise DemError(f"atoms do not form complete C-particles of {m} spheres")
-        sph = np.full((len(mols), m, 3), np.nan)
-        vel = np.zeros((len(mols), m, 3))
-        sph[inv, typ - 1] = x
-        vel[inv, typ - 1] = v
-        if not forces:
-            return mols, sph, vel
-        frc = np.zeros((len(mols), m, 3))
-        frc[inv, typ - 1] = get("f", 1, 3)[o]
-        return mols, sph, vel, frc
+        return self.run.sphere_array(*(("v", "f") if forces else ("v",) if velocities else ()))
 
     def _set_hook(self, mol: int, n_left: int, move: bool = True, frozen_mols=()) -> None:
         """Hook particle ``mol``; the others (less ``frozen_mols``) become rigid bodies under gravity."""

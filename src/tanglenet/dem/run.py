@@ -35,8 +35,8 @@ import pandas as pd
 from ..io import atomic_write_text, write_json, write_manifest, write_table
 from ..random import resolve_entropy, seed_sequence
 from .config import TIME_UNIT_S, DemConfig
-from .inputs import (Layout, build_layout, interaction_commands, molecule_file_text, pour_commands,
-                     resume_commands, setup_commands, shake_start_commands)
+from .inputs import (Layout, build_layout, interaction_commands, molecule_file_text, near_wall_commands,
+                     pour_commands, resume_commands, setup_commands, shake_start_commands)
 from .particles import ring_frames
 
 __all__ = ["DemError", "DemResult", "DemRun", "run_dem", "lammps_seeds", "snapshot_name", "read_state",
@@ -233,30 +233,97 @@ class DemRun:
     def kinetic_energy(self) -> float:
         return float(self.lmp.extract_compute("ke", 0, 0))
 
-    def gather(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """ids, mol, type, x of all atoms (every rank gets them), sorted by id."""
+    def gather(self, *names) -> tuple[np.ndarray, ...]:
+        """ids, mol, type, x[, v, f ... for each of ``names``] of all atoms (every rank gets them),
+        sorted by id."""
         lmp = self.lmp
         natoms = int(lmp.get_natoms())
-        ids = np.ctypeslib.as_array(lmp.gather_atoms_concat("id", 0, 1), shape=(natoms,)).astype(np.int64)
-        mol = np.ctypeslib.as_array(lmp.gather_atoms_concat("molecule", 0, 1), shape=(natoms,)).astype(np.int64)
-        typ = np.ctypeslib.as_array(lmp.gather_atoms_concat("type", 0, 1), shape=(natoms,)).astype(np.int64)
-        x = np.ctypeslib.as_array(lmp.gather_atoms_concat("x", 1, 3), shape=(natoms * 3,)).reshape(natoms, 3).copy()
-        o = np.argsort(ids)
-        return ids[o], mol[o], typ[o], x[o]
 
-    def sphere_array(self) -> tuple[np.ndarray, np.ndarray]:
-        """(mol ids (n,), sphere positions (n, m, 3)) in template order."""
-        _, mol, typ, x = self.gather()
+        def get(name, kind, width):
+            a = np.ctypeslib.as_array(lmp.gather_atoms_concat(name, kind, width), shape=(natoms * width,))
+            return a.reshape(natoms, width).copy() if width > 1 else a.astype(np.int64)
+
+        ids, mol, typ = get("id", 0, 1), get("molecule", 0, 1), get("type", 0, 1)
+        o = np.argsort(ids)
+        return (ids[o], mol[o], typ[o]) + tuple(get(n, 1, 3)[o] for n in ("x",) + names)
+
+    def sphere_array(self, *names) -> tuple[np.ndarray, ...]:
+        """(mol ids (n,), sphere positions (n, m, 3)[, per-sphere ``names`` (n, m, 3), e.g. "v", "f"])
+        in template order."""
+        _, mol, typ, *arrays = self.gather(*names)
         m = self.layout.template.num_spheres
         mols, inv = np.unique(mol, return_inverse=True)
         counts = np.bincount(inv, minlength=len(mols))
         if np.any(counts != m) or typ.min() < 1 or typ.max() > m:
             raise DemError(f"atoms do not form complete C-particles of {m} spheres (counts {np.unique(counts)})")
-        out = np.full((len(mols), m, 3), np.nan)
-        out[inv, typ - 1] = x
-        if np.isnan(out).any():
+        outs = []
+        for a in arrays:
+            out = np.full((len(mols), m, 3), np.nan)
+            out[inv, typ - 1] = a
+            outs.append(out)
+        if np.isnan(outs[0]).any():
             raise DemError("a C-particle has a repeated sphere type")
-        return mols, out
+        return (mols, *outs)
+
+    # ------------------------------------------------------------------ the near-wall group
+    #: the funnel wall fix acts only on the spheres within this (d) of the wall (None: on all)
+    wall_shell: float | None = 2.0
+    #: a stretch of :meth:`advance` assumes no sphere gets faster than this times the fastest now
+    speed_factor = 2.0
+
+    def _walled(self, cmds: list[str]) -> list[str]:
+        return near_wall_commands(cmds, self.layout, self.wall_shell)
+
+    def wall_distance(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """(distance of each sphere centre ``x`` (..., 3) from the funnel wall, floor or side (d),
+        whether it is above the funnel's open top), with the container where it is now."""
+        f = self.layout.funnel
+        z = x[..., 2] - float(self.lmp.extract_variable("zw"))
+        side = (f.radius_at(z) - np.hypot(x[..., 0], x[..., 1])) * math.cos(math.radians(f.half_angle))
+        return np.minimum(z, side), z > f.height
+
+    def advance(self, nsteps: int, *, exclude: str | None = None, inspect=None) -> int:
+        """Run up to ``nsteps`` time steps in stretches; returns the steps run.
+
+        The funnel wall fix acts on the group ``walled``; with :attr:`wall_shell` it is re-set
+        before every stretch to the spheres within ``wall_shell`` of the wall (or above the open
+        top, where the fix skips them anyway), less the group ``exclude``.  A sphere farther than
+        its radius from the wall feels no wall force and the fix keeps its (zero) wall history
+        while it is outside the group, so this is exact — the same trajectory bit for bit — as long
+        as no other sphere reaches the wall within a stretch.  Each stretch is therefore at most
+        (wall_shell - d/2) / ((2 v + v_wall + g tau) dt) steps (2 d when ``wall_shell`` is None),
+        with v the fastest sphere at its start, v_wall the container's largest shaking speed (a
+        factor 2 on the speed, plus what gravity adds in one tau); a sphere found touching the
+        wall after a stretch that was outside the group is an error.  ``inspect(mols, spheres,
+        velocities)``, called before every stretch and once at the end, may return True to stop
+        early."""
+        ws = self.wall_shell
+        radius = 0.5 * self.layout.template.sphere_diameter
+        room = (ws if ws is not None else 2.0) - radius
+        dt = self.cfg.timestep
+        v_wall = self.cfg.amplitude * self.cfg.angular_frequency
+        done, near = 0, None
+        while True:
+            mols, sph, vel = self.sphere_array("v")
+            dist, above = self.wall_distance(sph)
+            if near is not None:
+                pm, prev = near
+                miss = (dist < radius) & ~above & ~prev[np.searchsorted(pm, mols)]  # (particles are only deleted)
+                if miss.any():
+                    raise DemError(f"{int(miss.sum())} sphere(s) reached the funnel wall from outside the near-wall "
+                                   f"group (wall_shell = {ws!r} d) within one stretch; use a larger wall_shell or None")
+            if (inspect is not None and inspect(mols, sph, vel)) or done >= nsteps:
+                return done
+            vmax = float(np.sqrt((vel ** 2).sum(-1)).max()) if vel.size else 0.0
+            n = min(nsteps - done, max(1, int(room / ((self.speed_factor * vmax + v_wall + 1.0) * dt))))
+            if ws is not None:
+                near = (mols, (dist < ws) | above)
+                cmds = ["group walled clear", "group walled region near_wall"]
+                if exclude is not None:
+                    cmds.append(f"group walled subtract walled {exclude}")
+                self.cmds(cmds)
+            self.run_steps(n)
+            done += n
 
     def wall_z(self, step: int, shake_start: int) -> float:
         if step < shake_start:
@@ -294,7 +361,8 @@ class DemRun:
         if not path.exists():
             raise DemError(f"restart file {path} is missing")
         self._start_lammps()
-        self.cmds(resume_commands(self.cfg, self.layout, path, shake_start=state["shake_start"], ranks=self.ranks))
+        self.cmds(self._walled(resume_commands(self.cfg, self.layout, path, shake_start=state["shake_start"],
+                                               ranks=self.ranks)))
         self._pre = True
         return state
 
@@ -411,7 +479,7 @@ class DemRun:
             raise ValueError(f"only {inserted} of {cfg.n} C-particles fit the pour cylinder at volume fraction "
                              f"{cfg.pour_volume_fraction}; lower n or the volume fraction")
         self.pour_rounds = rounds
-        self.cmds(interaction_commands(cfg, lay))
+        self.cmds(self._walled(interaction_commands(cfg, lay)))
         self._pre = True
         return {"version": STATE_VERSION, "stage": "pouring", "shake_start": None, "snapshots": []}
 
@@ -424,7 +492,7 @@ class DemRun:
         t0 = time.perf_counter()
         steps = 0
         while True:
-            self.run_steps(every)
+            self.advance(every)
             steps += every
             ke = self.kinetic_energy() / (cfg.n * mass)
             if bar is not None:
@@ -525,8 +593,8 @@ class DemRun:
                 state["restart"] = self._restart("settled")
                 self._commit_state(state)
             else:
-                self.cmds(resume_commands(cfg, self.layout, self.out / state["restart"],
-                                          shake_start=state["shake_start"], ranks=self.ranks))
+                self.cmds(self._walled(resume_commands(cfg, self.layout, self.out / state["restart"],
+                                                       shake_start=state["shake_start"], ranks=self.ranks)))
                 self._pre = True
             state = self._shake(state)
         finally:
@@ -563,7 +631,7 @@ class DemRun:
                 while step < target:
                     nsteps = min(cfg.chunk, target - step)
                     t0 = time.perf_counter()
-                    self.run_steps(nsteps)
+                    self.advance(nsteps)
                     dt_wall = time.perf_counter() - t0
                     self.timing["shake_wall_s"] += dt_wall
                     self.timing["shake_steps"] += nsteps

@@ -590,9 +590,13 @@ def vertical_length_vs_eccentricity(runs, ax=None, *, eccentricity: str = "hook"
     the clusters.csv column) or the cluster's node-averaged eccentricity (``"mean"``, the paper's
     x axis), coloured by label; lines: the mean :math:`L_z/D` per eccentricity; the largest cluster
     of each lift is drawn larger with a black edge; dotted: :math:`L_z/D = e`.  Points of one label
-    are shifted sideways by a fixed small offset so labels do not hide each other.  Returns the Axes."""
+    are shifted sideways by a fixed small offset so labels do not hide each other.  Particles that
+    spilled over the rim (``spilled`` in clusters.csv) were not hung from a hook and are left out.
+    Returns the Axes."""
     ax = new_axes(ax)
     tab = cluster_table(runs, mean_eccentricity=eccentricity == "mean")
+    if "spilled" in tab:
+        tab = tab[~tab["spilled"].fillna(False).astype(bool)]
     xcol = {"hook": "hook_eccentricity", "mean": "mean_eccentricity"}[eccentricity]
     groups = list(_groups(runs))
     m = len(groups)
