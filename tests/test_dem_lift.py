@@ -176,7 +176,8 @@ def test_near_wall_group_is_exact(tmp_path):
 
 @pytest.mark.parametrize("bad", [0.5, 0.0, -1.0, float("nan"), True, "2"])
 def test_wall_shell_bad_values(bad):
-    with pytest.raises(ValueError, match=r"wall_shell must be None or a finite number of d > 0.75.*got " + re.escape(repr(bad))):
+    message = r"wall_shell must be None or a finite number of d > 0.75.*got " + re.escape(repr(bad))
+    with pytest.raises(ValueError, match=message):
         LiftConfig(wall_shell=bad)
 
 
@@ -446,7 +447,8 @@ def test_a_particle_that_falls_out_is_recorded_alone(spread_run, tmp_path, monke
         low = int(np.argmin(tops))
         thrown.append(int(mols[low]))
         self.run.cmds([f"group out molecule {thrown[0]}",
-                       f"displace_atoms out move 0 0 {float(self.zf - tops[low] - 2.0)!r} units box", "group out delete"])
+                       f"displace_atoms out move 0 0 {float(self.zf - tops[low] - 2.0)!r} units box",
+                       "group out delete"])
         self.run._pre = True
         return steps
 

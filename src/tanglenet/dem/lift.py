@@ -359,8 +359,9 @@ class _Lift:
         A run's box ends 12 D above the container and 0.5 D beside its rim; a long cluster (large
         theta) hanging from the hook needs more, and a particle thrown off a lifted cluster can
         leave sideways.  LAMMPS refuses ``change_box`` after ``read_restart`` until every fix has
-        claimed its per-atom restart data, hence the ``run 0`` first (a setup, no time step: the
-        trajectory is unchanged).  The restarts written afterwards carry the larger box."""
+        claimed its per-atom restart data, hence the ``run 0`` first (a setup, no time step; it sets
+        the rigid bodies up again from their atoms, a round-off-level change).  The restarts written
+        afterwards carry the larger box."""
         r = self.run
         x = np.asarray(spheres, dtype=np.float64).reshape(-1, 3)
         lo, hi = (np.array(v, dtype=np.float64) for v in r.lmp.extract_box()[:2])
@@ -375,8 +376,8 @@ class _Lift:
             new_hi[2] = max(hi[2], x[:, 2].max()) + g
         if np.array_equal(new_lo, lo) and np.array_equal(new_hi, hi):
             return False
-        r.cmds(["run 0 post no", "change_box all " + " ".join(f"{'xyz'[k]} final {float(new_lo[k])!r} "
-                                                              f"{float(new_hi[k])!r}" for k in range(3)) + " units box"])
+        faces = " ".join(f"{'xyz'[k]} final {float(new_lo[k])!r} {float(new_hi[k])!r}" for k in range(3))
+        r.cmds(["run 0 post no", f"change_box all {faces} units box"])
         r._pre = True
         self.box_growths += 1
         return True
@@ -649,7 +650,8 @@ class _Lift:
                         moving[hook_i] = True
                         gaps = surface_gaps(sph, moving, sphere_diameter=tpl.sphere_diameter)
                         push = np.zeros(len(mols))
-                        push[frozen] = np.sqrt(((state[3][frozen] - f_ref[at][frozen]) ** 2).sum(-1)).max(axis=1) / weight
+                        change = state[3][frozen] - f_ref[at][frozen]
+                        push[frozen] = np.sqrt((change ** 2).sum(-1)).max(axis=1) / weight
                         trigger = frozen & ((gaps < margin) | (push > cfg.thaw_force))
                         if trigger.any():
                             # a breach: a moving particle touches a frozen one (it may have pushed it)
@@ -737,7 +739,8 @@ class _Lift:
                    "steps": int(clusters["steps"].sum()) if len(clusters) else 0}
         for key in ("num_frozen", "num_unfreezes", "freeze_breaches"):
             summary[key] = int(clusters[key].fillna(0).sum()) if key in clusters else 0
-        summary["num_spilled"] = int(clusters["spilled"].fillna(False).astype(bool).sum()) if "spilled" in clusters else 0
+        spilled = clusters["spilled"].fillna(False).astype(bool) if "spilled" in clusters else pd.Series([], dtype=bool)
+        summary["num_spilled"] = int(spilled.sum())
         summary["thaw_force_max"] = (float(clusters["thaw_force_max"].fillna(0).max())
                                      if "thaw_force_max" in clusters and len(clusters) else 0.0)
         write_json(self.folder / "summary.json", summary)
