@@ -1,5 +1,8 @@
 """Benchmark: one pull of the lift with the funnel wall fix on every sphere vs on the near-wall ones.
 
+Also ``--steps`` steps of shaking from the same snapshot restart (the container moving, as
+``tanglenet dem run`` goes on), with the wall fix on all spheres and on the near-wall group.
+
 From a shaken run's snapshot (no relax: the packing as the shaking left it, the container frozen),
 the top particle is hooked and pulled for ``--steps`` steps, once with ``wall_shell=None`` (the
 run's own LAMMPS input: the wall fix on all atoms; the baseline) and once with the default
@@ -53,6 +56,28 @@ def pull(run: Path, t: float | None, steps: int, wall_shell) -> dict:
             "atom_steps_per_cpu_s": natoms * steps / cpu, "x": x}
 
 
+def shake(run: Path, t: float | None, steps: int, wall_shell) -> dict:
+    """``steps`` steps of shaking from the run's snapshot restart at ``t`` (the container moving),
+    the way ``tanglenet dem run`` goes on (:meth:`DemRun.advance`)."""
+    from tanglenet.dem.run import DemRun, read_state
+
+    r = DemRun.from_folder(run, progress=False)
+    r.wall_shell = wall_shell
+    snaps = read_state(run)["snapshots"]
+    snap = snaps[-1] if t is None else next(s for s in snaps if round(s["t"], 9) == round(t, 9))
+    r.attach(snap["restart"])
+    try:
+        natoms = int(r.lmp.get_natoms())
+        c0, w0 = time.process_time(), time.perf_counter()
+        r.advance(steps)
+        cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+        _, x = r.sphere_array()
+    finally:
+        r.close()
+    return {"wall_shell": wall_shell, "cpu_s": cpu, "wall_s": wall, "steps": steps, "natoms": natoms,
+            "atom_steps_per_cpu_s": natoms * steps / cpu, "x": x}
+
+
 def modes(run: Path, t: float | None, clusters: int, work: Path) -> list[dict]:
     import shutil
 
@@ -98,10 +123,11 @@ def main() -> None:
     ap.add_argument("--workdir", type=Path, default=Path("/tmp/bench_lift"))
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "lift.json")
     a = ap.parse_args()
-    rows = []
+    rows, shakes = [], []
     for _ in range(a.repeat):
         for ws in (None, LiftConfig.wall_shell):
             rows.append(pull(a.run, a.time, a.steps, ws))
+            shakes.append(shake(a.run, a.time, a.steps, ws))
     base = [r for r in rows if r["wall_shell"] is None]
     near = [r for r in rows if r["wall_shell"] is not None]
     identical = all(np.array_equal(b["x"], n["x"]) for b in base for n in near)
@@ -112,13 +138,20 @@ def main() -> None:
            "load_average": list(__import__("os").getloadavg()),
            "runs": [{k: v for k, v in r.items() if k != "x"} for r in rows],
            "best_cpu_s": best, "speedup_cpu": best["all"] / best["near"], "bit_identical": bool(identical)}
+    sb = [r for r in shakes if r["wall_shell"] is None]
+    sn = [r for r in shakes if r["wall_shell"] is not None]
+    out["shake"] = {"runs": [{k: v for k, v in r.items() if k != "x"} for r in shakes],
+                    "best_cpu_s": {"all": min(r["cpu_s"] for r in sb), "near": min(r["cpu_s"] for r in sn)},
+                    "bit_identical": bool(all(np.array_equal(b["x"], n["x"]) for b in sb for n in sn))}
+    out["shake"]["speedup_cpu"] = out["shake"]["best_cpu_s"]["all"] / out["shake"]["best_cpu_s"]["near"]
     if a.clusters > 0:
         m = modes(a.run, a.time, a.clusters, a.workdir)
         out["modes"] = m
         out["mode_speedup_cpu_per_step"] = m[0]["cpu_ms_per_step"] / m[1]["cpu_ms_per_step"]
     write_json(a.out, out)
     print(json.dumps({k: out[k] for k in ("natoms", "steps", "best_cpu_s", "speedup_cpu", "bit_identical",
-                                          "load_average", "mode_speedup_cpu_per_step") if k in out}, indent=1))
+                                          "load_average", "shake", "mode_speedup_cpu_per_step") if k in out}, indent=1,
+                     default=str))
 
 
 if __name__ == "__main__":

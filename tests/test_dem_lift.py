@@ -494,3 +494,35 @@ def test_cli_dem_lift_json_and_bad_input(tmp_path, capsys):
     (tmp_path / "empty").mkdir()
     assert main(["dem", "lift", str(tmp_path / "empty"), "--no-progress"]) == 2
     assert "manifest" in capsys.readouterr().err
+
+
+def test_near_wall_region_geometry():
+    """The near-wall region is the funnel shrunk by wall_shell along its normals: floor raised by
+    it, side moved in by it (radius less wall_shell / cos(alpha)); a shell that does not fit is an
+    error naming it; without a shell only the fix group changes."""
+    import math
+
+    from test_dem import SMALL
+
+    from tanglenet.dem import DemConfig
+    from tanglenet.dem.inputs import build_layout, interaction_commands, near_wall_commands
+
+    cfg = DemConfig(**SMALL)
+    lay = build_layout(cfg)
+    f = lay.funnel
+    cmds = near_wall_commands(interaction_commands(cfg, lay), lay, 2.0)
+    region = [c for c in cmds if c.startswith("region near_wall")][0].split()
+    a = math.radians(f.half_angle)
+    rlo, rhi, zlo, zhi = map(float, region[6:10])
+    assert rlo == pytest.approx(f.bottom_radius + 2.0 * math.tan(a) - 2.0 / math.cos(a))
+    assert rhi == pytest.approx(f.top_radius - 2.0 / math.cos(a))
+    assert (zlo, zhi) == (2.0, pytest.approx(f.height)) and "side out" in " ".join(region)
+    # a point 2 d from the side wall, perpendicular to it, lies on the shrunk cone
+    z = 7.0
+    assert f.radius_at(z) - 2.0 / math.cos(a) == pytest.approx(rlo + (rhi - rlo) * (z - zlo) / (zhi - zlo))
+    assert sum(c.startswith("fix wall walled ") for c in cmds) == 1
+    assert not any(c.startswith("fix wall all") for c in cmds)
+    plain = near_wall_commands(interaction_commands(cfg, lay), lay, None)
+    assert not any(c.startswith("region near_wall") for c in plain) and "group walled union all" in plain
+    with pytest.raises(ValueError, match=r"wall_shell = 30.0 d does not fit in the funnel"):
+        near_wall_commands(interaction_commands(cfg, lay), lay, 30.0)
