@@ -20,7 +20,8 @@ triggered a thaw.  (The cluster sizes may differ: the lift is chaotic, docs/dem.
 Timings on a shared 2-core machine are noisy; CPU time (``time.process_time``) is affected
 less than wall time by other jobs.  Needs a shaken run (``tanglenet dem run``), e.g.
 
-    python benchmarks/bench_lift.py --run RUN_DIR [--time 0.5] [--steps 3000] [--repeat 2] [--clusters 3]
+    python benchmarks/bench_lift.py --run RUN_DIR [--time 0.5] [--steps 3000] [--repeat 2]
+        [--clusters 3 --freeze-distance 1.0 --freeze-margin 0.5]
 """
 
 from __future__ import annotations
@@ -78,7 +79,7 @@ def shake(run: Path, t: float | None, steps: int, wall_shell) -> dict:
             "atom_steps_per_cpu_s": natoms * steps / cpu, "x": x}
 
 
-def modes(run: Path, t: float | None, clusters: int, work: Path) -> list[dict]:
+def modes(run: Path, t: float | None, clusters: int, work: Path, freeze: dict) -> list[dict]:
     import shutil
 
     out = []
@@ -88,7 +89,7 @@ def modes(run: Path, t: float | None, clusters: int, work: Path) -> list[dict]:
         shutil.copytree(run, dst, ignore=shutil.ignore_patterns("lift_*", "dump"))
         for p in (dst / "restart").glob("lift_*"):
             p.unlink()
-        job = _Lift(dst, t, LiftConfig(mode=mode), False, clusters)
+        job = _Lift(dst, t, LiftConfig(mode=mode, **(freeze if mode == "efficient" else {})), False, clusters)
         job.folder.mkdir(parents=True, exist_ok=True)
         relax = job._setup(job.snap["restart"], relax=True)
         ls = {"t": job.t, "lift": {}, "clusters": [], "restart": None, "done": False}
@@ -121,6 +122,8 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--clusters", type=int, default=0, help="also lift this many clusters in each mode")
     ap.add_argument("--workdir", type=Path, default=Path("/tmp/bench_lift"))
+    ap.add_argument("--freeze-distance", type=float, default=LiftConfig.freeze_distance, help="efficient mode (D)")
+    ap.add_argument("--freeze-margin", type=float, default=LiftConfig.freeze_margin, help="efficient mode (D)")
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "lift.json")
     a = ap.parse_args()
     rows, shakes = [], []
@@ -145,8 +148,10 @@ def main() -> None:
                     "bit_identical": bool(all(np.array_equal(b["x"], n["x"]) for b in sb for n in sn))}
     out["shake"]["speedup_cpu"] = out["shake"]["best_cpu_s"]["all"] / out["shake"]["best_cpu_s"]["near"]
     if a.clusters > 0:
-        m = modes(a.run, a.time, a.clusters, a.workdir)
+        freeze = {"freeze_distance": a.freeze_distance, "freeze_margin": a.freeze_margin}
+        m = modes(a.run, a.time, a.clusters, a.workdir, freeze)
         out["modes"] = m
+        out["efficient_freeze"] = freeze
         out["mode_speedup_cpu_per_step"] = m[0]["cpu_ms_per_step"] / m[1]["cpu_ms_per_step"]
     write_json(a.out, out)
     print(json.dumps({k: out[k] for k in ("natoms", "steps", "best_cpu_s", "speedup_cpu", "bit_identical",

@@ -458,6 +458,7 @@ def test_a_particle_that_falls_out_is_recorded_alone(spread_run, tmp_path, monke
     assert sum(sizes) == 5 and res.summary["num_spilled"] == 1
     spilled = res.clusters[res.clusters.spilled.astype(bool)]
     assert len(spilled) == 1 and spilled["size"].iloc[0] == 1 and spilled.hook_mol.iloc[0] == thrown[0]
+    assert spilled.steps.iloc[0] == 0 and spilled.num_frozen.iloc[0] == 0 and not res.clusters.isna().any().any()
     assert not res.clusters.spilled.astype(bool).iloc[-1]
     assert sorted(pd.read_parquet(res.out / "members.parquet").particle) == list(range(5))
 

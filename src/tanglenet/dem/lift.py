@@ -419,7 +419,8 @@ class _Lift:
         (``spilled`` True: the experiment would pick each up as a piece of its own)."""
         for m, sph in self._spilled:
             row, mem, edg = self._record(len(ls["clusters"]), np.array([m]), sph[None], np.array([0]), 0, 0, 0.0)
-            row["spilled"] = True
+            row.update({"num_frozen": 0, "num_frozen_end": 0, "num_unfreezes": 0, "freeze_breaches": 0,
+                        "thaw_force_max": 0.0, "spilled": True})
             rows.append(row)
             members.append(mem)
             edges_all.append(edg)
