@@ -527,3 +527,23 @@ def test_near_wall_region_geometry():
     assert not any(c.startswith("region near_wall") for c in plain) and "group walled union all" in plain
     with pytest.raises(ValueError, match=r"wall_shell = 30.0 d does not fit in the funnel"):
         near_wall_commands(interaction_commands(cfg, lay), lay, 30.0)
+
+
+def test_cli_warns_when_frozen_particles_were_pushed_hard(tmp_path, capsys, monkeypatch):
+    """The efficient lift's text output warns when a frozen particle was pushed by more than one
+    particle weight before its thaw (the freeze distance was too small), and not otherwise."""
+    from tanglenet.cli import dem_cmd
+    from tanglenet.cli.main import main
+    from tanglenet.dem import lift as lift_mod
+
+    summary = {"t": 0.0, "n": 2, "cluster_sizes": [1, 1], "S1": 0.5, "S2": 0.5, "chi": 0.5, "mean_degree": 0.0,
+               "num_links": 0, "in_container": {"S1": 1.0, "chi": 0.0, "mean_degree": 1.0}, "num_frozen": 3,
+               "num_unfreezes": 1, "freeze_breaches": 0, "thaw_force_max": 0.0}
+    monkeypatch.setattr(dem_cmd, "_lammps_or_fail", lambda: None)
+    for push, warned in ((0.4, False), (5.0, True)):
+        fake = lift_mod.LiftResult(out=tmp_path, clusters=pd.DataFrame(), summary=dict(summary, thaw_force_max=push))
+        monkeypatch.setattr(lift_mod, "lift_clusters", lambda *a, **k: fake)
+        assert main(["dem", "lift", str(tmp_path), "--efficient", "--no-progress"]) == 0
+        out = capsys.readouterr()
+        assert "largest force change at a thaw" in out.out
+        assert ("warning: a frozen particle was pushed by 5 particle weights" in out.err) == warned
