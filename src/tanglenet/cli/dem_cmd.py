@@ -220,8 +220,8 @@ def lift(
                        f"{s['thaw_force_max']:.3g} particle weights")
             if s["thaw_force_max"] > 1.0:
                 typer.echo(f"  warning: a frozen particle was pushed by {s['thaw_force_max']:.3g} particle weights "
-                           "before it was unfrozen: the freeze distance is too small for this packing (lift with --plain or a "
-                           "larger --freeze-distance)", err=True)
+                           "before it was unfrozen: the freeze distance is too small for this packing (lift with "
+                           "--plain or a larger --freeze-distance)", err=True)
         typer.echo(f"  lifted:       S1 = {s['S1']:.3f}  chi = {s['chi']:.3f}  <k> = {s['mean_degree']:.3f}")
         ic = s["in_container"]
         typer.echo(f"  in-container: S1 = {ic['S1']:.3f}  chi = {ic['chi']:.3f}  <k> = {ic['mean_degree']:.3f}")
