@@ -483,7 +483,7 @@ def test_cli_dem_lift_json_and_bad_input(tmp_path, capsys):
     assert main(["dem", "lift", str(good), "--no-progress", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["cluster_sizes"] == [2] and d["S1"] == 1.0 and d["chi"] == 0.0 and d["mean_degree"] == 1.0
-    assert d["mode"] == "plain" and d["in_container"]["mean_degree"] == 1.0
+    assert d["mode"] == "plain" and d["in_container"]["mean_degree"] == 1.0 and d["num_spilled"] == 0
     # corrupted restart of the snapshot: an error naming LAMMPS' complaint; the run folder is kept
     broken = _copy_run(run, tmp_path / "broken")
     snap = json.loads((broken / "state.json").read_text())["snapshots"][-1]["restart"]
@@ -538,7 +538,7 @@ def test_cli_warns_when_frozen_particles_were_pushed_hard(tmp_path, capsys, monk
 
     summary = {"t": 0.0, "n": 2, "cluster_sizes": [1, 1], "S1": 0.5, "S2": 0.5, "chi": 0.5, "mean_degree": 0.0,
                "num_links": 0, "in_container": {"S1": 1.0, "chi": 0.0, "mean_degree": 1.0}, "num_frozen": 3,
-               "num_unfreezes": 1, "freeze_breaches": 0, "thaw_force_max": 0.0}
+               "num_unfreezes": 1, "freeze_breaches": 0, "thaw_force_max": 0.0, "num_spilled": 0}
     monkeypatch.setattr(dem_cmd, "_lammps_or_fail", lambda: None)
     for push, warned in ((0.4, False), (5.0, True)):
         fake = lift_mod.LiftResult(out=tmp_path, clusters=pd.DataFrame(), summary=dict(summary, thaw_force_max=push))

@@ -209,7 +209,7 @@ def lift(
     if json_out:
         echo_json({k: s[k] for k in ("t", "n", "cluster_sizes", "S1", "S2", "chi", "mean_degree", "num_links",
                                      "in_container", "num_frozen", "num_unfreezes", "freeze_breaches",
-                                     "thaw_force_max")}
+                                     "thaw_force_max", "num_spilled")}
                   | {"mode": cfg.mode, "out": str(res.out)})
     else:
         typer.echo(f"{len(s['cluster_sizes'])} clusters lifted ({cfg.mode} mode) from {run_dir} at t = {s['t']} s "
@@ -222,6 +222,8 @@ def lift(
                 typer.echo(f"  warning: a frozen particle was pushed by {s['thaw_force_max']:.3g} particle weights "
                            "before it was unfrozen: the freeze distance is too small for this packing (lift with "
                            "--plain or a larger --freeze-distance)", err=True)
+        if s["num_spilled"]:
+            typer.echo(f"  {s['num_spilled']} particle(s) fell out over the rim, each recorded as a cluster of one")
         typer.echo(f"  lifted:       S1 = {s['S1']:.3f}  chi = {s['chi']:.3f}  <k> = {s['mean_degree']:.3f}")
         ic = s["in_container"]
         typer.echo(f"  in-container: S1 = {ic['S1']:.3f}  chi = {ic['chi']:.3f}  <k> = {ic['mean_degree']:.3f}")
