@@ -495,6 +495,15 @@ def test_cli_dem_lift_json_and_bad_input(tmp_path, capsys):
     (tmp_path / "empty").mkdir()
     assert main(["dem", "lift", str(tmp_path / "empty"), "--no-progress"]) == 2
     assert "manifest" in capsys.readouterr().err
+    # a run that stopped before shaking (settled, no snapshot yet): refused, its state kept
+    unshaken = _copy_run(run, tmp_path / "unshaken")
+    state = json.loads((unshaken / "state.json").read_text())
+    state["snapshots"] = []
+    (unshaken / "state.json").write_text(json.dumps(state))
+    before = (unshaken / "state.json").read_bytes()
+    assert main(["dem", "lift", str(unshaken), "--no-progress"]) == 2
+    assert "holds no shaken run (no snapshot in state.json)" in capsys.readouterr().err
+    assert (unshaken / "state.json").read_bytes() == before and not list(unshaken.glob("lift_*"))
 
 
 def test_near_wall_region_geometry():
