@@ -27,6 +27,7 @@ less than wall time by other jobs.  Needs a shaken run (``tanglenet dem run``), 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import platform
 import time
@@ -39,6 +40,17 @@ from tanglenet.dem.run import Interrupted
 from tanglenet.io import write_json
 
 
+def _timed(r, advance, steps: int, wall_shell) -> dict:
+    """CPU and wall time of ``advance(steps)`` on the attached run ``r``, and the final positions."""
+    natoms = int(r.lmp.get_natoms())
+    c0, w0 = time.process_time(), time.perf_counter()
+    advance(steps)
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    _, x = r.sphere_array()
+    return {"wall_shell": wall_shell, "cpu_s": cpu, "wall_s": wall, "steps": steps, "natoms": natoms,
+            "atom_steps_per_cpu_s": natoms * steps / cpu, "x": x}
+
+
 def pull(run: Path, t: float | None, steps: int, wall_shell) -> dict:
     job = _Lift(run, t, LiftConfig(wall_shell=wall_shell), False, None)
     job._setup(job.snap["restart"], relax=False)
@@ -46,15 +58,9 @@ def pull(run: Path, t: float | None, steps: int, wall_shell) -> dict:
     try:
         mols, sph = r.sphere_array()
         job._set_hook(int(mols[np.argmax(sph[..., 2].max(axis=1))]), len(mols))
-        natoms = int(r.lmp.get_natoms())
-        c0, w0 = time.process_time(), time.perf_counter()
-        job._advance(steps)
-        cpu, wall = time.process_time() - c0, time.perf_counter() - w0
-        _, x = r.sphere_array()
+        return _timed(r, job._advance, steps, wall_shell)
     finally:
         r.close()
-    return {"wall_shell": wall_shell, "cpu_s": cpu, "wall_s": wall, "steps": steps, "natoms": natoms,
-            "atom_steps_per_cpu_s": natoms * steps / cpu, "x": x}
 
 
 def shake(run: Path, t: float | None, steps: int, wall_shell) -> dict:
@@ -68,15 +74,9 @@ def shake(run: Path, t: float | None, steps: int, wall_shell) -> dict:
     snap = snaps[-1] if t is None else next(s for s in snaps if round(s["t"], 9) == round(t, 9))
     r.attach(snap["restart"])
     try:
-        natoms = int(r.lmp.get_natoms())
-        c0, w0 = time.process_time(), time.perf_counter()
-        r.advance(steps)
-        cpu, wall = time.process_time() - c0, time.perf_counter() - w0
-        _, x = r.sphere_array()
+        return _timed(r, r.advance, steps, wall_shell)
     finally:
         r.close()
-    return {"wall_shell": wall_shell, "cpu_s": cpu, "wall_s": wall, "steps": steps, "natoms": natoms,
-            "atom_steps_per_cpu_s": natoms * steps / cpu, "x": x}
 
 
 def modes(run: Path, t: float | None, clusters: int, work: Path, freeze: dict) -> list[dict]:
@@ -96,9 +96,8 @@ def modes(run: Path, t: float | None, clusters: int, work: Path, freeze: dict) -
         rows: list = []
         c0 = time.process_time()
         try:
-            job._loop(ls, rows, [], [])
-        except Interrupted:
-            pass
+            with contextlib.suppress(Interrupted):   # the lift's stop-after-K-clusters hook ends the loop
+                job._loop(ls, rows, [], [])
         finally:
             job.run.close()
         cpu = time.process_time() - c0

@@ -402,6 +402,16 @@ class _Lift:
         done = self.run.advance(nsteps, exclude="frozen" if self._frozen_group else None, inspect=inspect)
         return done, (spilled[0] if spilled else np.zeros(0, dtype=np.int64))
 
+    def _run(self, nsteps: int) -> None:
+        """Run ``nsteps`` time steps (:meth:`_advance`), deleting spilled particles as they are found
+        (:meth:`_spill`; they wait in ``_spilled`` for :meth:`_record_spilled`)."""
+        done = 0
+        while done < nsteps:
+            k, spilled = self._advance(nsteps - done)
+            done += k
+            if len(spilled):
+                self._spill(spilled)
+
     def _spill(self, mols) -> None:
         """Delete the spilled particles ``mols`` during a pull (the rigid fix is re-made over what is
         left of the active group; the bodies restart from the current atom velocities)."""
@@ -437,12 +447,7 @@ class _Lift:
         steps = 0
         n = int(r.lmp.get_natoms()) // mass
         while True:
-            done = 0
-            while done < every:
-                k, spilled = self._advance(every - done)
-                done += k
-                if len(spilled):
-                    self._spill(spilled)
+            self._run(every)
             steps += every
             if r.kinetic_energy() / (n * mass) < c.settle_ke:
                 return steps
@@ -626,13 +631,8 @@ class _Lift:
                         raise DemError(f"the hooked particle rose {cfg.max_rise} d without lifting a complete "
                                        "cluster")
                     checks += 1
-                    done = 0
-                    while done < check:
-                        k, spilled = self._advance(check - done)
-                        done += k
-                        if len(spilled):
-                            self._spill(spilled)
-                            self._record_spilled(ls, rows, members, edges_all)
+                    self._run(check)
+                    self._record_spilled(ls, rows, members, edges_all)
                     steps += check
                     state = self._gather(cfg.efficient, forces=bool(len(self._frozen)))
                     mols, sph = state[0], state[1]
