@@ -72,8 +72,9 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
@@ -297,6 +298,23 @@ def hook_eccentricity(k: int, edges, hook: int) -> int:
     return int(d[np.isfinite(d)].max())
 
 
+#: the freeze counters of a pull in which nothing was frozen (clusters.csv columns)
+_NO_FREEZE = {"num_frozen": 0, "num_frozen_end": 0, "num_unfreezes": 0, "freeze_breaches": 0, "thaw_force_max": 0.0}
+
+
+@dataclass
+class _Pull:
+    """One pull's bookkeeping: the hooked particle, the steps so far, the efficient mode's
+    reference state at the hook (sphere positions and mol ids; forces on the frozen spheres) and
+    its freeze counters."""
+    hook_mol: int
+    steps: int = 0
+    ref: np.ndarray | None = None
+    ref_mols: np.ndarray | None = None
+    f_ref: np.ndarray | None = None
+    counts: dict = field(default_factory=lambda: dict(_NO_FREEZE))
+
+
 class _Lift:
     def __init__(self, out, t: float | None, cfg: LiftConfig, progress: bool, stop_after: int | None):
         self.run = DemRun.from_folder(out, progress=False)
@@ -424,17 +442,20 @@ class _Lift:
                 "group spilled delete", f"fix rigid {'active' if self._moving else 'all'} rigid/small molecule"])
         r._pre = True
 
-    def _record_spilled(self, ls, rows, members, edges_all) -> None:
+    def _append(self, row, mem, edg) -> None:
+        """Add a recorded cluster (:meth:`_record`) to the lift's tables and state (not yet committed)."""
+        self.rows.append(row)
+        self.members.append(mem)
+        self.edges.append(edg)
+        self.ls["clusters"].append({"row": row})
+
+    def _record_spilled(self) -> None:
         """Record the particles spilled since the last call as clusters of one, in lift order
         (``spilled`` True: the experiment would pick each up as a piece of its own)."""
         for m, sph in self._spilled:
-            row, mem, edg = self._record(len(ls["clusters"]), np.array([m]), sph[None], np.array([0]), 0, 0, 0.0)
-            row.update({"num_frozen": 0, "num_frozen_end": 0, "num_unfreezes": 0, "freeze_breaches": 0,
-                        "thaw_force_max": 0.0, "spilled": True})
-            rows.append(row)
-            members.append(mem)
-            edges_all.append(edg)
-            ls["clusters"].append({"row": row})
+            row, mem, edg = self._record(len(self.ls["clusters"]), np.array([m]), sph[None], np.array([0]), 0, 0, 0.0)
+            row.update(_NO_FREEZE, spilled=True)
+            self._append(row, mem, edg)
         self._spilled = []
 
     def _relax(self) -> int:
@@ -530,7 +551,6 @@ class _Lift:
 
     # ------------------------------------------------------------------ main loop
     def lift(self) -> LiftResult:
-        r = self.run
         self.folder.mkdir(parents=True, exist_ok=True)
         ls = self._lift_state()
         if ls is None:
@@ -546,138 +566,42 @@ class _Lift:
                                  + ", ".join(f"{k}: stored {stored.get(k)!r}, given {given.get(k)!r}" for k in diff)
                                  + "); use the same ones to resume (a lift cannot change mode half-way) or remove "
                                    "the folder")
-        rows = [c["row"] for c in ls["clusters"]]
-        members, edges_all = [], []
-        for name, acc in (("members", members), ("edges", edges_all)):
+        self.ls = ls
+        self.rows = [c["row"] for c in ls["clusters"]]
+        self.members, self.edges = [], []
+        for name, acc in (("members", self.members), ("edges", self.edges)):
             path = self.folder / f"{name}.parquet"
-            if rows and path.exists():  # only the clusters the state commits (a kill may leave more)
+            if self.rows and path.exists():  # only the clusters the state commits (a kill may leave more)
                 df = pd.read_parquet(path)
-                acc.append(df[df.cluster < len(rows)])
+                acc.append(df[df.cluster < len(self.rows)])
         if not ls["done"]:
             fresh = ls["restart"] is None
             relax_steps = self._setup(ls["restart"] or self.snap["restart"], relax=fresh)
             if fresh:
                 ls["relax_steps"] = relax_steps
-                self._record_spilled(ls, rows, members, edges_all)   # (thrown out while settling)
+                self._record_spilled()   # (thrown out while settling)
                 ls["restart"] = self.run._restart(f"lift_{snapshot_name(self.t)}_relaxed")
-                self._commit(ls, rows, members, edges_all)
+                self._commit()
             try:
-                self._loop(ls, rows, members, edges_all)
+                self._loop()
             finally:
-                r.close()
-        return self._finish(ls, rows)
+                self.run.close()
+        return self._finish()
 
-    def _loop(self, ls, rows, members, edges_all) -> None:
-        r, cfg = self.run, self.cfg
-        tpl = r.layout.template
-        half = 0.5 * tpl.sphere_diameter
-        dist, margin = cfg.freeze_distance * tpl.ring_diameter, cfg.freeze_margin * tpl.ring_diameter
-        weight = float(tpl.num_spheres)   # M g of one particle (m = g = 1)
-        # at rest (may be frozen): no sphere faster than sqrt(2 settle_ke), the kinetic energy per
-        # unit mass of the settling criterion; moving during a pull: a sphere moved more than
-        # move_tol since the hook was set, or moves fast enough to do so within one check
-        rest_speed = math.sqrt(2.0 * r.cfg.settle_ke)
-        v = cfg.speed * math.sqrt(r.cfg.ring_diameter)
-        check = max(1, int(round(cfg.check_every / v / r.cfg.timestep)))
-        move_speed = cfg.move_tol / (check * r.cfg.timestep)
-        max_checks = int(math.ceil(cfg.max_rise / cfg.check_every))
+    def _loop(self) -> None:
+        """Lift cluster after cluster (:meth:`_lift_one`) until no particle is left."""
+        ls = self.ls
+        self._p = self._pull_constants()
         new = 0
         bar = None
-        n_total = len(self.table)
         if self.progress:
             from tqdm.auto import tqdm
 
-            bar = tqdm(total=n_total, initial=sum(c["row"]["size"] for c in ls["clusters"]), desc="lift",
+            bar = tqdm(total=len(self.table), initial=sum(c["row"]["size"] for c in ls["clusters"]), desc="lift",
                        unit="particle")
         try:
-            while int(r.lmp.get_natoms()) > 0:
-                t0 = time.perf_counter()
-                state = self._gather(cfg.efficient)
-                mols, sph = state[0], state[1]
-                tops = sph[..., 2].max(axis=1) + half
-                hook = int(np.argmax(tops))
-                hook_mol = int(mols[hook])
-                steps = 0
-                lifted = None
-                freeze = {"num_frozen": 0, "num_frozen_end": 0, "num_unfreezes": 0, "freeze_breaches": 0,
-                          "thaw_force_max": 0.0}
-                if len(mols) == 1:
-                    # the last particle comes up alone; no need to pull it (and LAMMPS must keep a
-                    # rigid-body fix while pair and wall styles hold a pointer to one)
-                    lifted = np.array([0])
-                    hook_i = 0
-                    self._set_hook(hook_mol, 1, move=False)
-                else:
-                    frozen_mols = ()
-                    if cfg.efficient:
-                        # frozen: at rest, far from the hook, and clear of everything not at rest
-                        ref, ref_mols = sph, mols
-                        restless = moving_particles(sph, ref, state[2], move_tol=cfg.move_tol, speed_max=rest_speed)
-                        hook_gap = surface_gaps(sph, [hook], sphere_diameter=tpl.sphere_diameter)
-                        ok = ~restless & (hook_gap > dist)
-                        if restless.any():
-                            ok &= surface_gaps(sph, restless, sphere_diameter=tpl.sphere_diameter) > margin
-                        frozen_mols = mols[ok]
-                    self._set_hook(hook_mol, len(mols), frozen_mols=frozen_mols)
-                    freeze["num_frozen"] = len(frozen_mols)
-                    if len(frozen_mols):
-                        # the forces on the frozen spheres as frozen (a setup, no time step): while
-                        # nothing active touches them differently they stay exactly these
-                        r.cmds(["run 0 post no"])
-                        f_ref = self._gather(forces=True)[3]
-                checks = 0
-                while lifted is None:
-                    if checks >= max_checks:
-                        raise DemError(f"the hooked particle rose {cfg.max_rise} d without lifting a complete "
-                                       "cluster")
-                    checks += 1
-                    self._run(check)
-                    self._record_spilled(ls, rows, members, edges_all)
-                    steps += check
-                    state = self._gather(cfg.efficient, forces=bool(len(self._frozen)))
-                    mols, sph = state[0], state[1]
-                    hook_i = int(np.searchsorted(mols, hook_mol))  # mols are sorted
-                    bottoms = sph[..., 2].min(axis=1) - half
-                    tops = sph[..., 2].max(axis=1) + half
-                    lifted = lifted_set(bottoms, tops, hook_i, gap=cfg.gap, floor=self.zf)
-                    if lifted is None and len(self._frozen):
-                        # unfreeze before anything that moves gets near a frozen particle, and as
-                        # soon as the force on a frozen one changes (something active pushes it)
-                        frozen = np.isin(mols, self._frozen)
-                        at = np.searchsorted(ref_mols, mols)   # (a spill may have deleted some since the hook)
-                        moving = moving_particles(sph, ref[at], state[2], move_tol=cfg.move_tol,
-                                                  speed_max=move_speed)
-                        moving &= ~frozen
-                        moving[hook_i] = True
-                        gaps = surface_gaps(sph, moving, sphere_diameter=tpl.sphere_diameter)
-                        push = np.zeros(len(mols))
-                        change = state[3][frozen] - f_ref[at][frozen]
-                        push[frozen] = np.sqrt((change ** 2).sum(-1)).max(axis=1) / weight
-                        trigger = frozen & ((gaps < margin) | (push > cfg.thaw_force))
-                        if trigger.any():
-                            # a breach: a moving particle touches a frozen one (it may have pushed it)
-                            freeze["freeze_breaches"] += int(np.count_nonzero(frozen & (gaps < 0.0)))
-                            freeze["thaw_force_max"] = max(freeze["thaw_force_max"], float(push[trigger].max()))
-                            near = surface_gaps(sph, moving | trigger, sphere_diameter=tpl.sphere_diameter)
-                            self._thaw(mols[frozen & (near < margin)])
-                            freeze["num_unfreezes"] += 1
-                if len(self._frozen) and np.isin(mols[lifted], self._frozen).any():
-                    raise DemError("a frozen particle ended up in a lifted cluster: the efficient lift's freeze "
-                                   "margin was too small; lift again with mode='plain' or a larger freeze_distance")
-                freeze["num_frozen_end"] = len(self._frozen)
-                row, mem, edg = self._record(len(ls["clusters"]), mols, sph, lifted, hook_i, steps,
-                                             time.perf_counter() - t0)
-                row.update(freeze)
-                row["spilled"] = False
-                self._release(mols[lifted])
-                rows.append(row)
-                members.append(mem)
-                edges_all.append(edg)
-                k = len(ls["clusters"])
-                ls["clusters"].append({"row": row})
-                ls["restart"] = r._restart(f"lift_{snapshot_name(self.t)}_{k:05d}")
-                ls["done"] = int(r.lmp.get_natoms()) == 0
-                self._commit(ls, rows, members, edges_all)
+            while int(self.run.lmp.get_natoms()) > 0:
+                row = self._lift_one()
                 if bar is not None:
                     bar.update(row["size"])
                 new += 1
@@ -689,17 +613,135 @@ class _Lift:
         ls["done"] = True
         write_json(self.folder / "lift_state.json", ls)
 
-    def _commit(self, ls, rows, members, edges_all) -> None:
+    def _pull_constants(self) -> SimpleNamespace:
+        """The pull's constants (run units): ``check`` steps between completion checks, at most
+        ``max_checks`` of them; the efficient mode's distances (``dist`` to the hook, ``margin``)
+        and speeds.  At rest (may be frozen): no sphere faster than ``rest_speed`` = sqrt(2
+        settle_ke), the kinetic energy per unit mass of the settling criterion; moving during a
+        pull: a sphere moved more than move_tol since the hook was set, or moves faster than
+        ``move_speed``, fast enough to do so within one check."""
+        r, cfg = self.run, self.cfg
+        tpl = r.layout.template
+        v = cfg.speed * math.sqrt(r.cfg.ring_diameter)
+        check = max(1, int(round(cfg.check_every / v / r.cfg.timestep)))
+        return SimpleNamespace(half=0.5 * tpl.sphere_diameter, sphere_diameter=tpl.sphere_diameter,
+                               dist=cfg.freeze_distance * tpl.ring_diameter,
+                               margin=cfg.freeze_margin * tpl.ring_diameter,
+                               weight=float(tpl.num_spheres),   # M g of one particle (m = g = 1)
+                               rest_speed=math.sqrt(2.0 * r.cfg.settle_ke), check=check,
+                               move_speed=cfg.move_tol / (check * r.cfg.timestep),
+                               max_checks=int(math.ceil(cfg.max_rise / cfg.check_every)))
+
+    def _lift_one(self) -> dict:
+        """Hook the top particle, pull until a cluster is complete (the last particle is taken as
+        it is), record it, delete it and commit; returns its row."""
+        r, cfg = self.run, self.cfg
+        t0 = time.perf_counter()
+        state = self._gather(cfg.efficient)
+        mols, sph = state[0], state[1]
+        hook = int(np.argmax(sph[..., 2].max(axis=1)))
+        pull = _Pull(hook_mol=int(mols[hook]))
+        if len(mols) == 1:
+            # the last particle comes up alone; no need to pull it (and LAMMPS must keep a
+            # rigid-body fix while pair and wall styles hold a pointer to one)
+            lifted, hook_i = np.array([0]), 0
+            self._set_hook(pull.hook_mol, 1, move=False)
+        else:
+            self._start_pull(pull, state, hook)
+            mols, sph, lifted, hook_i = self._pull(pull)
+        if len(self._frozen) and np.isin(mols[lifted], self._frozen).any():
+            raise DemError("a frozen particle ended up in a lifted cluster: the efficient lift's freeze "
+                           "margin was too small; lift again with mode='plain' or a larger freeze_distance")
+        pull.counts["num_frozen_end"] = len(self._frozen)
+        k = len(self.ls["clusters"])
+        row, mem, edg = self._record(k, mols, sph, lifted, hook_i, pull.steps, time.perf_counter() - t0)
+        row.update(pull.counts, spilled=False)
+        self._release(mols[lifted])
+        self._append(row, mem, edg)
+        self.ls["restart"] = r._restart(f"lift_{snapshot_name(self.t)}_{k:05d}")
+        self.ls["done"] = int(r.lmp.get_natoms()) == 0
+        self._commit()
+        return row
+
+    def _start_pull(self, pull: "_Pull", state, hook: int) -> None:
+        """Set the hook on particle ``hook`` of ``state`` (efficient mode: freeze the particles at
+        rest, farther than ``dist`` from the hook and ``margin`` from everything not at rest, and
+        take the forces on them as frozen: a setup, no time step; while nothing active touches
+        them differently they stay exactly these)."""
+        p = self._p
+        mols, sph = state[0], state[1]
+        frozen_mols = ()
+        if self.cfg.efficient:
+            pull.ref, pull.ref_mols = sph, mols
+            restless = moving_particles(sph, sph, state[2], move_tol=self.cfg.move_tol, speed_max=p.rest_speed)
+            ok = ~restless & (surface_gaps(sph, [hook], sphere_diameter=p.sphere_diameter) > p.dist)
+            if restless.any():
+                ok &= surface_gaps(sph, restless, sphere_diameter=p.sphere_diameter) > p.margin
+            frozen_mols = mols[ok]
+        self._set_hook(pull.hook_mol, len(mols), frozen_mols=frozen_mols)
+        pull.counts["num_frozen"] = len(frozen_mols)
+        if len(frozen_mols):
+            self.run.cmds(["run 0 post no"])
+            pull.f_ref = self._gather(forces=True)[3]
+
+    def _pull(self, pull: "_Pull"):
+        """Pull the hook, checking every ``check`` steps whether a cluster is complete (and, with
+        particles frozen, whether to thaw some: :meth:`_watch_frozen`); returns (mol ids, sphere
+        positions, lifted rows, hook row) at completion."""
+        p, cfg = self._p, self.cfg
+        for _ in range(p.max_checks):
+            self._run(p.check)
+            self._record_spilled()
+            pull.steps += p.check
+            state = self._gather(cfg.efficient, forces=bool(len(self._frozen)))
+            mols, sph = state[0], state[1]
+            hook_i = int(np.searchsorted(mols, pull.hook_mol))  # mols are sorted
+            lifted = lifted_set(sph[..., 2].min(axis=1) - p.half, sph[..., 2].max(axis=1) + p.half, hook_i,
+                                gap=cfg.gap, floor=self.zf)
+            if lifted is not None:
+                return mols, sph, lifted, hook_i
+            if len(self._frozen):
+                self._watch_frozen(pull, state, hook_i)
+        raise DemError(f"the hooked particle rose {cfg.max_rise} d without lifting a complete cluster")
+
+    def _watch_frozen(self, pull: "_Pull", state, hook_i: int) -> None:
+        """Unfreeze before anything that moves gets near a frozen particle, and as soon as the force
+        on a frozen one changes (something active pushes it): every frozen particle within
+        ``margin`` of a moving or triggered one is thawed."""
+        p = self._p
+        mols, sph, vel, force = state
+        frozen = np.isin(mols, self._frozen)
+        at = np.searchsorted(pull.ref_mols, mols)   # (a spill may have deleted some since the hook)
+        moving = moving_particles(sph, pull.ref[at], vel, move_tol=self.cfg.move_tol, speed_max=p.move_speed)
+        moving &= ~frozen
+        moving[hook_i] = True
+        gaps = surface_gaps(sph, moving, sphere_diameter=p.sphere_diameter)
+        push = np.zeros(len(mols))
+        change = force[frozen] - pull.f_ref[at][frozen]
+        push[frozen] = np.sqrt((change ** 2).sum(-1)).max(axis=1) / p.weight
+        trigger = frozen & ((gaps < p.margin) | (push > self.cfg.thaw_force))
+        if not trigger.any():
+            return
+        c = pull.counts
+        # a breach: a moving particle touches a frozen one (it may have pushed it)
+        c["freeze_breaches"] += int(np.count_nonzero(frozen & (gaps < 0.0)))
+        c["thaw_force_max"] = max(c["thaw_force_max"], float(push[trigger].max()))
+        near = surface_gaps(sph, moving | trigger, sphere_diameter=p.sphere_diameter)
+        self._thaw(mols[frozen & (near < p.margin)])
+        c["num_unfreezes"] += 1
+
+    def _commit(self) -> None:
         """Write the tables and then ``lift_state.json`` (the commit point; a restart of the state
         it names is already on disk)."""
+        ls = self.ls
         ls["box_growths"] = int(ls.get("box_growths", 0)) + self.box_growths
         self.box_growths = 0
         lo, hi = self.run.lmp.extract_box()[:2]
         ls["box"] = [[float(v) for v in lo], [float(v) for v in hi]]
-        if rows:
-            write_table(self.folder / "members.parquet", pd.concat(members, ignore_index=True))
-            write_table(self.folder / "edges.parquet", pd.concat(edges_all, ignore_index=True))
-            write_table(self.folder / "clusters.csv", pd.DataFrame(rows))
+        if self.rows:
+            write_table(self.folder / "members.parquet", pd.concat(self.members, ignore_index=True))
+            write_table(self.folder / "edges.parquet", pd.concat(self.edges, ignore_index=True))
+            write_table(self.folder / "clusters.csv", pd.DataFrame(self.rows))
         write_json(self.folder / "lift_state.json", ls)
 
     def _record(self, k, mols, sph, lifted, hook_i, steps, wall):
@@ -721,9 +763,10 @@ class _Lift:
                             "j": idx[e[:, 1]] if len(e) else np.zeros(0, np.int64)})
         return row, mem, edg
 
-    def _finish(self, ls, rows) -> LiftResult:
+    def _finish(self) -> LiftResult:
         from ..observables import cluster_summary
 
+        ls, rows = self.ls, self.rows
         n = len(self.table)
         sizes = [int(r["size"]) for r in rows]
         clusters = pd.DataFrame(rows)
