@@ -82,3 +82,28 @@ def test_spanning_samples_are_reproducible_and_feed_the_threshold_fit():
         spanning_threshold(spanning_samples("sphere", [500, 1000], 3, max_density=0.5, seed=1), kind="x")
     with pytest.raises(ValueError, match="largest density"):
         spanning_sweep("disk", 10, max_density=-1.0)
+
+
+def test_censored_sweeps_count_as_spanning_beyond_their_end():
+    """A sweep cut off before it spans (first index 0) adds nothing to R_L(eta) with
+    censored='beyond': cutting the sweeps at eta = 3.3 (those spanning later become 'never')
+    leaves the crossings near 2.8 (spanning in all
+    three directions) as they were, to the root tolerance (the cut sweeps'
+    Poisson weight there is ~7 sigma away); the mean estimate, biased by the cut, is refused.
+    Dropping the cut sweeps instead would move R_L and the crossings."""
+    a = spanning_samples("sphere", [2000, 6000], [40, 20], max_density=3.6, seed=3)
+    full = spanning_threshold(a, kind="all", n_boot=20)
+    cut = a.copy()
+    late = cut["first_span_all"] * cut["excluded_volume"] / cut["volume"] > 3.3
+    assert late.sum() >= 1  # the cut censors something
+    cut.loc[late, "first_span_all"] = 0
+    with pytest.raises(ValueError, match="never spanned"):
+        spanning_threshold(cut, kind="all", n_boot=20)
+    part = spanning_threshold(cut, kind="all", n_boot=20, censored="beyond")
+    for p, q in zip(full["crossing"]["pairs"], part["crossing"]["pairs"]):
+        assert p["eta_cross"] == pytest.approx(q["eta_cross"], abs=1e-6)
+    assert np.isnan(part["mean"]["eta_c"]) and "never wrapped per size" in part["mean"]["error"]
+    assert [s["never"] for s in part["mean"]["per_size"]] == [int(late[cut["size"] == s].sum())
+                                                           for s in sorted(cut["size"].unique())]
+    dropped = spanning_threshold(cut[~late], kind="all", n_boot=20)
+    assert abs(dropped["crossing"]["pairs"][0]["eta_cross"] - full["crossing"]["pairs"][0]["eta_cross"]) > 1e-4

@@ -263,17 +263,9 @@ def extrapolate(sizes, values, errors, *, exponent: float, free_exponent: bool =
             "exponent": float(exponent), "chi2": chi2, "dof": dof}
 
 
-def _wrap_curve(first, lam_of_eta, eta):
-    lam = lam_of_eta(eta)
-    ok = first > 0
-    if not ok.any():
-        return np.zeros_like(np.atleast_1d(eta), dtype=np.float64)
-    return special.gammainc(first[ok][:, None], np.atleast_1d(lam)[None, :]).sum(axis=0) / len(first)
-
-
 def wrapping_threshold(samples: pd.DataFrame, *, kind: str = "any", n_boot: int = 400, seed: int = 0,
                        nu: float = EXPONENTS_3D["nu"], omega: float = EXPONENTS_3D["omega"],
-                       bracket=None) -> dict:
+                       bracket=None, censored: str = "raise") -> dict:
     r"""eta_c from wrapping in periodic single-pass sweeps (``load_nz(...)["samples"]``).
 
     ``kind``: ``any``, ``all``, ``x``, ``y``, ``z`` (``one`` averages x, y, z).  Two estimates:
@@ -287,7 +279,15 @@ def wrapping_threshold(samples: pd.DataFrame, *, kind: str = "any", n_boot: int 
 
     Bootstrap over sweeps gives each crossing's error.  Returns a dict with both estimates,
     per-size values and the fit parameters.
+
+    A sweep that never wrapped (first index 0) is refused (``censored="raise"``) or, with
+    ``censored="beyond"``, taken as wrapping beyond its last object: it adds nothing to
+    :math:`R_L(\eta)`, which is exact up to :math:`P(\mathrm{Poisson}(\lambda) > N)`, negligible
+    well below the sweep's largest density (at 0.77 of it, 6 sigma for N = 500); the ``mean``
+    estimate, biased by such sweeps, is then NaN with the reason under ``error``.
     """
+    if censored not in ("raise", "beyond"):
+        raise ValueError(f"censored must be 'raise' or 'beyond', got {censored!r}")
     cols = ["x", "y", "z"] if kind == "one" else [kind]
     for c in cols:
         if f"first_wrap_{c}" not in samples.columns:
@@ -302,8 +302,12 @@ def wrapping_threshold(samples: pd.DataFrame, *, kind: str = "any", n_boot: int 
         vol = float(g["volume"].iloc[0])
         vex = float(g["excluded_volume"].iloc[0])
         groups.append({"n": int(g["n"].iloc[0]), "L": vol ** (1 / 3), "first": first, "scale": vol / vex})
-    if np.any([np.any(g["first"] <= 0) for g in groups]):
-        raise ValueError("some sweeps never wrapped: raise the largest density of the sweep")
+    never = [int(np.count_nonzero(np.any(g["first"] <= 0, axis=0))) for g in groups]
+    if any(never):
+        if censored == "raise":
+            raise ValueError("some sweeps never wrapped: raise the largest density of the sweep")
+        for g in groups:
+            g["first"] = np.where(g["first"] <= 0, np.inf, g["first"])   # gammainc(inf, lam) = 0
 
     def curve(g, idx, eta):
         f = g["first"][:, idx] if idx is not None else g["first"]
@@ -314,6 +318,7 @@ def wrapping_threshold(samples: pd.DataFrame, *, kind: str = "any", n_boot: int 
         if bracket is not None:
             return bracket
         w = np.concatenate([(ga["first"] / ga["scale"]).ravel(), (gb["first"] / gb["scale"]).ravel()])
+        w = w[np.isfinite(w)]
         return float(w.min()), float(w.max())
 
     def crossing(ga, gb, ia, ib, near=None):
@@ -344,15 +349,22 @@ def wrapping_threshold(samples: pd.DataFrame, *, kind: str = "any", n_boot: int 
     pairs = [{"n_small": a["n"], "n_large": b["n"], "eta_cross": float(c), "eta_cross_err": float(e)}
              for a, b, c, e in zip(groups[:-1], groups[1:], point, perr)]
     # mean wrapping density per size
-    means = np.array([np.mean(g["first"] / g["scale"]) for g in groups])
-    # the k directions of one sweep are correlated: error from per-sweep averages
-    errs = np.array([np.std(np.mean(g["first"], axis=0) / g["scale"], ddof=1) / np.sqrt(g["first"].shape[1])
-                     for g in groups])
     Ls = np.array([g["L"] for g in groups])
-    mean_fit = extrapolate(Ls, means, errs, exponent=1 / nu)
-    mean_free = extrapolate(Ls, means, errs, exponent=1 / nu, free_exponent=True) if len(Ls) >= 4 else None
-    per_size = [{"n": g["n"], "L": float(g["L"]), "samples": int(g["first"].shape[1]), "mean_eta_wrap": float(m),
-                 "mean_eta_wrap_err": float(e)} for g, m, e in zip(groups, means, errs)]
+    if any(never):
+        why = f"sweeps that never wrapped per size {never}: the mean wrapping density would be biased"
+        mean_fit = {"eta_c": np.nan, "eta_c_err": np.nan, "error": why}
+        mean_free = None
+        means = errs = np.full(len(groups), np.nan)
+    else:
+        means = np.array([np.mean(g["first"] / g["scale"]) for g in groups])
+        # the k directions of one sweep are correlated: error from per-sweep averages
+        errs = np.array([np.std(np.mean(g["first"], axis=0) / g["scale"], ddof=1) / np.sqrt(g["first"].shape[1])
+                         for g in groups])
+        mean_fit = extrapolate(Ls, means, errs, exponent=1 / nu)
+        mean_free = extrapolate(Ls, means, errs, exponent=1 / nu, free_exponent=True) if len(Ls) >= 4 else None
+    per_size = [{"n": g["n"], "L": float(g["L"]), "samples": int(g["first"].shape[1]), "never": k,
+                 "mean_eta_wrap": float(m), "mean_eta_wrap_err": float(e)}
+                for g, m, e, k in zip(groups, means, errs, never)]
     return {
         "kind": kind,
         "crossing": {"eta_c": cross_fit["eta_c"], "eta_c_err": cross_fit["eta_c_err"], "fit": cross_fit,
@@ -360,7 +372,8 @@ def wrapping_threshold(samples: pd.DataFrame, *, kind: str = "any", n_boot: int 
                      "model": "eta_cross(L) = eta_c + b L^-(1/nu + omega)"},
         "mean": {"eta_c": mean_fit["eta_c"], "eta_c_err": mean_fit["eta_c_err"], "fit": mean_fit,
                  "fit_free_exponent": mean_free,
-                 "per_size": per_size, "model": "<eta_wrap>(L) = eta_c + a L^(-1/nu)"},
+                 "per_size": per_size, "model": "<eta_wrap>(L) = eta_c + a L^(-1/nu)",
+                 **({"error": mean_fit["error"]} if "error" in mean_fit else {})},
         "nu": nu, "omega": omega, "n_boot": n_boot, "bootstrap_seed": seed,
     }
 

@@ -129,7 +129,7 @@ PAPER = {
 
 #: The quantities every report table has (the smoke test checks them).
 REPORT_ROWS = ("v_ex ring", "eta_c ring (S2/S1, single-pass)", "eta_c ring (S2/S1, fixed eta)",
-               "eta_c ring (periodic wrapping)", "<k>_c sphere", "<k>_c disk", "tau", "beta", "gamma", "nu_bar",
+               "eta_c ring (periodic wrapping)", "eta_c ring (walled spanning)", "<k>_c sphere", "<k>_c disk", "tau", "beta", "gamma", "nu_bar",
                "collapse quality S(S1)", "collapse quality S(chi)", "C ring", "C sphere", "C_k>=2 sphere periodic",
                "<k>/eta")
 
@@ -352,7 +352,24 @@ def stage_nz_ring(ctx: Context) -> dict:
     agg["ratio"] = agg["S2"] / agg["S1"]
     agg["ratio_sem"] = agg["ratio"] * np.sqrt((agg["S2_sem"] / agg["S2"]) ** 2 + (agg["S1_sem"] / agg["S1"]) ** 2)
     write_table(ctx.path("data", "nz_ring_ratio.csv"), agg)
-    return {"threshold": thr}
+    return {"threshold": thr, "spanning": _walled_spanning(res["samples"], n_boot=s.n_boot, seed=ctx.entropy % 2**32)}
+
+
+def _walled_spanning(samples: pd.DataFrame, *, n_boot: int, seed: int) -> dict:
+    """eta_c from the spanning probabilities of the walled single-pass sweeps (an estimator
+    independent of S2/S1: :func:`tanglenet.spanning.spanning_threshold`), for spanning in one
+    direction (mean over x, y, z) and in any direction (a sweep that never spanned, at small N,
+    counts as spanning beyond its end: exact for the crossings well below eta = 3); ``{"error":
+    ...}`` where it cannot be had."""
+    from .spanning import spanning_threshold
+
+    out = {}
+    for kind in ("one", "any"):
+        try:
+            out[kind] = spanning_threshold(samples, kind=kind, n_boot=n_boot, seed=seed, censored="beyond")
+        except ValueError as exc:
+            out[kind] = {"error": str(exc)}
+    return out
 
 
 def stage_nz_periodic(ctx: Context) -> dict:

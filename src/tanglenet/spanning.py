@@ -150,7 +150,8 @@ def spanning_samples(model: str, sizes, samples, *, max_density: float, seed: in
 
 def spanning_threshold(samples: pd.DataFrame, *, kind: str = "x", **kwargs) -> dict:
     """eta_c from spanning probabilities of consecutive sizes (walls), as
-    :func:`tanglenet.fss.wrapping_threshold` does from wrapping: ``kind`` in any, x, y, z, all, one."""
+    :func:`tanglenet.fss.wrapping_threshold` does from wrapping: ``kind`` in any, x, y, z, all, one
+    (``censored="beyond"``: a sample that never spanned counts as spanning beyond its sweep)."""
     from .fss import wrapping_threshold
 
     cols = {f"first_span_{k}": f"first_wrap_{k}" for k in _KINDS}
@@ -160,7 +161,8 @@ def spanning_threshold(samples: pd.DataFrame, *, kind: str = "x", **kwargs) -> d
     used = ["first_span_x", "first_span_y", "first_span_z"] if kind == "one" else [f"first_span_{kind}"]
     if kind not in _KINDS + ("one",):
         raise ValueError(f"unknown spanning kind {kind!r}; choose one of {', '.join(_KINDS + ('one',))}")
-    if (samples[used] <= 0).to_numpy().any():
-        raise ValueError(f"some samples never spanned ({kind}): raise the largest density of the sweep")
+    if kwargs.get("censored", "raise") == "raise" and (samples[used] <= 0).to_numpy().any():
+        raise ValueError(f"some samples never spanned ({kind}): raise the largest density of the sweep, or pass "
+                         "censored='beyond'")
     table = samples.drop(columns=[c for c in samples.columns if c.startswith("first_wrap_")])
     return wrapping_threshold(table.rename(columns=cols), kind=kind, **kwargs)
