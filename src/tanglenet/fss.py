@@ -225,13 +225,15 @@ def extrapolate(sizes, values, errors, *, exponent: float, free_exponent: bool =
     r"""Weighted fit :math:`y(L) = y_\infty + a L^{-x}`; returns y_inf (eta_c), its error, a, chi2.
 
     ``sizes`` are linear sizes L; errors are scaled by sqrt(chi2/dof) when that exceeds 1.
-    With ``free_exponent`` x is fitted too (needs >= 4 sizes).
+    With ``free_exponent`` x is fitted too (needs >= 4 sizes); where that fit does not converge
+    the fixed-x fit is returned with the reason under ``free_exponent_error``.
     """
     L = np.asarray(sizes, dtype=np.float64)
     y = np.asarray(values, dtype=np.float64)
     e = np.asarray(errors, dtype=np.float64)
     ok = np.isfinite(y) & np.isfinite(e) & (e > 0)
     L, y, e = L[ok], y[ok], e[ok]
+    failed = {}
     if free_exponent and len(L) >= 4:
         f = lambda L_, yi, a, x: yi + a * L_ ** (-x)  # noqa: E731
         p0 = [y[-1], (y[0] - y[-1]) * L[0] ** exponent, exponent]
@@ -246,11 +248,11 @@ def extrapolate(sizes, values, errors, *, exponent: float, free_exponent: bool =
             return {"eta_c": float(p[0]), "eta_c_err": float(np.sqrt(cov[0, 0] * scale)), "amplitude": float(p[1]),
                     "exponent": float(p[2]), "exponent_err": float(np.sqrt(cov[2, 2] * scale)), "chi2": chi2,
                     "dof": dof}
-        except (RuntimeError, ValueError):
-            pass
+        except (RuntimeError, ValueError) as exc:   # no convergence: the fixed-exponent fit, and why
+            failed = {"free_exponent_error": f"{type(exc).__name__}: {exc}"}
     if len(L) < 2:
         return {"eta_c": float(y[0]) if len(y) else np.nan, "eta_c_err": float(e[0]) if len(e) else np.nan,
-                "amplitude": np.nan, "exponent": exponent, "chi2": np.nan, "dof": 0}
+                "amplitude": np.nan, "exponent": exponent, "chi2": np.nan, "dof": 0, **failed}
     A = np.column_stack([np.ones_like(L), L ** (-exponent)])
     W = 1.0 / e**2
     cov = np.linalg.inv(A.T @ (A * W[:, None]))
@@ -260,7 +262,7 @@ def extrapolate(sizes, values, errors, *, exponent: float, free_exponent: bool =
     dof = len(L) - 2
     scale = max(1.0, chi2 / dof) if dof > 0 else 1.0
     return {"eta_c": float(p[0]), "eta_c_err": float(np.sqrt(cov[0, 0] * scale)), "amplitude": float(p[1]),
-            "exponent": float(exponent), "chi2": chi2, "dof": dof}
+            "exponent": float(exponent), "chi2": chi2, "dof": dof, **failed}
 
 
 def wrapping_threshold(samples: pd.DataFrame, *, kind: str = "any", n_boot: int = 400, seed: int = 0,

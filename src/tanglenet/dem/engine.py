@@ -8,6 +8,7 @@ read at process start, so instead the MPI library is loaded with ``ctypes`` and
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 import shutil
@@ -28,18 +29,13 @@ class LammpsMissing(ImportError):
 
 
 def _libmpi_candidates() -> list[Path]:
-    out = []
-    try:
-        from importlib.metadata import PackageNotFoundError, files
+    from importlib.metadata import PackageNotFoundError, files
 
-        try:
-            for f in files("mpich") or ():
-                if f.name.startswith("libmpi.so"):
-                    out.append(Path(f.locate()).resolve())
-        except PackageNotFoundError:
-            pass
-    except ImportError:  # pragma: no cover
-        pass
+    out = []
+    with contextlib.suppress(PackageNotFoundError):   # no mpich wheel: only the prefix's lib/ is searched
+        for f in files("mpich") or ():
+            if f.name.startswith("libmpi.so"):
+                out.append(Path(f.locate()).resolve())
     lib = Path(sys.prefix) / "lib"
     out += sorted(lib.glob("libmpi.so*"))
     return [p for p in out if p.exists()]

@@ -65,6 +65,7 @@ table (row ``r`` is line ``r + 1`` of a CSV file with a header).
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -106,10 +107,8 @@ def _where(df: pd.DataFrame, i: int) -> str:
     for col, label, unit in (("trial", "trial", ""), ("theta_deg", "theta", " deg"), ("t_s", "t", " s")):
         if col in df.columns:
             v = df[col].iloc[i]
-            try:
+            with contextlib.suppress(TypeError, ValueError):   # not a number: shown as it is
                 v = _fmt(float(v)) if col != "trial" or float(v).is_integer() else v
-            except (TypeError, ValueError):
-                pass
             parts.append(f"{label} {v}{unit}")
     return f"row {i + 1}" + (f" ({', '.join(parts)})" if parts else "")
 
