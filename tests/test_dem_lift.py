@@ -100,6 +100,7 @@ def test_lift_a_poured_run_sizes_sum_to_n_and_resume(tmp_path):
     import shutil
 
     shutil.copytree(a, b)
+    shutil.copytree(a, tmp_path / "c")
     whole = lift_clusters(a, progress=False)
     assert sum(whole.summary["cluster_sizes"]) == 8 and len(whole.summary["cluster_sizes"]) > 1, whole.summary
     members = pd.read_parquet(whole.out / "members.parquet")
@@ -112,6 +113,14 @@ def test_lift_a_poured_run_sizes_sum_to_n_and_resume(tmp_path):
     assert len(state["clusters"]) == 1 and not state["done"]
     resumed = lift_clusters(b, progress=False)
     assert resumed.summary["cluster_sizes"] == whole.summary["cluster_sizes"]
+    # a pull that gives up (max_rise too short for any cluster to clear the 1.1 d gap) is an error
+    # naming the remedy; the lift then resumes with a larger max_rise, to the same clusters
+    with pytest.raises(DemError, match=r"rose max_rise = 0.5 d .*--max-rise"):
+        lift_clusters(tmp_path / "c", progress=False, config=LiftConfig(max_rise=0.5))
+    state = json.loads((tmp_path / "c" / "lift_t0.020000" / "lift_state.json").read_text())
+    assert state["clusters"] == [] and not state["done"] and state["lift"]["max_rise"] == 0.5
+    again = lift_clusters(tmp_path / "c", progress=False)
+    assert again.summary["cluster_sizes"] == whole.summary["cluster_sizes"]
     # bad input: other lift parameters on resume, a run that was never shaken, a missing time
     with pytest.raises(ValueError, match="other parameters"):
         lift_clusters(b, progress=False, config=LiftConfig(speed=1.0))
@@ -475,7 +484,8 @@ def test_cli_dem_lift_json_and_bad_input(tmp_path, capsys):
     state_before = (run / "state.json").read_bytes()
     for bad, message in ((["--speed", "0"], "speed must be finite and > 0, got 0.0"),
                          (["--speed", "-1"], "speed must be finite and > 0, got -1.0"),
-                         (["--wall-shell", "0.5"], "wall_shell must be None or a finite number")):
+                         (["--wall-shell", "0.5"], "wall_shell must be None or a finite number"),
+                         (["--max-rise", "0"], "max_rise must be finite and > 0, got 0.0")):
         assert main(["dem", "lift", str(run), "--no-progress", *bad]) == 2
         assert message in capsys.readouterr().err
     assert (run / "state.json").read_bytes() == state_before

@@ -185,6 +185,9 @@ def lift(
                                                "spheres changes by more than this many particle weights."),
     wall_shell: float = typer.Option(2.0, help="Run the funnel wall fix on the spheres within this (d) of the wall "
                                                "only (exact, faster); 0 = on every sphere."),
+    max_rise: float = typer.Option(400.0, help="Give up a pull when the hook has risen this far "
+                                                              "(d) without completing a cluster; a lift that gave "
+                                                              "up resumes with a larger value."),
     exclude_frozen_pairs: bool = typer.Option(
         False, "--exclude-frozen-pairs",
         help="Efficient mode: also drop frozen-frozen pairs from the neighbour list (faster; loses their friction "
@@ -199,7 +202,8 @@ def lift(
 
     cfg = LiftConfig(speed=speed, gap=gap, mode="efficient" if efficient else "plain",
                      freeze_distance=freeze_distance, freeze_margin=freeze_margin, thaw_force=thaw_force,
-                     exclude_frozen_pairs=exclude_frozen_pairs, wall_shell=wall_shell if wall_shell else None)
+                     exclude_frozen_pairs=exclude_frozen_pairs, wall_shell=wall_shell if wall_shell else None,
+                     max_rise=max_rise)
     _lammps_or_fail()
     try:
         res = lift_clusters(run_dir, t=time_s, config=cfg, progress=progress)

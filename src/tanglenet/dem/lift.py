@@ -184,8 +184,9 @@ class LiftConfig:
 
 #: parameters that only the efficient mode uses (a lift stored before it existed was a plain one)
 _EFFICIENT_KEYS = ("freeze_distance", "freeze_margin", "move_tol", "exclude_frozen_pairs", "thaw_force")
-#: parameters that change the cost of a lift but not its trajectory (a resume may change them)
-_EXACT_KEYS = ("wall_shell",)
+#: parameters that change the cost of a lift but not its trajectory (a resume may change them;
+#: ``max_rise`` only bounds a pull, so a larger one resumes a lift that gave up)
+_EXACT_KEYS = ("wall_shell", "max_rise")
 
 
 def _config_differences(stored: dict, given: dict) -> list[str]:
@@ -702,7 +703,9 @@ class _Lift:
                 return mols, sph, lifted, hook_i
             if len(self._frozen):
                 self._watch_frozen(pull, state, hook_i)
-        raise DemError(f"the hooked particle rose {cfg.max_rise} d without lifting a complete cluster")
+        raise DemError(f"the hooked particle rose max_rise = {cfg.max_rise} d without lifting a complete cluster "
+                       "(a large cluster hangs as a long chain: resume with a larger max_rise, `tanglenet dem lift "
+                       "--max-rise`; the completed clusters are kept)")
 
     def _watch_frozen(self, pull: "_Pull", state, hook_i: int) -> None:
         """Unfreeze before anything that moves gets near a frozen particle, and as soon as the force
