@@ -84,6 +84,31 @@ def test_linked_pair_lifts_together_unlinked_does_not(tmp_path):
 
 
 @pytest.mark.dem
+def test_a_pull_that_never_completes_stops_at_the_physical_bound(tmp_path, monkeypatch):
+    """With no max_rise a pull gives up only past the length of a chain of every particle left
+    ((n + 10)(D + d) above the hook's start): here a completion test that never fires stands for a
+    fault; the hook of the linked pair (D = 8.8 d, d = 1) then rises 12 x 9.8 d plus its height,
+    no more, and the error says so."""
+    _lammps()
+    import tanglenet.dem.lift as lift_mod
+    from tanglenet.dem import DemError
+
+    run = _settled_pair(tmp_path, True)
+    rises = []
+    pull = lift_mod._Lift._pull
+
+    def spy(self, p, max_rise):
+        rises.append(max_rise)
+        return pull(self, p, max_rise)
+
+    monkeypatch.setattr(lift_mod._Lift, "_pull", spy)
+    monkeypatch.setattr(lift_mod, "lifted_set", lambda *a, **k: None)
+    with pytest.raises(DemError, match="more than the length of every particle left in a chain"):
+        lift_mod.lift_clusters(run, progress=False)
+    assert len(rises) == 1 and 12 * 9.8 < rises[0] < 12 * 9.8 + 30.0
+
+
+@pytest.mark.dem
 def test_lift_a_poured_run_sizes_sum_to_n_and_resume(tmp_path):
     """A poured, shaken run of 8 particles: lifted sizes sum to N; a lift killed after its first
     cluster resumes after it and gives the same clusters as one lift in one go."""

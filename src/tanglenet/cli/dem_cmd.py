@@ -185,9 +185,10 @@ def lift(
                                                "spheres changes by more than this many particle weights."),
     wall_shell: float = typer.Option(2.0, help="Run the funnel wall fix on the spheres within this (d) of the wall "
                                                "only (exact, faster); 0 = on every sphere."),
-    max_rise: float = typer.Option(400.0, help="Give up a pull when the hook has risen this far "
-                                                              "(d) without completing a cluster; a lift that gave "
-                                                              "up resumes with a larger value."),
+    max_rise: Optional[float] = typer.Option(None, help="Give up a pull when the hook has risen this far (d) "
+                                                        "without completing a cluster; default the physical bound "
+                                                        "((particles left + 10) x (D + d) + the hook's height). A lift "
+                                                        "that gave up resumes with a larger value."),
     exclude_frozen_pairs: bool = typer.Option(
         False, "--exclude-frozen-pairs",
         help="Efficient mode: also drop frozen-frozen pairs from the neighbour list (faster; loses their friction "

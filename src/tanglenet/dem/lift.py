@@ -100,8 +100,13 @@ class LiftConfig:
         Completion gap in d (the paper's 1.1).
     check_every : float
         Hook rise (d) between two completion checks.
-    max_rise : float
-        Give up (error) if the hook has risen this far (d) without completing a cluster.
+    max_rise : float or None
+        Give up (error) if the hook has risen this far (d) without completing a cluster.  None
+        (the default): the physical bound of each pull, ``(n + 10)(D + d) + h`` for ``n``
+        particles left and the hook's starting height ``h`` above the floor: a hanging chain of
+        ``n`` linked particles is less than ``n (D + d)`` long, so past it the cluster must be
+        clear; only a fault reaches it.  (A fixed 400 d was too short: at N = 500, theta = 20 deg, t = 0.5 s a cluster of
+        about 400 particles hung from the hook for more than 400 d of rise.)
     hook_mass : float
         Mass given to each sphere of the hooked particle (its motion is prescribed).
     box_growth : float
@@ -144,7 +149,7 @@ class LiftConfig:
     speed: float = 0.5
     gap: float = 1.1
     check_every: float = 0.25
-    max_rise: float = 400.0
+    max_rise: float | None = None
     hook_mass: float = 1.0e4
     box_growth: float = 10.0
     mode: str = "plain"
@@ -159,6 +164,8 @@ class LiftConfig:
         for name in ("speed", "gap", "check_every", "max_rise", "hook_mass", "box_growth", "freeze_distance",
                      "freeze_margin", "move_tol", "thaw_force"):
             v = getattr(self, name)
+            if name == "max_rise" and v is None:
+                continue
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"lift parameter {name} must be finite and > 0, got {v!r}")
         ws = self.wall_shell
@@ -615,8 +622,7 @@ class _Lift:
         write_json(self.folder / "lift_state.json", ls)
 
     def _pull_constants(self) -> SimpleNamespace:
-        """The pull's constants (run units): ``check`` steps between completion checks, at most
-        ``max_checks`` of them; the efficient mode's distances (``dist`` to the hook, ``margin``)
+        """The pull's constants (run units): ``check`` steps between completion checks; the efficient mode's distances (``dist`` to the hook, ``margin``)
         and speeds.  At rest (may be frozen): no sphere faster than ``rest_speed`` = sqrt(2
         settle_ke), the kinetic energy per unit mass of the settling criterion; moving during a
         pull: a sphere moved more than move_tol since the hook was set, or moves faster than
@@ -631,7 +637,7 @@ class _Lift:
                                weight=float(tpl.num_spheres),   # M g of one particle (m = g = 1)
                                rest_speed=math.sqrt(2.0 * r.cfg.settle_ke), check=check,
                                move_speed=cfg.move_tol / (check * r.cfg.timestep),
-                               max_checks=int(math.ceil(cfg.max_rise / cfg.check_every)))
+                               ring_diameter=r.cfg.ring_diameter)
 
     def _lift_one(self) -> dict:
         """Hook the top particle, pull until a cluster is complete (the last particle is taken as
@@ -649,7 +655,11 @@ class _Lift:
             self._set_hook(pull.hook_mol, 1, move=False)
         else:
             self._start_pull(pull, state, hook)
-            mols, sph, lifted, hook_i = self._pull(pull)
+            rise = cfg.max_rise
+            if rise is None:   # the physical bound (LiftConfig.max_rise)
+                rise = ((len(mols) + 10) * (self._p.ring_diameter + self._p.sphere_diameter)
+                        + float(sph[hook, :, 2].max()) - self.zf)
+            mols, sph, lifted, hook_i = self._pull(pull, rise)
         if len(self._frozen) and np.isin(mols[lifted], self._frozen).any():
             raise DemError("a frozen particle ended up in a lifted cluster: the efficient lift's freeze "
                            "margin was too small; lift again with mode='plain' or a larger freeze_distance")
@@ -685,12 +695,12 @@ class _Lift:
             self.run.cmds(["run 0 post no"])
             pull.f_ref = self._gather(forces=True)[3]
 
-    def _pull(self, pull: "_Pull"):
+    def _pull(self, pull: "_Pull", max_rise: float):
         """Pull the hook, checking every ``check`` steps whether a cluster is complete (and, with
         particles frozen, whether to thaw some: :meth:`_watch_frozen`); returns (mol ids, sphere
         positions, lifted rows, hook row) at completion."""
         p, cfg = self._p, self.cfg
-        for _ in range(p.max_checks):
+        for _ in range(int(math.ceil(max_rise / cfg.check_every))):
             self._run(p.check)
             self._record_spilled()
             pull.steps += p.check
@@ -703,9 +713,13 @@ class _Lift:
                 return mols, sph, lifted, hook_i
             if len(self._frozen):
                 self._watch_frozen(pull, state, hook_i)
+        if cfg.max_rise is None:
+            raise DemError(f"the hooked particle rose {max_rise:.6g} d, more than the length of every particle left "
+                           "in a chain, without lifting a complete cluster: something holds the cluster (a fault); "
+                           "the completed clusters are kept")
         raise DemError(f"the hooked particle rose max_rise = {cfg.max_rise} d without lifting a complete cluster "
                        "(a large cluster hangs as a long chain: resume with a larger max_rise, `tanglenet dem lift "
-                       "--max-rise`; the completed clusters are kept)")
+                       "--max-rise`, or none; the completed clusters are kept)")
 
     def _watch_frozen(self, pull: "_Pull", state, hook_i: int) -> None:
         """Unfreeze before anything that moves gets near a frozen particle, and as soon as the force
