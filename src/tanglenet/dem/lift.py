@@ -105,8 +105,8 @@ class LiftConfig:
         (the default): the physical bound of each pull, ``(n + 10)(D + d) + h`` for ``n``
         particles left and the hook's starting height ``h`` above the floor: a hanging chain of
         ``n`` linked particles is less than ``n (D + d)`` long, so past it the cluster must be
-        clear; only a fault reaches it.  (A fixed 400 d was too short: at N = 500, theta = 20 deg, t = 0.5 s a cluster of
-        about 400 particles hung from the hook for more than 400 d of rise.)
+        clear; only a fault reaches it.  (A fixed 400 d was too short: at N = 500, theta = 20 deg,
+        t = 0.5 s a cluster of 250 particles needed 400.25 d of rise; it hung 45.6 D long.)
     hook_mass : float
         Mass given to each sphere of the hooked particle (its motion is prescribed).
     box_growth : float
