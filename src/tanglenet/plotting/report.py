@@ -93,8 +93,8 @@ def report_rows(out, results: dict) -> list[dict]:
         w = ws.get(kind, {})
         rows.append(_row(f"eta_c ring (walled spanning{suffix})", w.get("crossing", {}).get("eta_c"),
                          w.get("crossing", {}).get("eta_c_err"), paper=p, source=PAPER["eta_c_ring"][2],
-                         method=f"crossings of the {how} probability for consecutive sizes of the non-periodic "
-                                "single-pass sweeps, extrapolated in L" + (f" ({w['error']})" if "error" in w else "")))
+                         method=f"crossings of the probability of {how} for consecutive sizes of the "
+                                "non-periodic single-pass sweeps, extrapolated in L" + (f" ({w['error']})" if "error" in w else "")))
     for model, key, name in (("sphere", "k_c_sphere", "<k>_c sphere"), ("disk", "k_c_disk", "<k>_c disk")):
         w = r.get("nz_periodic", {}).get(model, {})
         p, lit, src = PAPER[key]
