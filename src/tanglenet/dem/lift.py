@@ -352,6 +352,12 @@ class _Lift:
         self._moving = False
         self._spilled: list = []                     # (mol, spheres) spilled and not yet recorded
         self.box_growths = 0
+        # the lift's state and tables (lift_state.json, clusters.csv rows, members and edges per
+        # cluster), loaded or started by :meth:`lift`
+        self.ls: dict | None = None
+        self.rows: list = []
+        self.members: list = []
+        self.edges: list = []
 
     # ------------------------------------------------------------------ helpers
     def _lift_state(self) -> dict | None:
