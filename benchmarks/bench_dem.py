@@ -1,18 +1,26 @@
-"""Benchmark: atom-steps per second of the DEM pipeline vs the same LAMMPS input run by `lmp` alone.
+"""Benchmark: simulated seconds of shaking per wall-clock hour, today's DEM input against the new one.
 
-For each N (default 100 and 500, theta = 72 deg): the pipeline pours and settles N C-particles
-(``tanglenet.dem.run_dem``), then shakes for ``--steps`` steps with snapshots at the start and
-the end (chunks of 2000 steps, progress bookkeeping, gather + Hopf network + restart + dump per
-snapshot).  The same shaking is then run by the wheel's ``lmp`` binary from the settled restart,
-with the very commands the pipeline issues after a restart (``tanglenet.dem.inputs.
-resume_commands``) and one ``run``.  Reported: atom-steps/s of the pipeline's shaking (runs only,
-and runs + snapshots), of ``lmp`` (LAMMPS's own "Loop time" and the whole process wall time), and
-the pipeline's overhead.  Writes ``benchmarks/results/dem.json``.
+For each N (default 500 and 4000, theta = 20 deg) and each *variant*:
 
-Timings on a shared 2-core machine are noisy (other jobs compete for the cores): read the ratio,
-not the absolute numbers, and rerun on a quiet machine for absolute speed.
+* ``paper_stiff``: the first wave's input (``pair_style granular``, k_n = 2e5 m g/d,
+  dt = 5e-4 tau), one process on one core (as every earlier run was made);
+* ``new_1t``: the default input (``gran/hooke/history`` with the same Hooke law and damping,
+  k_n = 2e4 m g/d, dt = 1.5e-3 tau), one process, one thread;
+* ``new_omp2``: the same on 2 OpenMP threads (``package omp 2``, ``suffix omp``): the whole machine;
+* ``new_mpi2``: the same on 2 MPI ranks (``mpiexec -n 2``, ``processors * * 1``).
 
-    python benchmarks/bench_dem.py [--n 100,500] [--steps 10000] [--repeat 2] [--workdir /tmp/bench_dem]
+Each physics (old / new) pours and settles one packing (``tanglenet.dem.run_dem``, timing of
+pour and settle recorded); every variant then shakes a copy of its settled packing for
+``--shake-s`` simulated seconds through the real pipeline (near-wall group, snapshots at both
+ends).  Reported per variant: the shake's wall time and steps, atom-steps/s, **simulated seconds
+of shaking per wall hour** and the speed-up against ``paper_stiff``; and LAMMPS's own timing
+breakdown (Pair, Neigh, Comm, Modify, Output, Other, in % of the loop) of ``--profile-steps``
+steps run from the settled restart with the pipeline's commands (near-wall group set once) and
+``post yes``.  Variants run one after another (each alone on the machine); the load average is
+recorded beside every figure.  Writes ``benchmarks/results/dem.json``.
+
+    python benchmarks/bench_dem.py [--n 500,4000] [--theta 20] [--shake-s 0.02] [--variants ...]
+                                   [--workdir /tmp/bench_dem] [--settled N:PHYSICS=DIR ...]
 """
 
 from __future__ import annotations
@@ -28,122 +36,164 @@ import sys
 import time
 from pathlib import Path
 
-from tanglenet.dem.config import TIME_UNIT_S, DemConfig
-from tanglenet.dem.engine import import_lammps, lmp_path
-from tanglenet.dem.inputs import build_layout, resume_commands
-from tanglenet.dem.run import read_state, run_dem
+from tanglenet.dem.config import TIME_UNIT_S, DemConfig, stored_config
+from tanglenet.dem.engine import import_lammps, mpiexec_path
+from tanglenet.dem.run import DemRun, read_state, run_dem
 from tanglenet.io import write_json
 
-
-def lmp_alone(cfg: DemConfig, folder: Path, steps: int) -> dict:
-    state = read_state(folder)
-    layout = build_layout(cfg)
-    script = resume_commands(cfg, layout, folder / "restart" / "settled.restart", shake_start=state["shake_start"])
-    script += [f"run {steps}"]
-    work = Path(os.environ.get("BENCH_DEM_WORK", "/tmp/bench_dem"))
-    work.mkdir(parents=True, exist_ok=True)
-    inp = work / f"in.lmp_alone_{folder.name}"
-    inp.write_text("\n".join(script) + "\n")
-    log = work / f"log.lmp_alone_{folder.name}"
-    t0 = time.perf_counter()
-    proc = subprocess.run([lmp_path(), "-nocite", "-in", str(inp), "-log", str(log), "-screen", "none"],
-                          capture_output=True, text=True)
-    wall = time.perf_counter() - t0
-    if proc.returncode != 0:
-        raise RuntimeError(f"lmp failed: {proc.stderr[-500:]} {log.read_text()[-800:] if log.exists() else ''}")
-    m = re.search(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", log.read_text())
-    loop, _, nsteps, natoms = float(m.group(1)), int(m.group(2)), int(m.group(3)), int(m.group(4))
-    return {"loop_s": loop, "wall_s": wall, "steps": nsteps, "natoms": natoms,
-            "atom_steps_per_s_loop": natoms * nsteps / loop, "atom_steps_per_s_wall": natoms * nsteps / wall}
+VARIANTS = {
+    "paper_stiff": {"physics": "old", "threads": 1, "ranks": 1},
+    "new_1t": {"physics": "new", "threads": 1, "ranks": 1},
+    "new_omp2": {"physics": "new", "threads": 2, "ranks": 1},
+    "new_mpi2": {"physics": "new", "threads": 1, "ranks": 2},
+}
+SECTIONS = ("Pair", "Neigh", "Comm", "Modify", "Output", "Other")
 
 
-def pipeline(cfg: DemConfig, folder: Path, steps: int, k: int) -> dict:
-    """Shake the settled packing in a copy of ``folder`` for ``steps`` steps (snapshots at both ends)."""
-    work = Path(os.environ.get("BENCH_DEM_WORK", "/tmp/bench_dem")) / f"{folder.name}_pipe{k}"
+def physics_config(physics: str, n: int, theta: float, seed: int) -> DemConfig:
+    base = dict(theta=theta, n=n, seed=seed, times=(0.0,), observables=None, dump=False)
+    return DemConfig.paper_stiff(**base) if physics == "old" else DemConfig(**base)
+
+
+def variant_config(cfg: DemConfig, v: dict) -> DemConfig:
+    return cfg.replace(accelerator="omp" if v["threads"] > 1 else None, threads=v["threads"])
+
+
+def load() -> float:
+    return round(os.getloadavg()[0], 2)
+
+
+def settle(cfg: DemConfig, folder: Path) -> dict:
+    """Pour and settle (once per physics); returns the stage timings."""
+    st = read_state(folder)
+    if st is None or st.get("restart") is None:
+        shutil.rmtree(folder, ignore_errors=True)
+        l0 = load()
+        run_dem(cfg, folder, progress=False)
+        first = json.loads((folder / "timing.json").read_text())["calls"][0]
+        first["load_before"], first["load_after"] = l0, load()
+        return first
+    calls = json.loads((folder / "timing.json").read_text())["calls"] if (folder / "timing.json").exists() else [{}]
+    return dict(calls[0], reused=str(folder))
+
+
+def copy_settled(folder: Path, work: Path) -> None:
     shutil.rmtree(work, ignore_errors=True)
-    work.mkdir()
+    work.mkdir(parents=True)
     for name in ("manifest.json", "cpart.mol"):
         shutil.copy(folder / name, work / name)
     (work / "restart").mkdir()
     shutil.copy(folder / "restart" / "settled.restart", work / "restart" / "settled.restart")
     state = read_state(folder)
     write_json(work / "state.json", dict(state, snapshots=[], restart="restart/settled.restart", stage="settled"))
-    t_end = steps * cfg.timestep * TIME_UNIT_S
-    shake = cfg.replace(times=(0.0, t_end))
-    # the end time must map to exactly `steps` steps
-    assert shake.steps_for(t_end) == steps, (shake.steps_for(t_end), steps)
+
+
+def shake(cfg: DemConfig, folder: Path, work: Path, shake_s: float, ranks: int) -> dict:
+    """Shake a copy of the settled packing for ``shake_s`` simulated seconds (snapshots at both ends)."""
+    copy_settled(folder, work)
+    run_cfg = cfg.replace(times=(0.0, shake_s))
+    l0 = load()
     t0 = time.perf_counter()
-    res = run_dem(shake, work, progress=False)
+    if ranks == 1:
+        run_dem(run_cfg, work, progress=False)
+    else:
+        spec = work / "spec.json"
+        write_json(spec, {"config": run_cfg.to_dict(), "out": str(work), "ranks": ranks})
+        proc = subprocess.run([mpiexec_path(), "-n", str(ranks), sys.executable, "-m", "tanglenet.dem.worker",
+                               str(spec)], capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError(f"MPI run failed: {proc.stderr[-800:]}")
     wall = time.perf_counter() - t0
-    natoms = res.timing["shake_steps"] and int(json.loads((work / "timing.json").read_text())["calls"][-1]["natoms"])
-    tm = res.timing
-    return {"wall_s": wall, "run_s": tm["shake_wall_s"], "snapshot_s": tm["snapshot_wall_s"], "steps": tm["shake_steps"],
-            "natoms": natoms, "atom_steps_per_s_runs": natoms * tm["shake_steps"] / tm["shake_wall_s"],
-            "atom_steps_per_s_with_snapshots": natoms * tm["shake_steps"] / (tm["shake_wall_s"] + tm["snapshot_wall_s"]),
-            "atom_steps_per_s_wall": natoms * tm["shake_steps"] / wall}
+    tm = json.loads((work / "timing.json").read_text())["calls"][-1]
+    sim = tm["shake_steps"] * cfg.timestep * TIME_UNIT_S
+    return {"process_wall_s": wall, "shake_wall_s": tm["shake_wall_s"], "snapshot_wall_s": tm["snapshot_wall_s"],
+            "shake_steps": tm["shake_steps"], "simulated_s": sim, "natoms": tm["natoms"],
+            "atom_steps_per_s": tm["natoms"] * tm["shake_steps"] / tm["shake_wall_s"],
+            "simulated_s_per_wall_hour": 3600.0 * sim / (tm["shake_wall_s"] + tm["snapshot_wall_s"]),
+            "load_before": l0, "load_after": load()}
+
+
+def profile(cfg: DemConfig, folder: Path, work: Path, steps: int) -> dict:
+    """LAMMPS's timing breakdown of ``steps`` steps from the settled restart (pipeline commands,
+    near-wall group set once, ``post yes``); serial variants only."""
+    copy_settled(folder, work)
+    run = DemRun(cfg, work, progress=False)
+    l0 = load()
+    try:
+        run.attach("restart/settled.restart")
+        run.cmds(["group walled clear", "group walled region near_wall", f"run {int(steps)} post yes"])
+    finally:
+        run.close()
+    text = (work / "log.lammps").read_text()
+    tail = text[text.rfind("Loop time of"):]
+    m = re.match(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", tail)
+    out = {"loop_s": float(m.group(1)), "steps": int(m.group(3)), "natoms": int(m.group(4)),
+           "load_before": l0, "load_after": load()}
+    out["atom_steps_per_s"] = out["natoms"] * out["steps"] / out["loop_s"]
+    for sec in SECTIONS:
+        mm = re.search(rf"^{sec}\s*\|[^|]*\|[^|]*\|[^|]*\|[^|]*\|\s*([0-9.]+)\s*$", tail, re.M)
+        out[f"{sec.lower()}_pct"] = float(mm.group(1)) if mm else None
+    return out
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--n", default="100,500")
-    ap.add_argument("--theta", type=float, default=72.0)
-    ap.add_argument("--steps", type=int, default=10000)
-    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--n", default="500,4000")
+    ap.add_argument("--theta", type=float, default=20.0)
+    ap.add_argument("--seed", type=int, default=2026)
+    ap.add_argument("--shake-s", type=float, default=0.02, help="simulated seconds of shaking per variant")
+    ap.add_argument("--profile-steps", type=int, default=2000, help="steps of the new input's profile (old: x3)")
+    ap.add_argument("--variants", default=",".join(VARIANTS))
     ap.add_argument("--workdir", default="/tmp/bench_dem")
+    ap.add_argument("--settled", action="append", default=[], metavar="N:PHYSICS=DIR",
+                    help="reuse the settled packing of an existing run folder (PHYSICS old or new)")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "dem.json"))
-    ap.add_argument("--settled", action="append", default=[], metavar="N=DIR",
-                    help="reuse the settled packing of an existing run folder for this N (skips the pour)")
     args = ap.parse_args(argv)
     lammps = import_lammps()
     root = Path(args.workdir)
-    os.environ["BENCH_DEM_WORK"] = str(root)
     root.mkdir(parents=True, exist_ok=True)
+    reuse = {tuple(k.split(":")): Path(v) for k, v in (s.split("=", 1) for s in args.settled)}
+    variants = [v for v in args.variants.split(",") if v]
+    unknown = sorted(set(variants) - set(VARIANTS))
+    if unknown:
+        raise SystemExit(f"unknown variant(s) {unknown}; known: {', '.join(VARIANTS)}")
     results = []
-    reuse = {int(k): Path(v) for k, v in (item.split("=", 1) for item in args.settled)}
     for n in [int(x) for x in args.n.split(",")]:
-        # times: the settled packing only; shaking is benchmarked below from its restart
-        cfg = DemConfig(theta=args.theta, n=n, seed=2025, times=(0.0,), observables=None)
-        folder = root / f"n{n}"
-        if n in reuse:
-            folder = reuse[n]
-            cfg = DemConfig.from_dict(json.loads((folder / "manifest.json").read_text())["params"])
-            if cfg.n != n:
-                raise SystemExit(f"{folder} holds N = {cfg.n}, not {n}")
-        if read_state(folder) is None or read_state(folder).get("restart") is None:
-            shutil.rmtree(folder, ignore_errors=True)
-            t0 = time.perf_counter()
-            run_dem(cfg, folder, progress=False)
-            settle_wall = time.perf_counter() - t0
-        else:
-            settle_wall = None
-        timing = folder / "timing.json"
-        if timing.exists():
-            settle = json.loads(timing.read_text())["calls"][0]
-        else:  # a run still going: its timing is written when it ends
-            settle = {"natoms": n * build_layout(cfg).template.num_spheres,
-                      "settle_steps": read_state(folder)["settle_steps"], "settle_wall_s": None,
-                      "settle_atom_steps_per_s": None}
-        row = {"n": n, "theta": cfg.theta, "settled_from": str(folder), "natoms": settle["natoms"], "settle_steps": settle["settle_steps"],
-               "settle_wall_s": settle["settle_wall_s"], "settle_atom_steps_per_s": settle["settle_atom_steps_per_s"],
-               "pour_settle_total_wall_s": settle_wall, "pipeline": [], "lmp": []}
-        for k in range(args.repeat):  # alternate, so both see the same machine load
-            row["lmp"].append(lmp_alone(cfg, folder, args.steps))
-            row["pipeline"].append(pipeline(cfg, folder, args.steps, k))
-        best = lambda key, side: max(r[key] for r in row[side])  # noqa: E731
-        row["best_lmp_loop"] = best("atom_steps_per_s_loop", "lmp")
-        row["best_lmp_wall"] = best("atom_steps_per_s_wall", "lmp")
-        row["best_pipeline_runs"] = best("atom_steps_per_s_runs", "pipeline")
-        row["best_pipeline_with_snapshots"] = best("atom_steps_per_s_with_snapshots", "pipeline")
-        row["overhead_runs_vs_lmp_loop"] = row["best_lmp_loop"] / row["best_pipeline_runs"] - 1
-        row["overhead_with_snapshots_vs_lmp_wall"] = row["best_lmp_wall"] / row["best_pipeline_with_snapshots"] - 1
+        row = {"n": n, "theta": args.theta, "settle": {}, "variants": {}}
+        for physics in sorted({VARIANTS[v]["physics"] for v in variants}):
+            cfg = physics_config(physics, n, args.theta, args.seed)
+            folder = reuse.get((str(n), physics), root / f"n{n}_{physics}")
+            row["settle"][physics] = dict(settle(cfg, folder), folder=str(folder))
+            print(json.dumps({"n": n, "physics": physics, "settle": row["settle"][physics]}), flush=True)
+        for name in variants:
+            v = VARIANTS[name]
+            folder = Path(row["settle"][v["physics"]]["folder"])
+            stored = stored_config(json.loads((folder / "manifest.json").read_text())["params"])
+            cfg = variant_config(stored.replace(observables=None, dump=False), v)
+            res = {"threads": v["threads"], "ranks": v["ranks"],
+                   "shake": shake(cfg, folder, root / f"n{n}_{name}_shake", args.shake_s, v["ranks"])}
+            if v["ranks"] == 1:
+                steps = args.profile_steps * (3 if v["physics"] == "old" else 1)
+                res["profile"] = profile(cfg, folder, root / f"n{n}_{name}_profile", steps)
+            row["variants"][name] = res
+            print(json.dumps({"n": n, "variant": name, **res}), flush=True)
+        base = row["variants"].get("paper_stiff")
+        for name, res in row["variants"].items():
+            if base:
+                res["speedup_vs_paper_stiff"] = (res["shake"]["simulated_s_per_wall_hour"]
+                                                 / base["shake"]["simulated_s_per_wall_hour"])
         results.append(row)
-        print(json.dumps({k: v for k, v in row.items() if not isinstance(v, list)}, indent=1), flush=True)
-    doc = {"benchmark": "bench_dem", "steps": args.steps, "repeat": args.repeat,
-           "lammps_version": int(lammps.__version__), "python": sys.version.split()[0],
-           "machine": platform.machine(), "cpu_count": os.cpu_count(), "load_avg_at_end": os.getloadavg(),
-           "note": "shared 2-core machine, other jobs running: timings are noisy; compare ratios",
-           "results": results}
-    write_json(args.out, doc)
+        doc = {"benchmark": "bench_dem", "theta": args.theta, "shake_s": args.shake_s,
+               "lammps_version": int(lammps.__version__), "python": sys.version.split()[0],
+               "machine": platform.machine(), "cpu_count": os.cpu_count(),
+               "note": "variants run one after another; load average (1 min) recorded beside each figure",
+               "results": results}
+        write_json(args.out, doc)
+    for row in results:
+        for name, res in row["variants"].items():
+            print(f"N={row['n']:5d} {name:12s} {res['shake']['simulated_s_per_wall_hour']:8.3f} s/h "
+                  f"x{res.get('speedup_vs_paper_stiff', float('nan')):.2f} "
+                  f"(load {res['shake']['load_before']}-{res['shake']['load_after']})")
     print(f"wrote {args.out}")
     return 0
 

@@ -66,6 +66,16 @@ def run(
     jobs: Optional[int] = typer.Option(None, help="Runs side by side, one process each (default: one per core)."),
     mpi: Optional[int] = typer.Option(None, "--mpi", help="Run each system on this many MPI ranks (mpiexec)."),
     config: Optional[Path] = typer.Option(None, "--config", help="JSON/TOML file with any other DemConfig parameter."),
+    threads: int = typer.Option(1, "--threads", help="OpenMP threads per run (the OPENMP package's styles when "
+                                                      "> 1): speed only, another trajectory at round-off level."),
+    paper_stiff: bool = typer.Option(False, "--paper-stiff",
+                                     help="The first wave's input (pair_style granular, k_n = 2e5 m g/d, dt = 5e-4 "
+                                          "tau, create_atoms pour) instead of the default (docs/dem.md)."),
+    launcher: Optional[str] = typer.Option(
+        None, "--launcher", help="MPI launcher for --mpi runs, e.g. 'srun' or 'mpirun -np {ranks}' ({ranks} is "
+                                 "replaced; default: the mpich wheel's 'mpiexec -n {ranks}')."),
+    oversubscribe: bool = typer.Option(False, "--oversubscribe",
+                                       help="Allow more ranks x threads x jobs than this machine has cores."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bar (single runs)."),
     lift_after: bool = typer.Option(False, "--lift", help="Then lift the clusters from the last snapshot."),
     json_out: bool = typer.Option(False, "--json", help="Print a JSON summary."),
@@ -80,7 +90,24 @@ def run(
         raise ValueError(f"--replicas must be >= 1, got {replicas}")
     if mpi is not None and mpi < 1:
         raise ValueError(f"--mpi must be >= 1, got {mpi}")
+    if threads < 1:
+        raise ValueError(f"--threads must be >= 1, got {threads}")
+    if jobs is not None and jobs < 1:
+        raise ValueError(f"--jobs must be >= 1, got {jobs}")
+    if launcher is not None and not launcher.strip():
+        raise ValueError("--launcher must not be empty")
+    cores = os.cpu_count() or 1
+    runs_at_once = min(jobs or 1, len(_float_list(theta, "--theta")) * replicas)
+    need = (mpi or 1) * threads * runs_at_once
+    if need > cores and not oversubscribe and launcher is None:
+        raise ValueError(f"--mpi {mpi or 1} x --threads {threads} x {runs_at_once} run(s) at once = {need} cores, "
+                         f"but this machine has {cores}; lower them or pass --oversubscribe")
     base = load_config(config) if config is not None else {}
+    if paper_stiff:  # the first wave's input; values in --config still win
+        stiff = DemConfig.paper_stiff()
+        base = {k: getattr(stiff, k) for k in ("contact_style", "stiffness", "timestep", "pour_method")} | base
+    if threads > 1:
+        base = dict(base, accelerator="omp", threads=threads)
     given = seed if seed is not None else base.get("seed")
     entropy = resolve_entropy(given if given is not None else _stored_entropy(out))
     specs = []
@@ -110,7 +137,8 @@ def run(
         results.append({"out": str(folder), "theta": cfg.theta,
                         "observables": res.observables[["t", "S1", "chi", "mean_degree"]].to_dict("records")})
     else:
-        results = _run_side_by_side(specs, jobs=jobs, ranks=mpi or 1, progress=progress and single)
+        results = _run_side_by_side(specs, jobs=jobs, ranks=mpi or 1, progress=progress and single,
+                                    launcher=launcher, threads=threads)
     if lift_after:
         from ..dem.lift import lift_clusters
         from ..dem.run import DemError
@@ -140,19 +168,20 @@ def run(
         raise typer.Exit(1)
 
 
-def _run_side_by_side(specs, *, jobs: int | None, ranks: int, progress: bool) -> list[dict]:
-    """Each run in its own process (`python -m tanglenet.dem.worker`, under mpiexec with ranks > 1),
-    at most `jobs` at once (:func:`tanglenet.dem.worker.run_workers`)."""
+def _run_side_by_side(specs, *, jobs: int | None, ranks: int, progress: bool, launcher: str | None = None,
+                      threads: int = 1) -> list[dict]:
+    """Each run in its own process (`python -m tanglenet.dem.worker`, under the MPI launcher with
+    ranks > 1), at most `jobs` at once (:func:`tanglenet.dem.worker.run_workers`)."""
     import pandas as pd
 
     from ..dem.engine import mpiexec_path
     from ..dem.worker import run_workers
 
-    if ranks > 1 and not mpiexec_path():
+    if ranks > 1 and launcher is None and not mpiexec_path():
         fail("--mpi needs mpiexec (it comes with the mpich wheel of the tanglenet[dem] extra)")
-    jobs = jobs or max(1, (os.cpu_count() or 1) // ranks)
+    jobs = jobs or max(1, (os.cpu_count() or 1) // (ranks * threads))
     done = run_workers([{"config": cfg.to_dict(), "out": str(folder), "ranks": ranks, "progress": progress}
-                        for cfg, folder in specs], jobs=jobs, ranks=ranks)
+                        for cfg, folder in specs], jobs=jobs, ranks=ranks, launcher=launcher)
     results = []
     for (cfg, folder), d in zip(specs, done):
         if "error" in d:

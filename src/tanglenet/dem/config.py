@@ -11,10 +11,31 @@ Shaking.  The container moves as :math:`z(t) = A \sin(2\pi f t)` with the paper'
 numbers agree to 2.5 %.  We drive with A and f (both primary in the experiment) and record the
 resulting peak acceleration; giving ``peak_acceleration`` instead of ``frequency`` derives f.
 
-Contacts: ``pair_style granular`` with a Hookean normal spring :math:`k_n`, viscous damping set
-by a normal coefficient of restitution e (``damping coeff_restitution``), a tangential spring
-with history :math:`k_t` and Coulomb friction :math:`\mu` (0.4, particle-particle and
-particle-wall, as in the paper).
+Contacts: a Hookean normal spring :math:`k_n`, viscous normal damping set by a normal
+coefficient of restitution e, a tangential spring with history :math:`k_t` and Coulomb friction
+:math:`\mu` (0.4, particle-particle and particle-wall, as in the paper).  Two LAMMPS
+implementations of this one law (``contact_style``):
+
+* ``"hooke/history"`` (default): ``pair_style gran/hooke/history`` and ``fix wall/gran/region
+  hooke/history``, the specialised kernels (an OPENMP variant exists).  They take damping *rates*
+  :math:`\gamma_n` (force = :math:`m_\mathrm{eff}\gamma_n v_n`); we set
+  :math:`\gamma_n = 2|\ln e| / \sqrt{\pi^2 + \ln^2 e}\,\sqrt{k_n / m_\mathrm{eff}}` with the
+  effective mass of two rigid C-particles, :math:`m_\mathrm{eff} = M/2` (pair) and :math:`M`
+  (wall), M the particle's mass, and :math:`\gamma_t = x_t \gamma_n`.  Every C-particle has the
+  same mass, so this is exactly the damping of ``"granular"``'s ``damping coeff_restitution``
+  (which computes it per contact from the same effective mass); only a contact with the lift's
+  hook (a moving group outside the rigid fix, mass 10^4 per sphere, so m_eff ~ M) is damped
+  sqrt 2 more strongly than with ``"granular"`` (e ~ 0.37 there instead of 0.5).
+* ``"granular"``: the generic ``pair_style granular`` with ``hooke k_n e tangential
+  linear_history k_t x_t mu damping coeff_restitution`` (the first wave's input).
+
+Stiffness and time step.  The first wave used :math:`k_n = 2\times10^5\,mg/d` and
+:math:`\Delta t = 5\times10^{-4}\tau`.  The default is now :math:`k_n = 2\times10^4\,mg/d`
+with :math:`\Delta t = 1.5\times10^{-3}\tau` (the contact time
+:math:`t_c = \pi\sqrt{m/(2k_n)} = 1.6\times10^{-2}\tau` resolved by 10 steps, as before): a
+softer spring with a 3x larger step, standard DEM practice while the overlap stays small;
+docs/dem.md gives the measured overlaps and the old-vs-new comparison of heights, kinetic energy,
+<k>(t) and S1(t).  ``DemConfig.paper_stiff()`` gives the first wave's numbers.
 """
 
 from __future__ import annotations
@@ -25,7 +46,14 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["DemConfig", "TIME_UNIT_S", "G_SI", "D_SI", "load_config"]
+__all__ = ["DemConfig", "TIME_UNIT_S", "G_SI", "D_SI", "load_config", "CONTACT_STYLES", "ACCELERATORS",
+           "SPEED_ONLY", "LEGACY_PARAMS", "stored_config"]
+
+CONTACT_STYLES = ("hooke/history", "granular")
+ACCELERATORS = (None, "omp")
+POUR_METHODS = ("sequential", "lammps")
+#: parameters that change speed (and round-off), not the physics: a run may resume with others
+SPEED_ONLY = ("accelerator", "threads", "checkpoint_s", "chunk")
 
 G_SI = 9.81          #: m s^-2
 D_SI = 1e-3          #: sphere diameter d in metres
@@ -54,6 +82,7 @@ class DemConfig:
     pour_volume_fraction: float = 0.05
     pour_diameter_D: float = 9.0
     pour_gap: float = 1.0                 # gap between container top and pour cylinder bottom (d)
+    pour_method: str = "sequential"       # "sequential" (numpy, O(N)) or "lammps" (create_atoms random)
     settle_ke: float = 1e-4               # settled when KE per particle < settle_ke * (M g d)
     settle_check: float = 1.0             # tau between KE checks
     settle_max: float = 400.0             # tau; give up (error) after this
@@ -63,16 +92,22 @@ class DemConfig:
     peak_acceleration: float | None = None   # in g; derives frequency if frequency_hz is None
     times: tuple[float, ...] = (0.0, 1.0, 2.0, 4.0, 8.0)
     # contact model
-    stiffness: float = 2.0e5              # k_n in m g / d
+    contact_style: str = "hooke/history"  # or "granular" (same law, generic implementation)
+    stiffness: float = 2.0e4              # k_n in m g / d (first wave: 2e5)
     tangential_stiffness_ratio: float = 2.0 / 7.0
     tangential_damping_ratio: float = 1.0  # x_gamma,t
     restitution: float = 0.5
     friction: float = 0.4
     wall_friction: float = 0.4
     # numerics
-    timestep: float = 5.0e-4              # tau
+    timestep: float = 1.5e-3              # tau (first wave: 5e-4)
     skin: float = 0.4
     chunk: int = 2000                     # steps between progress updates
+    max_overlap: float = 0.01             # refuse k_n whose estimated static overlap exceeds this (d)
+    # speed only (not physics; a different thread count is another trajectory at round-off level)
+    accelerator: str | None = None        # None or "omp" (the OPENMP package's styles)
+    threads: int = 1                      # OpenMP threads per process (with accelerator "omp")
+    checkpoint_s: float = 600.0           # wall seconds between checkpoint restarts while shaking
     # outputs
     seed: int | None = None
     spawn_key: tuple[int, ...] = ()
@@ -103,6 +138,31 @@ class DemConfig:
     def peak_acceleration_g(self) -> float:
         """A omega^2 in units of g."""
         return self.amplitude * self.angular_frequency ** 2
+
+    @property
+    def contact_time(self) -> float:
+        """pi sqrt(m_eff / k_n) with m_eff = m/2 (two single spheres: the shortest contact), tau."""
+        return math.pi * math.sqrt(0.5 / self.stiffness)
+
+    def static_overlap_estimate(self, depth: float) -> float:
+        """Estimated overlap (d) of the most loaded contact at the bottom of a packing ``depth`` d deep.
+
+        The weight of a column of the packing (solid volume fraction ``bulk_packing_fraction``,
+        sphere density 6/pi m/d^3) above one floor sphere's area d^2, carried by that sphere's
+        contact and multiplied by 3 for the force chains of a granular packing (the largest
+        contact forces are ~3 times the mean: Mueth, Jaeger & Nagel 1998,
+        doi:10.1103/PhysRevE.57.3164), divided by k_n.  docs/dem.md compares it with the overlaps
+        measured in settled packings.
+        """
+        load = 3.0 * (6.0 / math.pi) * self.bulk_packing_fraction * max(depth, 1.0)
+        return load / self.stiffness
+
+    @classmethod
+    def paper_stiff(cls, **changes) -> "DemConfig":
+        """The first wave's input: ``pair_style granular``, k_n = 2e5 m g/d, dt = 5e-4 tau, pour by
+        ``create_atoms random``."""
+        return cls(**{"contact_style": "granular", "stiffness": 2.0e5, "timestep": 5.0e-4, "pour_method": "lammps",
+                      **changes})
 
     def steps_for(self, seconds: float) -> int:
         return int(round(seconds / TIME_UNIT_S / self.timestep))
@@ -152,11 +212,26 @@ class DemConfig:
             bad("container_height", "must be > 0")
         if not (0 <= self.half_angle < 80):
             bad("half_angle", "must be in [0, 80) degrees")
+        if self.contact_style not in CONTACT_STYLES:
+            bad("contact_style", f"unknown; choose one of {', '.join(CONTACT_STYLES)}")
         # the time step must resolve a contact: t_c = pi sqrt(m_eff / k_n) with m_eff >= m/2
-        t_contact = math.pi * math.sqrt(0.5 / self.stiffness)
+        t_contact = self.contact_time
         if self.timestep > t_contact / 5:
             bad("timestep", f"too large for the contact time pi sqrt(m/(2 k_n)) = {t_contact:.2e} tau "
-                            f"(need <= t_c/5)")
+                            f"(need <= t_c/5 = {t_contact / 5:.2e} tau)")
+        if self.pour_method not in POUR_METHODS:
+            bad("pour_method", f"unknown; choose one of {', '.join(POUR_METHODS)}")
+        if self.accelerator not in ACCELERATORS:
+            bad("accelerator", f"unknown; choose one of {', '.join(repr(a) for a in ACCELERATORS)}")
+        if isinstance(self.threads, bool) or int(self.threads) != self.threads or self.threads < 1:
+            bad("threads", "must be a positive integer")
+        object.__setattr__(self, "threads", int(self.threads))
+        if self.threads > 1 and self.accelerator != "omp":
+            bad("threads", "more than one thread needs accelerator = 'omp'")
+        if not (isinstance(self.max_overlap, (int, float)) and 0 < self.max_overlap <= 0.1):
+            bad("max_overlap", "must be in (0, 0.1] d")
+        if not (isinstance(self.checkpoint_s, (int, float)) and self.checkpoint_s > 0):
+            bad("checkpoint_s", "must be > 0 seconds")
         if self.observables is not None and not isinstance(self.observables, str):
             bad("observables", "must be a string ('all' or a comma list) or None")
 
@@ -175,6 +250,8 @@ class DemConfig:
             "angular_frequency_per_tau": self.angular_frequency, "peak_acceleration_g": self.peak_acceleration_g,
             "stiffness_normal": self.stiffness, "stiffness_tangential": self.stiffness * self.tangential_stiffness_ratio,
             "restitution": self.restitution, "friction_particle": self.friction, "friction_wall": self.wall_friction,
+            "contact_style": self.contact_style, "contact_time_tau": self.contact_time,
+            "steps_per_contact": self.contact_time / self.timestep,
             "timestep_tau": self.timestep, "timestep_s": self.timestep * TIME_UNIT_S,
             "steps_per_second": 1.0 / (TIME_UNIT_S * self.timestep),
         }
@@ -194,6 +271,16 @@ class DemConfig:
         if "spawn_key" in data:
             data["spawn_key"] = tuple(data["spawn_key"])
         return cls(**data)
+
+
+#: what a run folder made before these parameters existed was made with (its manifest lacks them)
+LEGACY_PARAMS = {"contact_style": "granular", "max_overlap": 0.01, "pour_method": "lammps"}
+
+
+def stored_config(params: dict) -> DemConfig:
+    """The DemConfig of a stored run's manifest ``params`` (parameters added since it was made take
+    the values it was made with, :data:`LEGACY_PARAMS`, not today's defaults)."""
+    return DemConfig.from_dict({**LEGACY_PARAMS, **params})
 
 
 def load_config(path) -> dict:

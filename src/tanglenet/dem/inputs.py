@@ -28,7 +28,9 @@ from .config import DemConfig
 from .container import Funnel, build_funnel
 from .particles import CParticle, build_c_particle
 
-__all__ = ["Layout", "build_layout", "molecule_file_text", "setup_commands", "pour_commands",
+__all__ = ["Layout", "build_layout", "molecule_file_text", "setup_commands", "pour_commands", "contact_commands",
+           "wall_fix_args", "damping_rate", "accelerator_commands", "particle_mass", "sequential_pour",
+           "placement_commands",
            "interaction_commands", "resume_commands", "shake_start_commands", "near_wall_commands", "NEVER"]
 
 NEVER = 10 ** 15  #: the shaking start step before shaking starts
@@ -109,10 +111,56 @@ def _g(x: float) -> str:
     return repr(float(x))
 
 
-def contact_args(cfg: DemConfig, friction: float) -> str:
+def damping_rate(cfg: DemConfig, effective_mass: float) -> float:
+    """gamma_n (1/tau) of ``gran/hooke/history`` that gives the restitution e for a contact of
+    effective mass ``effective_mass`` (m): the damping ``pair_style granular`` computes with
+    ``damping coeff_restitution`` for the Hooke law, 2|ln e|/sqrt(pi^2 + ln^2 e) sqrt(m_eff k_n),
+    divided by m_eff (``gran/hooke/history`` multiplies its rate by m_eff)."""
+    log_e = math.log(cfg.restitution)
+    return -2.0 * log_e / math.sqrt(math.pi ** 2 + log_e ** 2) * math.sqrt(cfg.stiffness / effective_mass)
+
+
+def contact_args(cfg: DemConfig, friction: float, *, effective_mass: float | None = None) -> str:
+    """The contact law's arguments for ``pair_style``/``pair_coeff`` or ``fix wall/gran/region``.
+
+    ``effective_mass`` (m): M/2 for two C-particles, M for a C-particle on the wall; only
+    ``contact_style = "hooke/history"`` needs it (its damping is a rate, see :func:`damping_rate`).
+    """
     kt = cfg.stiffness * cfg.tangential_stiffness_ratio
-    return (f"hooke {_g(cfg.stiffness)} {_g(cfg.restitution)} tangential linear_history {_g(kt)} "
-            f"{_g(cfg.tangential_damping_ratio)} {_g(friction)} damping coeff_restitution")
+    if cfg.contact_style == "granular":
+        return (f"hooke {_g(cfg.stiffness)} {_g(cfg.restitution)} tangential linear_history {_g(kt)} "
+                f"{_g(cfg.tangential_damping_ratio)} {_g(friction)} damping coeff_restitution")
+    if effective_mass is None:
+        raise ValueError("contact_style 'hooke/history' needs the contact's effective mass")
+    gn = damping_rate(cfg, effective_mass)
+    return (f"{_g(cfg.stiffness)} {_g(kt)} {_g(gn)} {_g(cfg.tangential_damping_ratio * gn)} {_g(friction)} 1")
+
+
+def particle_mass(layout: Layout) -> float:
+    """M, the mass of one C-particle (m)."""
+    return float(layout.template.num_spheres)
+
+
+def contact_commands(cfg: DemConfig, layout: Layout) -> list[str]:
+    """``pair_style`` and ``pair_coeff`` of the contact law (``cfg.contact_style``)."""
+    if cfg.contact_style == "granular":
+        return ["pair_style granular", f"pair_coeff * * {contact_args(cfg, cfg.friction)}"]
+    args = contact_args(cfg, cfg.friction, effective_mass=0.5 * particle_mass(layout))
+    return [f"pair_style gran/hooke/history {args}", "pair_coeff * *"]
+
+
+def wall_fix_args(cfg: DemConfig, layout: Layout) -> str:
+    """The contact-law part of ``fix wall/gran/region`` (the same law as the pair, wall friction)."""
+    if cfg.contact_style == "granular":
+        return f"granular {contact_args(cfg, cfg.wall_friction)}"
+    return f"hooke/history {contact_args(cfg, cfg.wall_friction, effective_mass=particle_mass(layout))}"
+
+
+def accelerator_commands(cfg: DemConfig) -> list[str]:
+    """``package omp N`` and ``suffix omp`` (before the styles are defined) when ``cfg.accelerator``."""
+    if cfg.accelerator == "omp":
+        return [f"package omp {int(cfg.threads)}", "suffix omp"]
+    return []
 
 
 def _comm_cutoff(cfg: DemConfig, layout: Layout) -> float:
@@ -122,7 +170,8 @@ def _comm_cutoff(cfg: DemConfig, layout: Layout) -> float:
 def setup_commands(cfg: DemConfig, layout: Layout, molecule_path: Path, *, ranks: int = 1) -> list[str]:
     """Box, atom style and the molecule template (a new run)."""
     lo, hi = layout.box_lo, layout.box_hi
-    cmds = ["units lj", "dimension 3", "boundary f f f", "atom_style sphere", "atom_modify map array"]
+    cmds = [*accelerator_commands(cfg), "units lj", "dimension 3", "boundary f f f", "atom_style sphere",
+            "atom_modify map array"]
     if ranks > 1:
         cmds.append("processors * * 1")
     cmds += [
@@ -145,8 +194,7 @@ def interaction_commands(cfg: DemConfig, layout: Layout, *, shake_start: int = N
     """Contacts, walls, rigid bodies, gravity and the computes: for a new run and after a restart."""
     f = layout.funnel
     cmds = [
-        "pair_style granular",
-        f"pair_coeff * * {contact_args(cfg, cfg.friction)}",
+        *contact_commands(cfg, layout),
         f"neighbor {_g(cfg.skin)} bin",
         "neigh_modify delay 0 every 1 check yes exclude molecule/intra all",
         f"comm_modify vel yes cutoff {_g(_comm_cutoff(cfg, layout))}",
@@ -155,13 +203,100 @@ def interaction_commands(cfg: DemConfig, layout: Layout, *, shake_start: int = N
         "side in open 2 move NULL NULL v_zw units box",
         "fix rigid all rigid/small molecule",
         "fix grav all gravity 1.0 vector 0 0 -1",
-        f"fix wall all wall/gran/region granular {contact_args(cfg, cfg.wall_friction)} region cont",
+        f"fix wall all wall/gran/region {wall_fix_args(cfg, layout)} region cont",
         "compute ke all ke/rigid rigid",
         "compute bodies all rigid/local rigid mol x y z quatw quati quatj quatk inertiax inertiay inertiaz",
         "thermo_style custom step atoms c_ke cpu",
         "thermo_modify lost error norm no",
         "thermo 0",
     ]
+    return cmds
+
+
+def sequential_pour(layout: Layout, n: int, rng: np.random.Generator, *, overlap: float = 1.0,
+                    max_tries: int = 1000) -> tuple[np.ndarray, np.ndarray]:
+    """Random sequential insertion of ``n`` C-particles in the pour cylinder (no LAMMPS).
+
+    Each particle: centre of mass uniform in the insertion cylinder (``layout.insert_*``),
+    orientation uniform on SO(3) (a uniformly random unit quaternion), accepted when every sphere
+    centre is at least ``overlap`` (d) from every sphere already placed (what ``create_atoms ...
+    overlap 1.0`` asks); up to ``max_tries`` draws per particle.  A uniform grid of cells of side
+    ``overlap`` makes it O(n) (LAMMPS's ``create_atoms random ... overlap`` checks every atom:
+    85-100 s for N = 500 here, O(N^2)).  Returns (centres of mass (n, 3), rotation vectors
+    (n, 3), radians: the rotation of the template's body frame); raises ValueError naming how
+    many fit if one cannot be placed.
+    """
+    tpl = layout.template
+    body = tpl.positions - tpl.centre_of_mass
+    r_max, zlo, zhi = layout.insert_radius, layout.insert_zlo, layout.insert_zhi
+    h = float(overlap)
+    cells: dict[tuple[int, int, int], list[int]] = {}
+    placed = np.empty((n * len(body), 3))
+    num = 0
+    coms, rotvecs = np.empty((n, 3)), np.empty((n, 3))
+    offsets = [(a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c in (-1, 0, 1)]
+    for i in range(n):
+        for _ in range(max_tries):
+            u = rng.random(3)
+            rad, phi = r_max * math.sqrt(u[0]), 2 * math.pi * u[1]
+            com = np.array([rad * math.cos(phi), rad * math.sin(phi), zlo + (zhi - zlo) * u[2]])
+            q = rng.standard_normal(4)
+            q /= np.linalg.norm(q)
+            rot = _quat_matrix(q)
+            x = body @ rot.T + com
+            keys = [tuple(k) for k in np.floor(x / h).astype(np.int64)]
+            ok = True
+            for (kx, ky, kz), xi in zip(keys, x):
+                for a, b, c in offsets:
+                    for j in cells.get((kx + a, ky + b, kz + c), ()):
+                        d = placed[j] - xi
+                        if d @ d < h * h:
+                            ok = False
+                            break
+                    if not ok:
+                        break
+                if not ok:
+                    break
+            if ok:
+                break
+        else:
+            raise ValueError(f"only {i} of {n} C-particles fit the pour cylinder ({max_tries} tries for the next); "
+                             "lower n or the pour volume fraction")
+        for k, xi in zip(keys, x):
+            cells.setdefault(k, []).append(num)
+            placed[num] = xi
+            num += 1
+        coms[i] = com
+        rotvecs[i] = _quat_rotvec(q)
+    return coms, rotvecs
+
+
+def _quat_matrix(q: np.ndarray) -> np.ndarray:
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def _quat_rotvec(q: np.ndarray) -> np.ndarray:
+    w, v = q[0], q[1:]
+    if w < 0:
+        w, v = -w, -v
+    s = float(np.linalg.norm(v))
+    if s == 0.0:
+        return np.zeros(3)
+    return v / s * (2.0 * math.atan2(s, w))
+
+
+def placement_commands(coms, rotvecs, orientation_seed: int) -> list[str]:
+    """``create_atoms single`` of the template at each centre of mass, rotated by each rotation
+    vector (angle |v| about v / |v|; ``orientation_seed`` is required by the syntax, unused)."""
+    cmds = []
+    for c, v in zip(np.asarray(coms, float), np.asarray(rotvecs, float)):
+        ang = float(np.linalg.norm(v))
+        axis = v / ang if ang > 0 else np.array([0.0, 0.0, 1.0])
+        cmds.append(f"create_atoms 0 single {_g(c[0])} {_g(c[1])} {_g(c[2])} mol cpart {int(orientation_seed)} "
+                    f"rotate {_g(math.degrees(ang))} {_g(axis[0])} {_g(axis[1])} {_g(axis[2])} units box")
     return cmds
 
 
@@ -181,7 +316,7 @@ def pour_commands(cfg: DemConfig, layout: Layout, seeds: tuple[int, int], count:
 
 def resume_commands(cfg: DemConfig, layout: Layout, restart: Path, *, shake_start: int, ranks: int = 1) -> list[str]:
     """Read a restart file and re-create everything a restart does not store."""
-    cmds = []
+    cmds = accelerator_commands(cfg)
     if ranks > 1:
         cmds.append("processors * * 1")
     cmds += [f"read_restart {restart}", "fix prop all property/atom mol ghost yes"]

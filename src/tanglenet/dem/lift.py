@@ -815,9 +815,13 @@ class _Lift:
 
 
 def lift_clusters(out, *, t: float | None = None, config: LiftConfig | None = None, progress: bool = True,
-                  stop_after: int | None = None) -> LiftResult:
+                  stop_after: int | None = None, threads: int | None = None) -> LiftResult:
     """Lift the clusters of the shaken run in ``out`` from its snapshot at ``t`` seconds (default the
     last), one by one, until no particle is left; resumes a killed lift after its last completed
-    cluster.  ``stop_after`` (tests) raises after that many new clusters."""
+    cluster.  ``stop_after`` (tests) raises after that many new clusters.  ``threads`` (> 1: the
+    OPENMP styles on that many threads; 1: none; None: as the run was made) changes the speed, not
+    the physics (another thread count is another trajectory at round-off level)."""
     job = _Lift(out, t, config or LiftConfig(), progress, stop_after)
+    if threads is not None:
+        job.run.cfg = job.run.cfg.replace(accelerator="omp" if threads > 1 else None, threads=int(threads))
     return job.lift()

@@ -33,10 +33,11 @@ import numpy as np
 import pandas as pd
 
 from ..io import atomic_write_text, write_json, write_manifest, write_table
-from ..random import resolve_entropy, seed_sequence
-from .config import TIME_UNIT_S, DemConfig
-from .inputs import (Layout, build_layout, interaction_commands, molecule_file_text, near_wall_commands,
-                     pour_commands, resume_commands, setup_commands, shake_start_commands)
+from ..random import make_rng, resolve_entropy, seed_sequence
+from .config import LEGACY_PARAMS, SPEED_ONLY, TIME_UNIT_S, DemConfig, stored_config
+from .inputs import (Layout, build_layout, contact_commands, interaction_commands, molecule_file_text,
+                     near_wall_commands, placement_commands, pour_commands, resume_commands, sequential_pour,
+                     setup_commands, shake_start_commands, wall_fix_args)
 from .particles import ring_frames
 
 __all__ = ["DemError", "DemResult", "DemRun", "run_dem", "lammps_seeds", "snapshot_name", "read_state",
@@ -44,6 +45,7 @@ __all__ = ["DemError", "DemResult", "DemRun", "run_dem", "lammps_seeds", "snapsh
 
 STATE_VERSION = 1
 MAX_LAMMPS_SEED = 900_000_000
+
 
 
 class DemError(RuntimeError):
@@ -150,6 +152,29 @@ def particle_volume(template) -> float:
     return sphere_union_volume(template.positions, template.sphere_diameter)[0]
 
 
+def contact_overlaps(spheres, *, sphere_diameter: float = 1.0) -> dict:
+    """Overlaps of touching spheres of different C-particles in one snapshot (lengths in d).
+
+    ``spheres`` (n, m, 3): sphere centres per particle.  Returns ``num_contacts``,
+    ``overlap_mean`` and ``overlap_max`` (d - distance over the pairs closer than d, 0 if none):
+    the check that a contact stiffness is stiff enough (docs/dem.md).
+    """
+    from scipy.spatial import cKDTree
+
+    sph = np.asarray(spheres, dtype=np.float64)
+    n, m = sph.shape[:2]
+    if n < 2:
+        return {"num_contacts": 0, "overlap_mean": 0.0, "overlap_max": 0.0}
+    x = sph.reshape(-1, 3)
+    owner = np.repeat(np.arange(n), m)
+    pairs = cKDTree(x).query_pairs(sphere_diameter, output_type="ndarray")
+    pairs = pairs[owner[pairs[:, 0]] != owner[pairs[:, 1]]]
+    if len(pairs) == 0:
+        return {"num_contacts": 0, "overlap_mean": 0.0, "overlap_max": 0.0}
+    ov = sphere_diameter - np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1)
+    return {"num_contacts": int(len(ov)), "overlap_mean": float(ov.mean()), "overlap_max": float(ov.max())}
+
+
 def _extra_observables(n: int, edges: np.ndarray, which: str | None) -> dict:
     if not which:
         return {}
@@ -179,11 +204,18 @@ class DemRun:
         self.stop_after = stop_after
         self.placements = None if placements is None else validate_placements(placements, cfg.n)
         self.layout: Layout = build_layout(self._stored_geometry(cfg))
+        depth = self.layout.funnel.height
+        overlap = cfg.static_overlap_estimate(depth)
+        if overlap > cfg.max_overlap:
+            raise ValueError(f"DEM parameter stiffness = {cfg.stiffness!r}: the estimated static overlap at the "
+                             f"bottom of a packing {depth:.0f} d deep is {overlap:.3g} d, above max_overlap = "
+                             f"{cfg.max_overlap!r} d; use a stiffness >= "
+                             f"{cfg.stiffness * overlap / cfg.max_overlap:.3g}")
         self.entropy = resolve_entropy(cfg.seed if cfg.seed is not None else self._stored_entropy())
         self.lmp = None
         self.rank = 0
         self.timing = {"settle_wall_s": 0.0, "settle_steps": 0, "shake_wall_s": 0.0, "shake_steps": 0,
-                       "snapshot_wall_s": 0.0}
+                       "snapshot_wall_s": 0.0, "pour_wall_s": 0.0}
         self._snapshots_this_call = 0
         self._pre = True
 
@@ -348,7 +380,7 @@ class DemRun:
         from ..io import read_manifest
 
         manifest = read_manifest(out)
-        return cls(DemConfig.from_dict(manifest["params"]), out, **kwargs)
+        return cls(stored_config(manifest["params"]), out, **kwargs)
 
     def attach(self, restart: str | None = None) -> dict:
         """Start LAMMPS from a restart of this folder (default: the last one in state.json), with
@@ -414,10 +446,10 @@ class DemRun:
         if state is None:
             return None
         manifest = json.loads((self.out / "manifest.json").read_text())
-        old = dict(manifest["params"])
+        old = {**LEGACY_PARAMS, **manifest["params"]}
         new = self.cfg.to_dict()
         new["seed"] = self.entropy
-        skip = {"times", "observables", "sphere_positions", "dump", "chunk"}
+        skip = {"times", "observables", "sphere_positions", "dump", *SPEED_ONLY}
         diff = sorted(k for k in new if k not in skip and old.get(k) != new[k])
         if diff:
             raise ValueError(f"{self.out} holds a different run (parameters {', '.join(diff)} differ); "
@@ -451,15 +483,22 @@ class DemRun:
                              "lammps_seed_rule": "insertion round 0: SeedSequence(entropy, spawn_key + (0,))"
                                                  ".generate_state(2) % 900000000 + 1; round k > 0 (if create_atoms "
                                                  "placed fewer than N): spawn_key + (k, 0)",
+                             "pour_rule": ("pour_method 'sequential': numpy PCG64 from SeedSequence(entropy, "
+                                           "spawn_key + (1,)), random sequential insertion "
+                                           "(tanglenet.dem.inputs.sequential_pour)"
+                                           if cfg.pour_method == "sequential" else
+                                           "pour_method 'lammps': create_atoms random with the LAMMPS seeds"),
                              "lammps_version": int(import_lammps().__version__), "ranks": self.ranks,
                              "placements": self.placements,
-                             "contact_model": "pair_style granular " + "hooke k_n e tangential linear_history k_t "
-                                              "x_t mu damping coeff_restitution; fix wall/gran/region the same"})
+                             "contact_model": {"pair": contact_commands(cfg, lay),
+                                               "wall": f"fix wall/gran/region {wall_fix_args(cfg, lay)}",
+                                               "accelerator": cfg.accelerator, "threads": cfg.threads}})
             write_json(self.out / "manifest.json", manifest)
         mol = self.out / "cpart.mol"
         self._write(atomic_write_text, mol, molecule_file_text(lay.template))
         self.cmds(setup_commands(cfg, lay, mol, ranks=self.ranks))
         m = lay.template.num_spheres
+        t_pour = time.perf_counter()
         inserted, rounds = 0, []
         if self.placements is not None:  # hand-placed particles instead of the random pour
             for com, axis, angle in self.placements:
@@ -467,7 +506,13 @@ class DemRun:
                          f"rotate {angle!r} {axis[0]!r} {axis[1]!r} {axis[2]!r} units box")
             inserted = int(self.lmp.get_natoms()) // m
             rounds.append(inserted)
-        for attempt in range(20 if self.placements is None else 0):
+        if self.placements is None and cfg.pour_method == "sequential":
+            rng = make_rng(self.entropy, tuple(cfg.spawn_key) + (1,))
+            coms, rotvecs = sequential_pour(lay, cfg.n, rng)
+            self.cmds(placement_commands(coms, rotvecs, seeds[1]))
+            inserted = int(self.lmp.get_natoms()) // m
+            rounds.append(inserted)
+        for attempt in range(20 if self.placements is None and cfg.pour_method == "lammps" else 0):
             # create_atoms may place fewer than asked: more rounds with new seeds
             round_seeds = seeds if attempt == 0 else lammps_seeds(self.entropy, tuple(cfg.spawn_key) + (attempt,))
             self.cmds(pour_commands(cfg, lay, round_seeds, cfg.n - inserted, define_region=attempt == 0))
@@ -479,6 +524,7 @@ class DemRun:
             raise ValueError(f"only {inserted} of {cfg.n} C-particles fit the pour cylinder at volume fraction "
                              f"{cfg.pour_volume_fraction}; lower n or the volume fraction")
         self.pour_rounds = rounds
+        self.timing["pour_wall_s"] = self.timing.get("pour_wall_s", 0.0) + time.perf_counter() - t_pour
         self.cmds(self._walled(interaction_commands(cfg, lay)))
         self._pre = True
         return {"version": STATE_VERSION, "stage": "pouring", "shake_start": None, "snapshots": []}
@@ -519,7 +565,7 @@ class DemRun:
         cfg, lay = self.cfg, self.layout
         t0 = time.perf_counter()
         step = self.step
-        mols, sph = self.sphere_array()
+        mols, sph, vel = self.sphere_array("v")
         centres, normals = ring_frames(sph, lay.template)
         com = sph.mean(axis=1)
         n = len(mols)
@@ -533,13 +579,20 @@ class DemRun:
         zs = sph[..., 2].ravel() - zf
         inside = lay.funnel.contains(sph.reshape(-1, 3), margin=0.5 * lay.template.sphere_diameter - 0.1,
                                      z_floor=zf)
-        ke = self.kinetic_energy() / (n * lay.template.num_spheres)
+        # sum of m v^2 / 2 over the spheres (m = 1) = the rigid bodies' translational + rotational KE;
+        # from the atoms, since ``compute ke/rigid`` is not valid before a step has run after a
+        # restart (reading it then crashed a 2-rank run)
+        ke = 0.5 * float((vel ** 2).sum()) / (n * lay.template.num_spheres)
         row = {"t": t, "step": step, "tau": (step - state["shake_start"]) * cfg.timestep, "n": n,
                **summ.as_dict(), "height_mean": float(zs.mean()), "height_top": float(np.percentile(zs, 95)),
                "height_max": float(zs.max()), "ke_per_particle": ke, "fraction_inside": float(inside.mean()),
                "wall_z": zf}
         row.update(snapshot_packing(centres, ring_diameter=lay.template.ring_diameter,
                                     particle_volume=particle_volume(lay.template)))
+        row.update(contact_overlaps(sph, sphere_diameter=lay.template.sphere_diameter))
+        wd, above = self.wall_distance(sph)
+        row["wall_overlap_max"] = float(max(0.0, 0.5 * lay.template.sphere_diameter
+                                            - float(np.min(wd[~above], initial=np.inf))))
         row.update({k: v for k, v in _extra_observables(n, edges, cfg.observables).items() if k not in row})
         name = snapshot_name(t)
         if self.rank == 0:
@@ -567,6 +620,15 @@ class DemRun:
         self._snapshots_this_call += 1
         if self.stop_after is not None and self._snapshots_this_call >= self.stop_after:
             raise Interrupted(f"stopped after {self._snapshots_this_call} snapshot(s) (test hook)")
+        return state
+
+    def _checkpoint(self, state: dict, step: int) -> dict:
+        """A restart between snapshots (``restart/checkpoint.restart``, replaced each time) named in
+        state.json, so a killed long run resumes from here instead of from its last snapshot."""
+        rel = self._restart("checkpoint")
+        state = dict(state, restart=rel, checkpoint_step=int(step))
+        self._commit_state(state)
+        self._pre = True  # set up again, as a run resumed from this restart does (same trajectory)
         return state
 
     def _write_observables(self, state: dict) -> None:
@@ -624,6 +686,7 @@ class DemRun:
                        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3f}/{total:.3f} s simulated "
                                   "[{elapsed}<{remaining}{postfix}]")
         natoms = int(self.lmp.get_natoms())
+        last_checkpoint = time.perf_counter()
         try:
             for t, target in targets:
                 if target < step:
@@ -636,6 +699,9 @@ class DemRun:
                     self.timing["shake_wall_s"] += dt_wall
                     self.timing["shake_steps"] += nsteps
                     step += nsteps
+                    if step < target and time.perf_counter() - last_checkpoint >= cfg.checkpoint_s:
+                        state = self._checkpoint(state, step)
+                        last_checkpoint = time.perf_counter()
                     if bar is not None:
                         bar.update(nsteps)
                         bar.set_postfix_str(f"{nsteps / max(dt_wall, 1e-9):.0f} steps/s, "

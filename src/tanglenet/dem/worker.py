@@ -59,18 +59,33 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def run_workers(specs: list[dict], *, jobs: int = 1, ranks: int = 1, poll_s: float = 0.2) -> list[dict]:
-    """Run each spec (the dict of a SPEC.json) as ``python -m tanglenet.dem.worker``, at most ``jobs``
-    at once, each under ``mpiexec -n ranks`` when ``ranks`` > 1; the output of each goes to
-    ``<out>/worker.log``.  Returns, in the order of ``specs``, ``{"out", "returncode", "wall_s"}``
-    plus ``"error"`` (the log's tail) for a failed run."""
-    launcher = []
-    if int(ranks) > 1:
-        from .engine import mpiexec_path
+def launcher_command(ranks: int, launcher: str | None = None) -> list[str]:
+    """The command line that starts ``ranks`` MPI ranks: ``launcher`` split like a shell would, with
+    ``{ranks}`` replaced (e.g. ``"srun"``, ``"mpirun -np {ranks}"``), or the mpich wheel's
+    ``mpiexec -n ranks``; [] for one rank without a launcher."""
+    import shlex
 
-        if not mpiexec_path():
-            raise RuntimeError("MPI ranks need mpiexec (it comes with the mpich wheel of the tanglenet[dem] extra)")
-        launcher = [mpiexec_path(), "-n", str(int(ranks))]
+    if launcher is not None:
+        parts = shlex.split(launcher)
+        if not parts:
+            raise ValueError("the MPI launcher must not be empty")
+        return [p.replace("{ranks}", str(int(ranks))) for p in parts]
+    if int(ranks) <= 1:
+        return []
+    from .engine import mpiexec_path
+
+    if not mpiexec_path():
+        raise RuntimeError("MPI ranks need mpiexec (it comes with the mpich wheel of the tanglenet[dem] extra)")
+    return [mpiexec_path(), "-n", str(int(ranks))]
+
+
+def run_workers(specs: list[dict], *, jobs: int = 1, ranks: int = 1, poll_s: float = 0.2,
+                launcher: str | None = None) -> list[dict]:
+    """Run each spec (the dict of a SPEC.json) as ``python -m tanglenet.dem.worker``, at most ``jobs``
+    at once, each under the MPI launcher (:func:`launcher_command`) when ``ranks`` > 1 or a
+    ``launcher`` is given; the output of each goes to ``<out>/worker.log``.  Returns, in the order of
+    ``specs``, ``{"out", "returncode", "wall_s"}`` plus ``"error"`` (the log's tail) for a failed run."""
+    launcher = launcher_command(ranks, launcher)
     tmp = Path(tempfile.mkdtemp(prefix="tanglenet-dem-"))
     queue, running, results = list(enumerate(specs)), [], {}
     try:

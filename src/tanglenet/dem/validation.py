@@ -1,0 +1,148 @@
+r"""Same physics?  Runs of two DEM inputs over several seeds, compared snapshot by snapshot.
+
+Used to validate a change of contact implementation, stiffness or time step (docs/dem.md, "The
+default input and the first wave's"): for each opening angle, ``seeds`` replicas are poured,
+settled and shaken with input A and with input B (the same root entropy and spawn keys, so the
+same replica index means the same seed; the trajectories differ anyway: the pour of the new
+input is drawn differently and the dynamics are chaotic), and at each snapshot time these are
+compared between A and B:
+
+``height_mean`` (mean sphere height above the floor), ``height_top`` (its 95th percentile),
+``ke_per_particle`` (shaken snapshots only: a settled packing's KE is below the settling
+criterion), ``mean_degree`` (<k>) and ``S1``.
+
+The test of one quantity: Welch's t statistic of the two means over the seeds,
+:math:`t = (\bar q_B - \bar q_A)/\sqrt{s_A^2/n_A + s_B^2/n_B}` with the Welch-Satterthwaite
+degrees of freedom; p its two-sided p-value.  The inputs agree when no comparison has
+p < 0.05/m, m the number of comparisons (Bonferroni: a 5 % family-wise false alarm rate when
+they do agree).  The number of comparisons with p < 0.05 is reported beside it (about 0.05 m
+expected by chance).
+
+    python -m tanglenet.dem.validation --n 500 --theta 20,112 --seeds 4 --times 0,0.5,1 \
+        --out runs/physics500 [--jobs 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..io import write_json
+from .config import DemConfig
+
+__all__ = ["QUANTITIES", "compare_inputs", "comparison_table", "run_pairs"]
+
+QUANTITIES = ("height_mean", "height_top", "ke_per_particle", "mean_degree", "S1")
+
+
+def _welch(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
+    """(t, degrees of freedom, two-sided p) of Welch's test for mean(b) - mean(a)."""
+    from scipy import stats
+
+    va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
+    se = math.sqrt(va + vb)
+    if se == 0.0:
+        return (0.0 if a.mean() == b.mean() else math.inf), math.nan, (1.0 if a.mean() == b.mean() else 0.0)
+    t = (b.mean() - a.mean()) / se
+    dof = (va + vb) ** 2 / (va ** 2 / (len(a) - 1) + vb ** 2 / (len(b) - 1))
+    return float(t), float(dof), float(2 * stats.t.sf(abs(t), dof))
+
+
+def comparison_table(rows_a: pd.DataFrame, rows_b: pd.DataFrame) -> pd.DataFrame:
+    """One row per (theta, t, quantity): means, standard errors, Welch t, dof, p.
+
+    ``rows_a``/``rows_b``: the observables.csv rows of every run of input A / B with a ``theta``
+    column added (one row per run and snapshot)."""
+    out = []
+    for (theta, t), ga in rows_a.groupby(["theta", "t"]):
+        gb = rows_b[(rows_b.theta == theta) & (np.isclose(rows_b.t, t))]
+        for q in QUANTITIES:
+            if q == "ke_per_particle" and t == 0:
+                continue
+            a, b = ga[q].to_numpy(float), gb[q].to_numpy(float)
+            if len(a) < 2 or len(b) < 2:
+                continue
+            tt, dof, p = _welch(a, b)
+            out.append({"theta": theta, "t": t, "quantity": q, "n_a": len(a), "n_b": len(b),
+                        "mean_a": a.mean(), "se_a": a.std(ddof=1) / math.sqrt(len(a)),
+                        "mean_b": b.mean(), "se_b": b.std(ddof=1) / math.sqrt(len(b)),
+                        "t_stat": tt, "dof": dof, "p": p})
+    return pd.DataFrame(out)
+
+
+def compare_inputs(table: pd.DataFrame, *, alpha: float = 0.05) -> dict:
+    """The verdict of :func:`comparison_table`: agree when no p < alpha / m (Bonferroni)."""
+    m = len(table)
+    worst = table.loc[table.p.idxmin()].to_dict() if m else {}
+    return {"comparisons": m, "alpha": alpha, "threshold": alpha / m if m else None,
+            "num_below_alpha": int((table.p < alpha).sum()), "expected_below_alpha": alpha * m,
+            "min_p": float(table.p.min()) if m else None, "worst": worst,
+            "agree": bool(m and (table.p >= alpha / m).all())}
+
+
+def run_pairs(cfg_a: DemConfig, cfg_b: DemConfig, thetas, seeds: int, out, *, jobs: int = 2,
+              entropy: int = 20261217) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Run (or resume) ``seeds`` replicas per angle of both inputs under ``out/a`` and ``out/b``
+    (side by side, :func:`tanglenet.dem.worker.run_workers`); returns their observables rows."""
+    from .worker import run_workers
+
+    out = Path(out)
+    specs, where = [], []
+    for name, cfg in (("a", cfg_a), ("b", cfg_b)):
+        for p, th in enumerate(thetas):
+            for r in range(seeds):
+                c = cfg.replace(theta=float(th), seed=int(entropy), spawn_key=(p, r))
+                folder = out / name / f"theta{th:g}_r{r}"
+                specs.append({"config": c.to_dict(), "out": str(folder), "ranks": 1})
+                where.append((name, float(th), r, folder))
+    done = run_workers(specs, jobs=jobs)
+    failed = [d for d in done if "error" in d]
+    if failed:
+        raise RuntimeError(f"{len(failed)} run(s) failed, e.g. {failed[0]['out']}: {failed[0]['error'][-300:]}")
+    tables = {"a": [], "b": []}
+    for name, th, r, folder in where:
+        obs = pd.read_csv(folder / "observables.csv")
+        obs["theta"], obs["replica"] = th, r
+        tables[name].append(obs)
+    return pd.concat(tables["a"], ignore_index=True), pd.concat(tables["b"], ignore_index=True)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="Compare the first wave's DEM input (A) with the default (B).")
+    ap.add_argument("--n", type=int, default=500)
+    ap.add_argument("--theta", default="20,112")
+    ap.add_argument("--seeds", type=int, default=4)
+    ap.add_argument("--times", default="0,0.5,1")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--entropy", type=int, default=20261217)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--json", default=None, help="write the table and verdict here (default OUT/comparison.json)")
+    args = ap.parse_args(argv)
+    times = tuple(float(x) for x in args.times.split(","))
+    thetas = [float(x) for x in args.theta.split(",")]
+    common = dict(n=args.n, times=times, observables=None, dump=False)
+    a = DemConfig.paper_stiff(**common)
+    b = DemConfig(**common)
+    rows_a, rows_b = run_pairs(a, b, thetas, args.seeds, args.out, jobs=args.jobs, entropy=args.entropy)
+    table = comparison_table(rows_a, rows_b)
+    verdict = compare_inputs(table)
+    doc = {"a": {k: getattr(a, k) for k in ("contact_style", "stiffness", "timestep", "pour_method")},
+           "b": {k: getattr(b, k) for k in ("contact_style", "stiffness", "timestep", "pour_method")},
+           "n": args.n, "thetas": thetas, "seeds": args.seeds, "times": list(times), "entropy": args.entropy,
+           "verdict": verdict, "table": table.to_dict("records"),
+           "overlap_max": {"a": float(rows_a.overlap_max.max()), "b": float(rows_b.overlap_max.max())}}
+    write_json(Path(args.json) if args.json else Path(args.out) / "comparison.json", doc)
+    with pd.option_context("display.width", 200, "display.max_rows", 200):
+        print(table.to_string(index=False, float_format=lambda x: f"{x:.4g}"))
+    print(json.dumps(verdict, default=str))
+    return 0 if verdict["agree"] else 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
