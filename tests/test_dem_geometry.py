@@ -122,7 +122,7 @@ def test_shaking_parameters_are_consistent():
     alt = DemConfig(frequency_hz=None, peak_acceleration=2.5)
     assert alt.frequency == pytest.approx(20.26, abs=0.01)
     assert alt.peak_acceleration_g == pytest.approx(2.5)
-    assert cfg.steps_for(1.0) == round(1 / TIME_UNIT_S / 5e-4)
+    assert cfg.steps_for(1.0) == round(1 / TIME_UNIT_S / cfg.timestep)
 
 
 @pytest.mark.parametrize("changes,match", [

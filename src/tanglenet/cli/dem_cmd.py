@@ -120,10 +120,10 @@ def run(
             cfg = DemConfig.from_dict(d)  # validates before anything starts
             folder = out if single else out / f"theta{th:g}_r{r}"
             specs.append((cfg, folder))
-    for cfg, _ in specs:  # geometry errors (N does not fit) before any run starts
-        from ..dem.inputs import build_layout
+    for cfg, _ in specs:  # geometry errors (N does not fit, too soft a spring) before any run starts
+        from ..dem.inputs import build_layout, check_stiffness
 
-        build_layout(cfg)
+        check_stiffness(cfg, build_layout(cfg))
     _lammps_or_fail()
     results = []
     if single and (mpi is None or mpi == 1):

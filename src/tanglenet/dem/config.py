@@ -16,18 +16,23 @@ coefficient of restitution e, a tangential spring with history :math:`k_t` and C
 :math:`\mu` (0.4, particle-particle and particle-wall, as in the paper).  Two LAMMPS
 implementations of this one law (``contact_style``):
 
-* ``"hooke/history"`` (default): ``pair_style gran/hooke/history`` and ``fix wall/gran/region
-  hooke/history``, the specialised kernels (an OPENMP variant exists).  They take damping *rates*
-  :math:`\gamma_n` (force = :math:`m_\mathrm{eff}\gamma_n v_n`); we set
+* ``"granular"`` (default): the generic ``pair_style granular`` with ``hooke k_n e tangential
+  linear_history k_t x_t mu damping coeff_restitution`` (the first wave's input), and the same in
+  ``fix wall/gran/region``.
+* ``"hooke/history"``: ``pair_style gran/hooke/history`` and ``fix wall/gran/region
+  hooke/history``, the specialised kernels (an OPENMP variant exists, ~20 % faster pair forces,
+  ~5 % of a step).  They take damping *rates* :math:`\gamma_n` (force =
+  :math:`m_\mathrm{eff}\gamma_n v_n`); we set
   :math:`\gamma_n = 2|\ln e| / \sqrt{\pi^2 + \ln^2 e}\,\sqrt{k_n / m_\mathrm{eff}}` with the
   effective mass of two rigid C-particles, :math:`m_\mathrm{eff} = M/2` (pair) and :math:`M`
   (wall), M the particle's mass, and :math:`\gamma_t = x_t \gamma_n`.  Every C-particle has the
-  same mass, so this is exactly the damping of ``"granular"``'s ``damping coeff_restitution``
-  (which computes it per contact from the same effective mass); only a contact with the lift's
-  hook (a moving group outside the rigid fix, mass 10^4 per sphere, so m_eff ~ M) is damped
-  sqrt 2 more strongly than with ``"granular"`` (e ~ 0.37 there instead of 0.5).
-* ``"granular"``: the generic ``pair_style granular`` with ``hooke k_n e tangential
-  linear_history k_t x_t mu damping coeff_restitution`` (the first wave's input).
+  same mass, so this is exactly ``"granular"``'s damping (tests/test_dem_contact.py: the same
+  collisions to 1e-9); only a contact with the lift's hook (a moving group outside the rigid fix,
+  mass 10^4 per sphere, so m_eff ~ M) is damped sqrt 2 more strongly (e ~ 0.37 there instead of
+  0.5).  Not the default: LAMMPS keeps its contact history in a fix whose ID carries the pair's
+  instance count in the process (``NEIGH_HISTORY_HH<k>``), so a restart read in a process that
+  has made another instance before (every lift, every resume in Python) drops the friction
+  history ("Unused restart file peratom fix info"): a resumed run is not the same trajectory.
 
 Stiffness and time step.  The first wave used :math:`k_n = 2\times10^5\,mg/d` and
 :math:`\Delta t = 5\times10^{-4}\tau`.  The default is now :math:`k_n = 2\times10^4\,mg/d`
@@ -92,7 +97,7 @@ class DemConfig:
     peak_acceleration: float | None = None   # in g; derives frequency if frequency_hz is None
     times: tuple[float, ...] = (0.0, 1.0, 2.0, 4.0, 8.0)
     # contact model
-    contact_style: str = "hooke/history"  # or "granular" (same law, generic implementation)
+    contact_style: str = "granular"       # or "hooke/history" (same law, specialised kernel)
     stiffness: float = 2.0e4              # k_n in m g / d (first wave: 2e5)
     tangential_stiffness_ratio: float = 2.0 / 7.0
     tangential_damping_ratio: float = 1.0  # x_gamma,t

@@ -30,7 +30,7 @@ from .particles import CParticle, build_c_particle
 
 __all__ = ["Layout", "build_layout", "molecule_file_text", "setup_commands", "pour_commands", "contact_commands",
            "wall_fix_args", "damping_rate", "accelerator_commands", "particle_mass", "sequential_pour",
-           "placement_commands",
+           "placement_commands", "check_stiffness",
            "interaction_commands", "resume_commands", "shake_start_commands", "near_wall_commands", "NEVER"]
 
 NEVER = 10 ** 15  #: the shaking start step before shaking starts
@@ -93,6 +93,19 @@ def build_layout(cfg: DemConfig) -> Layout:
     return Layout(template=tpl, funnel=funnel, pour_radius=pour_radius, pour_zlo=zlo, pour_zhi=zhi,
                   box_lo=box_lo, box_hi=box_hi, insert_radius=pour_radius - reach,
                   insert_zlo=zlo, insert_zhi=zhi, com_radius=com_radius)
+
+
+def check_stiffness(cfg: DemConfig, layout: Layout) -> float:
+    """The estimated static overlap (d) at the bottom of a packing as deep as the funnel
+    (:meth:`DemConfig.static_overlap_estimate`); ValueError naming the stiffness, the overlap and
+    the stiffness that would do if it exceeds ``cfg.max_overlap``."""
+    depth = layout.funnel.height
+    overlap = cfg.static_overlap_estimate(depth)
+    if overlap > cfg.max_overlap:
+        raise ValueError(f"DEM parameter stiffness = {cfg.stiffness!r}: the estimated static overlap at the bottom of "
+                         f"a packing {depth:.0f} d deep is {overlap:.3g} d, above max_overlap = {cfg.max_overlap!r} d; "
+                         f"use a stiffness >= {cfg.stiffness * overlap / cfg.max_overlap:.3g}")
+    return overlap
 
 
 def molecule_file_text(tpl: CParticle) -> str:

@@ -37,7 +37,7 @@ from ..random import make_rng, resolve_entropy, seed_sequence
 from .config import LEGACY_PARAMS, SPEED_ONLY, TIME_UNIT_S, DemConfig, stored_config
 from .inputs import (Layout, build_layout, contact_commands, interaction_commands, molecule_file_text,
                      near_wall_commands, placement_commands, pour_commands, resume_commands, sequential_pour,
-                     setup_commands, shake_start_commands, wall_fix_args)
+                     setup_commands, shake_start_commands, wall_fix_args, check_stiffness)
 from .particles import ring_frames
 
 __all__ = ["DemError", "DemResult", "DemRun", "run_dem", "lammps_seeds", "snapshot_name", "read_state",
@@ -204,13 +204,7 @@ class DemRun:
         self.stop_after = stop_after
         self.placements = None if placements is None else validate_placements(placements, cfg.n)
         self.layout: Layout = build_layout(self._stored_geometry(cfg))
-        depth = self.layout.funnel.height
-        overlap = cfg.static_overlap_estimate(depth)
-        if overlap > cfg.max_overlap:
-            raise ValueError(f"DEM parameter stiffness = {cfg.stiffness!r}: the estimated static overlap at the "
-                             f"bottom of a packing {depth:.0f} d deep is {overlap:.3g} d, above max_overlap = "
-                             f"{cfg.max_overlap!r} d; use a stiffness >= "
-                             f"{cfg.stiffness * overlap / cfg.max_overlap:.3g}")
+        check_stiffness(cfg, self.layout)
         self.entropy = resolve_entropy(cfg.seed if cfg.seed is not None else self._stored_entropy())
         self.lmp = None
         self.rank = 0

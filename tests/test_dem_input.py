@@ -1,0 +1,160 @@
+"""The faster DEM input: its parameters, bad input, the sequential pour and checkpoint restarts."""
+
+import json
+import os
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
+
+from tanglenet.dem import DemConfig
+from tanglenet.dem.config import stored_config
+from tanglenet.dem.inputs import build_layout, contact_commands, interaction_commands, sequential_pour
+from tanglenet.random import make_rng
+
+
+def test_paper_stiff_is_the_first_wave_input():
+    old = DemConfig.paper_stiff(theta=20.0)
+    assert (old.contact_style, old.stiffness, old.timestep, old.pour_method) == ("granular", 2e5, 5e-4, "lammps")
+    new = DemConfig(theta=20.0)
+    # the contact is resolved by as many steps as before: t_c / dt ~ 10
+    assert old.contact_time / old.timestep == pytest.approx(new.contact_time / new.timestep, rel=0.06)
+    # a manifest written before the new parameters existed reads back as the first wave's input
+    legacy = {k: v for k, v in old.to_dict().items() if k not in ("contact_style", "pour_method", "max_overlap",
+                                                                     "accelerator", "threads", "checkpoint_s")}
+    assert stored_config(legacy).contact_style == "granular" and stored_config(legacy).pour_method == "lammps"
+
+
+def test_both_contact_styles_write_the_same_law():
+    lay = build_layout(DemConfig(theta=20.0, n=50))
+    g = contact_commands(DemConfig(theta=20.0, n=50), lay)
+    h = contact_commands(DemConfig(theta=20.0, n=50, contact_style="hooke/history"), lay)
+    assert g[0] == "pair_style granular" and "coeff_restitution" in g[1]
+    kn, kt, gn, gt, mu, flag = (float(x) for x in h[0].split()[2:])
+    assert (kn, mu, flag) == (2e4, 0.4, 1.0) and kt == pytest.approx(2e4 * 2 / 7) and gt == pytest.approx(gn)
+    cmds = interaction_commands(DemConfig(theta=20.0, n=50, accelerator="omp", threads=2), lay)
+    assert cmds[0] == "pair_style granular"
+
+
+@pytest.mark.parametrize("changes,match", [
+    ({"accelerator": "gpu"}, "accelerator = 'gpu'"),
+    ({"threads": 2}, "threads = 2"),
+    ({"threads": 0}, "threads = 0"),
+    ({"contact_style": "hertz"}, "contact_style = 'hertz'"),
+    ({"pour_method": "drop"}, "pour_method = 'drop'"),
+    ({"timestep": 0.004}, r"contact time .* = 1\.57e-02 tau"),
+    ({"max_overlap": 0.5}, "max_overlap"),
+    ({"checkpoint_s": 0}, "checkpoint_s"),
+])
+def test_bad_parameters_are_refused_naming_the_value(changes, match):
+    with pytest.raises(ValueError, match=match):
+        DemConfig(**changes)
+
+
+def test_too_soft_a_spring_is_refused_with_the_overlap():
+    from tanglenet.dem.run import DemRun
+
+    cfg = DemConfig(theta=20.0, n=4000, stiffness=200.0, timestep=0.01)
+    with pytest.raises(ValueError, match=r"stiffness = 200.0: the estimated static overlap .* is 0\.\d+ d"):
+        DemRun(cfg, "/nonexistent/never-created")
+    assert not os.path.exists("/nonexistent/never-created")
+
+
+def test_sequential_pour_places_non_overlapping_particles_reproducibly():
+    lay = build_layout(DemConfig(theta=20.0, n=300))
+    c1, r1 = sequential_pour(lay, 300, make_rng(7))
+    c2, r2 = sequential_pour(lay, 300, make_rng(7))
+    assert np.array_equal(c1, c2) and np.array_equal(r1, r2)
+    body = lay.template.positions - lay.template.centre_of_mass
+    x = np.stack([Rotation.from_rotvec(v).apply(body) + c for c, v in zip(c1, r1)])
+    owner = np.repeat(np.arange(300), len(body))
+    pairs = cKDTree(x.reshape(-1, 3)).query_pairs(1.0 - 1e-9, output_type="ndarray")
+    assert not np.any(owner[pairs[:, 0]] != owner[pairs[:, 1]])
+    rho = np.hypot(c1[:, 0], c1[:, 1])
+    assert rho.max() <= lay.insert_radius and lay.insert_zlo <= c1[:, 2].min() and c1[:, 2].max() <= lay.insert_zhi
+    # orientations isotropic: the mean ring normal is ~0 (300 normals: |mean| ~ 1/sqrt(3*300) = 0.03)
+    normals = Rotation.from_rotvec(r1).apply([0.0, 0.0, 1.0])
+    assert np.linalg.norm(normals.mean(axis=0)) < 0.15
+    with pytest.raises(ValueError, match="only .* of 5000 C-particles fit"):
+        sequential_pour(lay, 5000, make_rng(7), max_tries=20)
+
+
+def _cli(args, capsys):
+    from tanglenet.cli.main import main
+
+    code = main(args)
+    out = capsys.readouterr()
+    return code, out.out + out.err
+
+
+@pytest.mark.parametrize("extra,match", [
+    (["--threads", "3"], "cores"),
+    (["--mpi", "4"], "cores"),
+    (["--threads", "0"], "--threads"),
+    (["--jobs", "0"], "--jobs"),
+    (["--launcher", " "], "--launcher"),
+])
+def test_cli_refuses_bad_speed_options(tmp_path, capsys, extra, match):
+    if os.cpu_count() and os.cpu_count() >= 3 and match == "cores":
+        pytest.skip("needs a machine with fewer cores than asked for")
+    out = tmp_path / "run"
+    code, text = _cli(["dem", "run", "--n", "10", "--times", "0", "--out", str(out), *extra], capsys)
+    assert code == 2, text
+    assert match in text and len(text.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_cli_refuses_a_bad_config_value(tmp_path, capsys):
+    cfg = tmp_path / "c.json"
+    for bad, match in (({"accelerator": "cuda"}, "accelerator = 'cuda'"), ({"stiffness": 50.0, "timestep": 0.02},
+                                                                           "overlap")):
+        cfg.write_text(json.dumps(bad))
+        code, text = _cli(["dem", "run", "--n", "4000", "--theta", "20", "--times", "0", "--out",
+                           str(tmp_path / "r"), "--config", str(cfg)], capsys)
+        assert code == 2 and match in text and len(text.strip().splitlines()) == 1, text
+        assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.dem
+def test_a_run_killed_between_snapshots_resumes_from_its_checkpoint(tmp_path, monkeypatch):
+    """Checkpoint restarts while shaking (here after every 100-step chunk): a run killed after its
+    second checkpoint resumes from it, not from the last snapshot, and ends where a run in one go
+    ends."""
+    from tanglenet.dem.engine import LammpsMissing, import_lammps
+
+    try:
+        import_lammps()
+    except LammpsMissing as exc:  # pragma: no cover
+        pytest.skip(str(exc))
+    from test_dem import SMALL
+
+    from tanglenet.dem import run_dem
+    from tanglenet.dem.run import DemRun, Interrupted
+
+    cfg = DemConfig(**dict(SMALL, times=(0.0, 0.03), chunk=100, checkpoint_s=1e-9, dump=False))
+    whole = run_dem(cfg, tmp_path / "whole", progress=False)
+    real = DemRun._checkpoint
+    calls = []
+
+    def killed_after_two(self, state, step):
+        calls.append(step)
+        out = real(self, state, step)
+        if len(calls) == 2:
+            raise Interrupted("killed after the second checkpoint (test)")
+        return out
+
+    monkeypatch.setattr(DemRun, "_checkpoint", killed_after_two)
+    with pytest.raises(Interrupted):
+        run_dem(cfg, tmp_path / "cut", progress=False)
+    state = json.loads((tmp_path / "cut" / "state.json").read_text())
+    assert state["restart"] == "restart/checkpoint.restart" and state["checkpoint_step"] == calls[1]
+    monkeypatch.setattr(DemRun, "_checkpoint", real)
+    resumed = run_dem(cfg, tmp_path / "cut", progress=False)
+    assert list(resumed.observables["step"]) == list(whole.observables["step"])
+    a = pd.read_parquet(tmp_path / "whole" / "snapshots" / "t0.030000.parquet")
+    b = pd.read_parquet(tmp_path / "cut" / "snapshots" / "t0.030000.parquet")
+    np.testing.assert_allclose(a[["x", "y", "z", "nx", "ny", "nz"]], b[["x", "y", "z", "nx", "ny", "nz"]], atol=1e-6)
+    calls_made = json.loads((tmp_path / "cut" / "timing.json").read_text())["calls"]
+    assert calls_made[-1]["settle_steps"] == 0   # resumed, not poured again
