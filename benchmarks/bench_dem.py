@@ -9,10 +9,13 @@ For each N (default 500 and 4000, theta = 20 deg) and each *variant*:
 * ``new_omp2``: the same on 2 OpenMP threads (``package omp 2``, ``suffix omp``): the whole machine;
 * ``new_mpi2``: the same on 2 MPI ranks (``mpiexec -n 2``, ``processors * * 1``).
 
-Each physics (old / new) pours and settles one packing (``tanglenet.dem.run_dem``, timing of
-pour and settle recorded); every variant then shakes a copy of its settled packing for
-``--shake-s`` simulated seconds through the real pipeline (near-wall group, snapshots at both
-ends).  Reported per variant: the shake's wall time and steps, atom-steps/s, **simulated seconds
+The new input pours and settles one packing (``tanglenet.dem.run_dem``, timing of pour and
+settle recorded; ``--old-settle`` also with the old input, whose ``create_atoms`` pour is
+O(N^2)); every variant then shakes a copy of that one settled packing for ``--shake-s``
+simulated seconds through the real pipeline (near-wall group, snapshots at both ends): the same
+configuration for all (``pair_style granular`` keeps its contact history when k_n and dt
+change; the packing settled with the softer spring starts the stiff one with ~10x its static
+overlap, a transient that is over within a few contact times).  Reported per variant: the shake's wall time and steps, atom-steps/s, **simulated seconds
 of shaking per wall hour** and the speed-up against ``paper_stiff``; and LAMMPS's own timing
 breakdown (Pair, Neigh, Comm, Modify, Output, Other, in % of the loop) of ``--profile-steps``
 steps run from the settled restart with the pipeline's commands (near-wall group set once) and
@@ -77,11 +80,16 @@ def settle(cfg: DemConfig, folder: Path) -> dict:
     return dict(calls[0], reused=str(folder))
 
 
-def copy_settled(folder: Path, work: Path) -> None:
+def copy_settled(folder: Path, work: Path, cfg: DemConfig) -> None:
+    """The settled packing of ``folder`` in a new folder whose manifest holds ``cfg`` (every
+    variant shakes the same packing; ``pair_style granular`` keeps its contact history across a
+    change of k_n and dt)."""
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True)
-    for name in ("manifest.json", "cpart.mol"):
-        shutil.copy(folder / name, work / name)
+    shutil.copy(folder / "cpart.mol", work / "cpart.mol")
+    manifest = json.loads((folder / "manifest.json").read_text())
+    manifest["params"] = dict(cfg.to_dict(), seed=manifest["entropy"])
+    write_json(work / "manifest.json", manifest)
     (work / "restart").mkdir()
     shutil.copy(folder / "restart" / "settled.restart", work / "restart" / "settled.restart")
     state = read_state(folder)
@@ -90,8 +98,8 @@ def copy_settled(folder: Path, work: Path) -> None:
 
 def shake(cfg: DemConfig, folder: Path, work: Path, shake_s: float, ranks: int) -> dict:
     """Shake a copy of the settled packing for ``shake_s`` simulated seconds (snapshots at both ends)."""
-    copy_settled(folder, work)
     run_cfg = cfg.replace(times=(0.0, shake_s))
+    copy_settled(folder, work, run_cfg)
     l0 = load()
     t0 = time.perf_counter()
     if ranks == 1:
@@ -116,7 +124,7 @@ def shake(cfg: DemConfig, folder: Path, work: Path, shake_s: float, ranks: int) 
 def profile(cfg: DemConfig, folder: Path, work: Path, steps: int) -> dict:
     """LAMMPS's timing breakdown of ``steps`` steps from the settled restart (pipeline commands,
     near-wall group set once, ``post yes``); serial variants only."""
-    copy_settled(folder, work)
+    copy_settled(folder, work, cfg)
     run = DemRun(cfg, work, progress=False)
     l0 = load()
     try:
@@ -147,6 +155,8 @@ def main(argv=None) -> int:
     ap.add_argument("--workdir", default="/tmp/bench_dem")
     ap.add_argument("--settled", action="append", default=[], metavar="N:PHYSICS=DIR",
                     help="reuse the settled packing of an existing run folder (PHYSICS old or new)")
+    ap.add_argument("--old-settle", action="store_true",
+                    help="also pour and settle with the old input (create_atoms: O(N^2), ~100 s at N = 500)")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "dem.json"))
     args = ap.parse_args(argv)
     lammps = import_lammps()
@@ -160,16 +170,20 @@ def main(argv=None) -> int:
     results = []
     for n in [int(x) for x in args.n.split(",")]:
         row = {"n": n, "theta": args.theta, "settle": {}, "variants": {}}
-        for physics in sorted({VARIANTS[v]["physics"] for v in variants}):
+        physics_list = ["new"] + (["old"] if args.old_settle else [])
+        for physics in physics_list:
             cfg = physics_config(physics, n, args.theta, args.seed)
             folder = reuse.get((str(n), physics), root / f"n{n}_{physics}")
             row["settle"][physics] = dict(settle(cfg, folder), folder=str(folder))
             print(json.dumps({"n": n, "physics": physics, "settle": row["settle"][physics]}), flush=True)
+        # every variant shakes the packing settled with the new input (the same configuration)
+        folder = Path(row["settle"]["new"]["folder"])
+        stored = stored_config(json.loads((folder / "manifest.json").read_text())["params"])
         for name in variants:
             v = VARIANTS[name]
-            folder = Path(row["settle"][v["physics"]]["folder"])
-            stored = stored_config(json.loads((folder / "manifest.json").read_text())["params"])
-            cfg = variant_config(stored.replace(observables=None, dump=False), v)
+            physics = physics_config(v["physics"], n, args.theta, args.seed)
+            cfg = variant_config(stored.replace(observables=None, dump=False, contact_style=physics.contact_style,
+                                                stiffness=physics.stiffness, timestep=physics.timestep), v)
             res = {"threads": v["threads"], "ranks": v["ranks"],
                    "shake": shake(cfg, folder, root / f"n{n}_{name}_shake", args.shake_s, v["ranks"])}
             if v["ranks"] == 1:

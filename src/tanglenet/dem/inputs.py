@@ -227,7 +227,7 @@ def interaction_commands(cfg: DemConfig, layout: Layout, *, shake_start: int = N
 
 
 def sequential_pour(layout: Layout, n: int, rng: np.random.Generator, *, overlap: float = 1.0,
-                    max_tries: int = 1000) -> tuple[np.ndarray, np.ndarray]:
+                    max_tries: int = 20000) -> tuple[np.ndarray, np.ndarray]:
     """Random sequential insertion of ``n`` C-particles in the pour cylinder (no LAMMPS).
 
     Each particle: centre of mass uniform in the insertion cylinder (``layout.insert_*``),
