@@ -158,3 +158,25 @@ def test_a_run_killed_between_snapshots_resumes_from_its_checkpoint(tmp_path, mo
     np.testing.assert_allclose(a[["x", "y", "z", "nx", "ny", "nz"]], b[["x", "y", "z", "nx", "ny", "nz"]], atol=1e-6)
     calls_made = json.loads((tmp_path / "cut" / "timing.json").read_text())["calls"]
     assert calls_made[-1]["settle_steps"] == 0   # resumed, not poured again
+
+
+@pytest.mark.dem
+def test_cli_runs_under_a_given_mpi_launcher(tmp_path, capsys):
+    """`--launcher` (the recipe for a cluster: e.g. 'srun' or 'mpirun -np {ranks}') with the wheel's
+    own mpiexec as the launcher: the run completes on 2 ranks and says so in its manifest."""
+    from tanglenet.dem.engine import LammpsMissing, import_lammps, mpiexec_path
+
+    try:
+        import_lammps()
+    except LammpsMissing as exc:  # pragma: no cover
+        pytest.skip(str(exc))
+    cfg = tmp_path / "small.json"
+    cfg.write_text(json.dumps({"bottom_diameter": 20.0, "pour_diameter_D": 3.5, "settle_ke": 1e-3,
+                               "observables": None, "dump": False}))
+    out = tmp_path / "mpi"
+    code, text = _cli(["dem", "run", "--theta", "72", "--n", "10", "--times", "0", "--seed", "3", "--out", str(out),
+                       "--mpi", "2", "--launcher", f"{mpiexec_path()} -n {{ranks}}", "--config", str(cfg),
+                       "--no-progress"], capsys)
+    assert code == 0, text
+    assert json.loads((out / "manifest.json").read_text())["ranks"] == 2
+    assert len(pd.read_csv(out / "observables.csv")) == 1
