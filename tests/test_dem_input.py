@@ -180,3 +180,34 @@ def test_cli_runs_under_a_given_mpi_launcher(tmp_path, capsys):
     assert code == 0, text
     assert json.loads((out / "manifest.json").read_text())["ranks"] == 2
     assert len(pd.read_csv(out / "observables.csv")) == 1
+
+
+def test_ship_run_copies_the_compact_tables_only(tmp_path):
+    from tanglenet.dem.shipped import ship_run, shipped_runs
+
+    run = tmp_path / "run"
+    for sub in ("snapshots", "networks", "restart", "dump", "lift_t0.000000", "lift_t0.500000"):
+        (run / sub).mkdir(parents=True)
+    (run / "manifest.json").write_text(json.dumps({"entropy": 5, "params": {"n": 3, "theta": 20.0},
+                                                   "git_revision": "abc", "lammps_version": 20250722}))
+    (run / "state.json").write_text(json.dumps({"snapshots": [{"t": 0.0}, {"t": 0.5}]}))
+    (run / "observables.csv").write_text("t,S1\n0,0.5\n")
+    pd.DataFrame({"x": [1.0]}).to_parquet(run / "snapshots" / "t0.000000.parquet")
+    pd.DataFrame({"i": [0], "j": [1]}).to_parquet(run / "networks" / "t0.000000.parquet")
+    (run / "restart" / "settled.restart").write_bytes(b"x" * 1000)
+    (run / "lift_t0.000000" / "summary.json").write_text("{}")
+    (run / "lift_t0.000000" / "clusters.csv").write_text("size\n3\n")
+    (run / "lift_t0.500000" / "clusters.csv").write_text("size\n1\n")   # unfinished: no summary
+    info = ship_run(run, tmp_path / "ship" / "r0", command="tanglenet dem run ...")
+    dest = tmp_path / "ship" / "r0"
+    assert info["times"] == [0.0, 0.5] and info["lifts"] == ["lift_t0.000000"] and info["entropy"] == 5
+    assert (dest / "snapshots" / "t0.000000.parquet").exists() and (dest / "lift_t0.000000" / "clusters.csv").exists()
+    assert not (dest / "restart").exists() and not (dest / "dump").exists() and not (dest / "lift_t0.500000").exists()
+    assert [r["entropy"] for r in shipped_runs(tmp_path / "ship")] == [5]
+    ship_run(run, dest)   # shipping the same run again replaces its copy
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    with pytest.raises(ValueError, match="something other than a shipped copy"):
+        ship_run(run, other)
+    assert (other / "notes.txt").read_text() == "mine"

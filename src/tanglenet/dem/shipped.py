@@ -1,0 +1,81 @@
+"""DEM results shipped with the package: the compact tables of a run folder, nothing to rerun.
+
+A run folder (``tanglenet dem run``) holds restarts and dumps of hundreds of MB; what the
+figures and the report need is small: per snapshot the ring centres and normals and the Hopf
+network, the observables, and per lift the clusters, their members and their lifted networks.
+:func:`ship_run` copies exactly those (plus the run's manifest: parameters, root entropy, git
+revision, LAMMPS version; and its timing) into ``dest`` and writes ``shipped.json`` (the command
+that made the run, where it came from, the snapshot times and lifts it holds).  The package's own
+copies live under ``tanglenet/data/dem/`` (:func:`shipped_root`); :func:`shipped_runs` lists them.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from importlib.resources import files
+from pathlib import Path
+
+from ..io import write_json
+
+__all__ = ["ship_run", "shipped_runs", "shipped_root", "SHIPPED_FILES", "LIFT_FILES"]
+
+#: files of a run folder that are shipped (snapshots/ and networks/ whole)
+SHIPPED_FILES = ("manifest.json", "observables.csv", "timing.json", "state.json")
+#: files of each lift_<t>/ folder that are shipped
+LIFT_FILES = ("clusters.csv", "members.parquet", "edges.parquet", "summary.json", "lift_config.json")
+
+
+def shipped_root() -> Path:
+    """The package's folder of shipped DEM runs (``tanglenet/data/dem``)."""
+    return Path(str(files("tanglenet") / "data" / "dem"))
+
+
+def ship_run(run, dest, *, command: str | None = None) -> dict:
+    """Copy the compact tables of the run folder ``run`` into ``dest`` (replacing an earlier copy
+    of the same run only: ``dest`` must be empty, missing, or hold a shipped copy of this run).
+    Returns the contents of ``shipped.json``."""
+    run, dest = Path(run), Path(dest)
+    manifest = json.loads((run / "manifest.json").read_text())
+    if dest.exists() and any(dest.iterdir()):
+        old = dest / "shipped.json"
+        if not old.exists() or json.loads(old.read_text()).get("entropy") != manifest["entropy"] \
+                or json.loads((dest / "manifest.json").read_text())["params"] != manifest["params"]:
+            raise ValueError(f"{dest} holds something other than a shipped copy of {run}; choose another folder")
+    tmp = dest.with_name(dest.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    for name in SHIPPED_FILES:
+        if (run / name).exists():
+            shutil.copy2(run / name, tmp / name)
+    for sub in ("snapshots", "networks"):
+        if (run / sub).exists():
+            shutil.copytree(run / sub, tmp / sub, ignore=shutil.ignore_patterns("*.tmp"))
+    lifts = []
+    for lift in sorted(run.glob("lift_t*")):
+        if not (lift / "summary.json").exists():
+            continue  # a lift still going: ship it when it is done
+        (tmp / lift.name).mkdir()
+        for name in LIFT_FILES:
+            if (lift / name).exists():
+                shutil.copy2(lift / name, tmp / lift.name / name)
+        lifts.append(lift.name)
+    state = json.loads((run / "state.json").read_text())
+    info = {"source": str(run), "command": command, "entropy": manifest["entropy"],
+            "n": manifest["params"]["n"], "theta": manifest["params"]["theta"],
+            "times": [s["t"] for s in state.get("snapshots", [])], "lifts": lifts,
+            "git_revision": manifest.get("git_revision"), "lammps_version": manifest.get("lammps_version")}
+    write_json(tmp / "shipped.json", info)
+    if dest.exists():
+        shutil.rmtree(dest)
+    tmp.rename(dest)
+    return info
+
+
+def shipped_runs(root=None) -> list[dict]:
+    """``shipped.json`` of every shipped run under ``root`` (default the package's), with its folder."""
+    root = Path(root) if root is not None else shipped_root()
+    out = []
+    for p in sorted(root.glob("*/shipped.json")):
+        out.append(dict(json.loads(p.read_text()), folder=str(p.parent)))
+    return out
