@@ -1,7 +1,8 @@
 """Halving the DEM time step leaves a short run's packing height and energy unchanged (slow).
 
 Four runs of N = 100 C-particles (theta = 72 deg): seeds 1 and 2 at the default time step
-dt = 5e-4 tau and at dt/2.  Each pours, settles and shakes for 0.3 s (snapshots every 0.1 s,
+(``DemConfig().timestep``: 1.5e-3 tau with k_n = 2e4 m g/d since session 5; the numbers in
+docs/dem.md were measured with the first wave's 5e-4 tau at k_n = 2e5) and at dt/2.  Each pours, settles and shakes for 0.3 s (snapshots every 0.1 s,
 always at the same phase of the drive).  For the settled and shaken packing heights and the
 shaken kinetic energy, the difference of the two time steps' means must lie within three
 standard errors of that difference, estimated from the seed-to-seed spread (the noise of a
@@ -58,7 +59,8 @@ FLOORS = {"height_settled": 0.02, "height_shaken": 0.02, "height_top_shaken": 0.
 
 def test_halving_the_time_step(tmp_path):
     groups = {"dt": [], "dt/2": []}
-    for label, dt in (("dt", 5e-4), ("dt/2", 2.5e-4)):
+    dt0 = DemConfig().timestep
+    for label, dt in (("dt", dt0), ("dt/2", dt0 / 2)):
         for seed in (1, 2):
             res = run_dem(DemConfig(seed=seed, timestep=dt, **BASE), tmp_path / f"{label.replace('/', '_')}_{seed}",
                           progress=False)
