@@ -36,7 +36,7 @@ import pandas as pd
 from ..io import write_json
 from .config import DemConfig
 
-__all__ = ["QUANTITIES", "compare_inputs", "comparison_table", "run_pairs"]
+__all__ = ["QUANTITIES", "compare_inputs", "comparison_table", "run_pairs", "markdown_table"]
 
 QUANTITIES = ("height_mean", "height_top", "ke_per_particle", "mean_degree", "S1")
 
@@ -84,6 +84,15 @@ def compare_inputs(table: pd.DataFrame, *, alpha: float = 0.05) -> dict:
             "num_below_alpha": int((table.p < alpha).sum()), "expected_below_alpha": alpha * m,
             "min_p": float(table.p.min()) if m else None, "worst": worst,
             "agree": bool(m and (table.p >= alpha / m).all())}
+
+
+def markdown_table(table: pd.DataFrame) -> str:
+    """The comparison as a Markdown table (one row per angle, time and quantity)."""
+    lines = ["| θ | t (s) | quantity | A: mean ± s.e. | B: mean ± s.e. | Welch t | p |", "|---|---|---|---|---|---|---|"]
+    for r in table.itertuples():
+        lines.append(f"| {r.theta:g}° | {r.t:g} | {r.quantity} | {r.mean_a:.4g} ± {r.se_a:.2g} | "
+                     f"{r.mean_b:.4g} ± {r.se_b:.2g} | {r.t_stat:+.2f} | {r.p:.3f} |")
+    return "\n".join(lines)
 
 
 def run_pairs(cfg_a: DemConfig, cfg_b: DemConfig, thetas, seeds: int, out, *, jobs: int = 2,
@@ -138,8 +147,7 @@ def main(argv=None) -> int:
            "verdict": verdict, "table": table.to_dict("records"),
            "overlap_max": {"a": float(rows_a.overlap_max.max()), "b": float(rows_b.overlap_max.max())}}
     write_json(Path(args.json) if args.json else Path(args.out) / "comparison.json", doc)
-    with pd.option_context("display.width", 200, "display.max_rows", 200):
-        print(table.to_string(index=False, float_format=lambda x: f"{x:.4g}"))
+    print(markdown_table(table))
     print(json.dumps(verdict, default=str))
     return 0 if verdict["agree"] else 1
 
