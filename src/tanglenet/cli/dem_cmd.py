@@ -222,6 +222,8 @@ def lift(
         False, "--exclude-frozen-pairs",
         help="Efficient mode: also drop frozen-frozen pairs from the neighbour list (faster; loses their friction "
              "history)."),
+    threads: Optional[int] = typer.Option(None, "--threads", help="OpenMP threads (speed only; default: as the run "
+                                                                   "was made)."),
     progress: bool = typer.Option(True, "--progress/--no-progress"),
     json_out: bool = typer.Option(False, "--json", help="Print cluster_sizes (lift order), S1, chi, mean_degree."),
 ):
@@ -234,9 +236,11 @@ def lift(
                      freeze_distance=freeze_distance, freeze_margin=freeze_margin, thaw_force=thaw_force,
                      exclude_frozen_pairs=exclude_frozen_pairs, wall_shell=wall_shell if wall_shell else None,
                      max_rise=max_rise)
+    if threads is not None and not 1 <= threads <= (os.cpu_count() or 1):
+        raise ValueError(f"--threads must be between 1 and the {os.cpu_count()} cores of this machine, got {threads}")
     _lammps_or_fail()
     try:
-        res = lift_clusters(run_dir, t=time_s, config=cfg, progress=progress)
+        res = lift_clusters(run_dir, t=time_s, config=cfg, progress=progress, threads=threads)
     except DemError as exc:
         fail(str(exc))
     s = res.summary
