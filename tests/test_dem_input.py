@@ -57,7 +57,7 @@ def test_too_soft_a_spring_is_refused_with_the_overlap():
     from tanglenet.dem.run import DemRun
 
     cfg = DemConfig(theta=20.0, n=4000, stiffness=200.0, timestep=0.01)
-    with pytest.raises(ValueError, match=r"stiffness = 200.0: the estimated static overlap .* is 0\.\d+ d"):
+    with pytest.raises(ValueError, match=r"stiffness = 200.0: the estimated mean static overlap .* is 0\.\d+ d"):
         DemRun(cfg, "/nonexistent/never-created")
     assert not os.path.exists("/nonexistent/never-created")
 

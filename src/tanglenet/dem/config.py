@@ -108,7 +108,7 @@ class DemConfig:
     timestep: float = 1.5e-3              # tau (first wave: 5e-4)
     skin: float = 0.4
     chunk: int = 2000                     # steps between progress updates
-    max_overlap: float = 0.01             # refuse k_n whose estimated static overlap exceeds this (d)
+    max_overlap: float = 0.01             # refuse k_n whose estimated mean static overlap exceeds this (d)
     # speed only (not physics; a different thread count is another trajectory at round-off level)
     accelerator: str | None = None        # None or "omp" (the OPENMP package's styles)
     threads: int = 1                      # OpenMP threads per process (with accelerator "omp")
@@ -150,17 +150,16 @@ class DemConfig:
         return math.pi * math.sqrt(0.5 / self.stiffness)
 
     def static_overlap_estimate(self, depth: float) -> float:
-        """Estimated overlap (d) of the most loaded contact at the bottom of a packing ``depth`` d deep.
+        """Estimated mean contact overlap (d) of a settled packing in a funnel ``depth`` d deep.
 
-        The weight of a column of the packing (solid volume fraction ``bulk_packing_fraction``,
-        sphere density 6/pi m/d^3) above one floor sphere's area d^2, carried by that sphere's
-        contact and multiplied by 3 for the force chains of a granular packing (the largest
-        contact forces are ~3 times the mean: Mueth, Jaeger & Nagel 1998,
-        doi:10.1103/PhysRevE.57.3164), divided by k_n.  docs/dem.md compares it with the overlaps
-        measured in settled packings.
+        Mean contact force ~ 0.5 M g (depth / D), M the particle's mass, divided by k_n: an
+        empirical scale calibrated on the settled N = 500 packings of docs/dem.md (funnel 39 d
+        deep; measured mean overlaps 2.9e-4 d at k_n = 2e5 and 2.4e-3 d at 2e4 m g/d, mean forces
+        48-58 m g; the estimate gives 2.9e-4 and 2.9e-3).  The largest overlaps are ~15 times the
+        mean (force chains, wedged interlocked rings): 0.003 d and 0.04 d there.
         """
-        load = 3.0 * (6.0 / math.pi) * self.bulk_packing_fraction * max(depth, 1.0)
-        return load / self.stiffness
+        m = self.num_spheres if self.num_spheres is not None else _default_spheres(self.theta, self.ring_diameter)
+        return 0.5 * m * max(depth, 1.0) / self.ring_diameter / self.stiffness
 
     @classmethod
     def paper_stiff(cls, **changes) -> "DemConfig":
@@ -280,6 +279,12 @@ class DemConfig:
 
 #: what a run folder made before these parameters existed was made with (its manifest lacks them)
 LEGACY_PARAMS = {"contact_style": "granular", "max_overlap": 0.01, "pour_method": "lammps"}
+
+
+def _default_spheres(theta: float, ring_diameter: float) -> int:
+    from .particles import default_num_spheres
+
+    return default_num_spheres(theta, ring_diameter=ring_diameter)
 
 
 def stored_config(params: dict) -> DemConfig:

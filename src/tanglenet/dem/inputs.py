@@ -96,14 +96,14 @@ def build_layout(cfg: DemConfig) -> Layout:
 
 
 def check_stiffness(cfg: DemConfig, layout: Layout) -> float:
-    """The estimated static overlap (d) at the bottom of a packing as deep as the funnel
+    """The estimated mean static overlap (d) of a packing in this funnel
     (:meth:`DemConfig.static_overlap_estimate`); ValueError naming the stiffness, the overlap and
     the stiffness that would do if it exceeds ``cfg.max_overlap``."""
     depth = layout.funnel.height
     overlap = cfg.static_overlap_estimate(depth)
     if overlap > cfg.max_overlap:
-        raise ValueError(f"DEM parameter stiffness = {cfg.stiffness!r}: the estimated static overlap at the bottom of "
-                         f"a packing {depth:.0f} d deep is {overlap:.3g} d, above max_overlap = {cfg.max_overlap!r} d; "
+        raise ValueError(f"DEM parameter stiffness = {cfg.stiffness!r}: the estimated mean static overlap of "
+                         f"a packing in a funnel {depth:.0f} d deep is {overlap:.3g} d, above max_overlap = {cfg.max_overlap!r} d; "
                          f"use a stiffness >= {cfg.stiffness * overlap / cfg.max_overlap:.3g}")
     return overlap
 

@@ -96,14 +96,15 @@ def markdown_table(table: pd.DataFrame) -> str:
 
 
 def run_pairs(cfg_a: DemConfig, cfg_b: DemConfig, thetas, seeds: int, out, *, jobs: int = 2,
-              entropy: int = 20261217) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Run (or resume) ``seeds`` replicas per angle of both inputs under ``out/a`` and ``out/b``
-    (side by side, :func:`tanglenet.dem.worker.run_workers`); returns their observables rows."""
+              entropy: int = 20261217, names: tuple[str, str] = ("a", "b")) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Run (or resume) ``seeds`` replicas per angle of both inputs under ``out/<names[0]>`` and
+    ``out/<names[1]>`` (side by side, :func:`tanglenet.dem.worker.run_workers`); returns their
+    observables rows."""
     from .worker import run_workers
 
     out = Path(out)
     specs, where = [], []
-    for name, cfg in (("a", cfg_a), ("b", cfg_b)):
+    for name, cfg in zip(names, (cfg_a, cfg_b)):
         for p, th in enumerate(thetas):
             for r in range(seeds):
                 c = cfg.replace(theta=float(th), seed=int(entropy), spawn_key=(p, r))
@@ -114,12 +115,12 @@ def run_pairs(cfg_a: DemConfig, cfg_b: DemConfig, thetas, seeds: int, out, *, jo
     failed = [d for d in done if "error" in d]
     if failed:
         raise RuntimeError(f"{len(failed)} run(s) failed, e.g. {failed[0]['out']}: {failed[0]['error'][-300:]}")
-    tables = {"a": [], "b": []}
+    tables = {name: [] for name in names}
     for name, th, r, folder in where:
         obs = pd.read_csv(folder / "observables.csv")
         obs["theta"], obs["replica"] = th, r
         tables[name].append(obs)
-    return pd.concat(tables["a"], ignore_index=True), pd.concat(tables["b"], ignore_index=True)
+    return pd.concat(tables[names[0]], ignore_index=True), pd.concat(tables[names[1]], ignore_index=True)
 
 
 def main(argv=None) -> int:
@@ -130,6 +131,9 @@ def main(argv=None) -> int:
     ap.add_argument("--times", default="0,0.5,1")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--entropy", type=int, default=20261217)
+    ap.add_argument("--stiffness", type=float, default=None, help="input B's k_n (default: DemConfig's)")
+    ap.add_argument("--timestep", type=float, default=None, help="input B's dt (default: DemConfig's)")
+    ap.add_argument("--name", default="b", help="folder of input B's runs under OUT")
     ap.add_argument("--out", required=True)
     ap.add_argument("--json", default=None, help="write the table and verdict here (default OUT/comparison.json)")
     args = ap.parse_args(argv)
@@ -137,8 +141,10 @@ def main(argv=None) -> int:
     thetas = [float(x) for x in args.theta.split(",")]
     common = dict(n=args.n, times=times, observables=None, dump=False)
     a = DemConfig.paper_stiff(**common)
-    b = DemConfig(**common)
-    rows_a, rows_b = run_pairs(a, b, thetas, args.seeds, args.out, jobs=args.jobs, entropy=args.entropy)
+    extra = {k: v for k, v in (("stiffness", args.stiffness), ("timestep", args.timestep)) if v is not None}
+    b = DemConfig(**common, **extra)
+    rows_a, rows_b = run_pairs(a, b, thetas, args.seeds, args.out, jobs=args.jobs, entropy=args.entropy,
+                               names=("a", args.name))
     table = comparison_table(rows_a, rows_b)
     verdict = compare_inputs(table)
     doc = {"a": {k: getattr(a, k) for k in ("contact_style", "stiffness", "timestep", "pour_method")},
@@ -146,7 +152,7 @@ def main(argv=None) -> int:
            "n": args.n, "thetas": thetas, "seeds": args.seeds, "times": list(times), "entropy": args.entropy,
            "verdict": verdict, "table": table.to_dict("records"),
            "overlap_max": {"a": float(rows_a.overlap_max.max()), "b": float(rows_b.overlap_max.max())}}
-    write_json(Path(args.json) if args.json else Path(args.out) / "comparison.json", doc)
+    write_json(Path(args.json) if args.json else Path(args.out) / f"comparison_{args.name}.json", doc)
     print(markdown_table(table))
     print(json.dumps(verdict, default=str))
     return 0 if verdict["agree"] else 1
