@@ -15,8 +15,9 @@ The test of one quantity: Welch's t statistic of the two means over the seeds,
 :math:`t = (\bar q_B - \bar q_A)/\sqrt{s_A^2/n_A + s_B^2/n_B}` with the Welch-Satterthwaite
 degrees of freedom; p its two-sided p-value.  The inputs agree when no comparison has
 p < 0.05/m, m the number of comparisons (Bonferroni: a 5 % family-wise false alarm rate when
-they do agree).  The number of comparisons with p < 0.05 is reported beside it (about 0.05 m
-expected by chance).
+they do agree), and the number of comparisons with p < 0.05 is not improbably large (its
+binomial tail probability >= 0.05; about 0.05 m are expected by chance).  With four seeds the
+first test alone missed a systematic +5-8 % shift of <k> at k_n = 2e4 (docs/dem.md).
 
     python -m tanglenet.dem.validation --n 500 --theta 20,112 --seeds 4 --times 0,0.5,1 \
         --out runs/physics500 [--jobs 2]
@@ -77,13 +78,22 @@ def comparison_table(rows_a: pd.DataFrame, rows_b: pd.DataFrame) -> pd.DataFrame
 
 
 def compare_inputs(table: pd.DataFrame, *, alpha: float = 0.05) -> dict:
-    """The verdict of :func:`comparison_table`: agree when no p < alpha / m (Bonferroni)."""
+    """The verdict of :func:`comparison_table`: agree when no p < alpha / m (Bonferroni) **and**
+    the number of comparisons with p < alpha is not improbably large for inputs that agree (its
+    binomial tail probability under m independent tests at alpha is >= alpha; the comparisons are
+    positively correlated, which makes this lenient).  Four seeds give few degrees of freedom, so
+    a systematic shift of a few standard errors in several quantities is caught by the second
+    test when no single comparison passes the first."""
+    from scipy import stats
+
     m = len(table)
     worst = table.loc[table.p.idxmin()].to_dict() if m else {}
+    below = int((table.p < alpha).sum())
+    tail = float(stats.binom.sf(below - 1, m, alpha)) if m else 1.0
     return {"comparisons": m, "alpha": alpha, "threshold": alpha / m if m else None,
-            "num_below_alpha": int((table.p < alpha).sum()), "expected_below_alpha": alpha * m,
+            "num_below_alpha": below, "expected_below_alpha": alpha * m, "binomial_tail_p": tail,
             "min_p": float(table.p.min()) if m else None, "worst": worst,
-            "agree": bool(m and (table.p >= alpha / m).all())}
+            "agree": bool(m and (table.p >= alpha / m).all() and tail >= alpha)}
 
 
 def markdown_table(table: pd.DataFrame) -> str:
