@@ -2,7 +2,7 @@
 
 For each N (default 500 and 4000, theta = 20 deg) and each *variant*:
 
-* ``paper_stiff``: the first wave's input (``pair_style granular``, k_n = 2e5 m g/d,
+* ``first_wave``: the first wave's input (``pair_style granular``, k_n = 2e5 m g/d,
   dt = 5e-4 tau), one process on one core (as every earlier run was made);
 * ``new_1t``: the default input (``gran/hooke/history`` with the same Hooke law and damping,
   k_n = 2e4 m g/d, dt = 1.5e-3 tau), one process, one thread;
@@ -16,7 +16,7 @@ simulated seconds through the real pipeline (near-wall group, snapshots at both 
 configuration for all (``pair_style granular`` keeps its contact history when k_n and dt
 change; the packing settled with the softer spring starts the stiff one with ~10x its static
 overlap, a transient that is over within a few contact times).  Reported per variant: the shake's wall time and steps, atom-steps/s, **simulated seconds
-of shaking per wall hour** and the speed-up against ``paper_stiff``; and LAMMPS's own timing
+of shaking per wall hour** and the speed-up against ``first_wave``; and LAMMPS's own timing
 breakdown (Pair, Neigh, Comm, Modify, Output, Other, in % of the loop) of ``--profile-steps``
 steps run from the settled restart with the pipeline's commands (near-wall group set once) and
 ``post yes``.  Variants run one after another (each alone on the machine); the load average is
@@ -45,7 +45,7 @@ from tanglenet.dem.run import DemRun, read_state, run_dem
 from tanglenet.io import write_json
 
 VARIANTS = {
-    "paper_stiff": {"physics": "old", "threads": 1, "ranks": 1},
+    "first_wave": {"physics": "old", "threads": 1, "ranks": 1},
     "new_1t": {"physics": "new", "threads": 1, "ranks": 1},
     "new_omp2": {"physics": "new", "threads": 2, "ranks": 1},
     "new_mpi2": {"physics": "new", "threads": 1, "ranks": 2},
@@ -55,7 +55,7 @@ SECTIONS = ("Pair", "Neigh", "Comm", "Modify", "Output", "Other")
 
 def physics_config(physics: str, n: int, theta: float, seed: int) -> DemConfig:
     base = dict(theta=theta, n=n, seed=seed, times=(0.0,), observables=None, dump=False)
-    return DemConfig.paper_stiff(**base) if physics == "old" else DemConfig(**base)
+    return DemConfig.first_wave(**base) if physics == "old" else DemConfig(**base)
 
 
 def variant_config(cfg: DemConfig, v: dict) -> DemConfig:
@@ -191,10 +191,10 @@ def main(argv=None) -> int:
                 res["profile"] = profile(cfg, folder, root / f"n{n}_{name}_profile", steps)
             row["variants"][name] = res
             print(json.dumps({"n": n, "variant": name, **res}), flush=True)
-        base = row["variants"].get("paper_stiff")
+        base = row["variants"].get("first_wave")
         for name, res in row["variants"].items():
             if base:
-                res["speedup_vs_paper_stiff"] = (res["shake"]["simulated_s_per_wall_hour"]
+                res["speedup_vs_first_wave"] = (res["shake"]["simulated_s_per_wall_hour"]
                                                  / base["shake"]["simulated_s_per_wall_hour"])
         results.append(row)
         doc = {"benchmark": "bench_dem", "theta": args.theta, "shake_s": args.shake_s,
@@ -206,7 +206,7 @@ def main(argv=None) -> int:
     for row in results:
         for name, res in row["variants"].items():
             print(f"N={row['n']:5d} {name:12s} {res['shake']['simulated_s_per_wall_hour']:8.3f} s/h "
-                  f"x{res.get('speedup_vs_paper_stiff', float('nan')):.2f} "
+                  f"x{res.get('speedup_vs_first_wave', float('nan')):.2f} "
                   f"(load {res['shake']['load_before']}-{res['shake']['load_after']})")
     print(f"wrote {args.out}")
     return 0

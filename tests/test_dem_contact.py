@@ -1,6 +1,7 @@
 """The contact law: ``gran/hooke/history`` with our damping rates is ``pair_style granular``'s
 Hooke law with ``damping coeff_restitution``, and both give the restitution the linear
-spring-dashpot predicts (hand-built collisions, gravity off; ~20 s)."""
+spring-dashpot predicts (hand-built collisions, gravity off, a quarter of the default time
+step; ~30 s)."""
 
 import math
 
@@ -43,10 +44,16 @@ def test_damping_rate_gives_the_restitution_of_one_contact():
             assert _restitution(zeta) == pytest.approx(e, rel=1e-12)
 
 
+#: a quarter of the default time step: at the default 5e-4 tau the restitution of the two-contact
+#: collision below comes out 0.344 instead of 0.366 (6 % low; 0.3646 at dt/4, measured), i.e. the
+#: default step resolves single collisions only to a few per cent (docs/dem.md)
+DT = DemConfig().timestep / 4
+
+
 def _placed(theta, placements, tmp_path, style, name):
     """A DemRun with hand-placed particles, gravity off, not yet stepped."""
     cfg = DemConfig(theta=theta, n=len(placements), seed=1, times=(0.0,), bottom_diameter=60.0,
-                    pour_diameter_D=3.0, observables=None, contact_style=style, dump=False)
+                    pour_diameter_D=3.0, observables=None, contact_style=style, dump=False, timestep=DT)
     run = DemRun(cfg, tmp_path / f"{name}_{style.replace('/', '_')}", progress=False, resume=False,
                  placements=placements)
     run._check_folder()
@@ -87,13 +94,12 @@ def test_pair_collision_same_in_both_styles_and_as_predicted(tmp_path):
     res = {}
     for style in ("granular", "hooke/history"):
         run = _placed(20.0, placements, tmp_path, style, "pair")
-        res[style] = _collide(run, [(0.5, 0.0, 0.0), (-0.5, 0.0, 0.0)], 800)
+        res[style] = _collide(run, [(0.5, 0.0, 0.0), (-0.5, 0.0, 0.0)], int(0.4 / DT))
     a, b = res["granular"], res["hooke/history"]
     np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)
     e = (a[1, 0] - a[0, 0]) / 1.0
-    # tolerance: velocity Verlet resolves the contact with omega_0 dt = sqrt(4 k_n / M) dt = 0.083,
-    # an error of order 1 % on e (measured 0.364 against 0.366)
-    assert e == pytest.approx(_restitution(_damp(0.5) / math.sqrt(2)), rel=1.5e-2)
+    # at dt/4 measured 0.3646 against 0.3660
+    assert e == pytest.approx(_restitution(_damp(0.5) / math.sqrt(2)), rel=1e-2)
     assert abs(a[:, 1:]).max() < 1e-9  # head-on: nothing sideways
 
 
@@ -115,8 +121,7 @@ def test_wall_collision_same_in_both_styles_and_as_predicted(tmp_path):
     res = {}
     for style in ("granular", "hooke/history"):
         run = _placed(33.0, placement, tmp_path, style, "wall")
-        res[style] = _collide(run, [(0.0, 0.0, -1.0)], 600)
+        res[style] = _collide(run, [(0.0, 0.0, -1.0)], int(0.3 / DT))
     a, b = res["granular"], res["hooke/history"]
     np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)
-    # omega_0 dt = sqrt(k_n / M) dt = 0.042 (rigid-body integration of the contact: measured 0.503)
-    assert a[0, 2] == pytest.approx(0.5, rel=1.5e-2)
+    assert a[0, 2] == pytest.approx(0.5, rel=1e-2)

@@ -15,8 +15,8 @@ from tanglenet.dem.inputs import build_layout, contact_commands, interaction_com
 from tanglenet.random import make_rng
 
 
-def test_paper_stiff_is_the_first_wave_input():
-    old = DemConfig.paper_stiff(theta=20.0)
+def test_first_wave_is_the_first_wave_input():
+    old = DemConfig.first_wave(theta=20.0)
     assert (old.contact_style, old.stiffness, old.timestep, old.pour_method) == ("granular", 2e5, 5e-4, "lammps")
     new = DemConfig(theta=20.0)
     # the contact is resolved by as many steps as before: t_c / dt ~ 10
@@ -33,7 +33,7 @@ def test_both_contact_styles_write_the_same_law():
     h = contact_commands(DemConfig(theta=20.0, n=50, contact_style="hooke/history"), lay)
     assert g[0] == "pair_style granular" and "coeff_restitution" in g[1]
     kn, kt, gn, gt, mu, flag = (float(x) for x in h[0].split()[2:])
-    assert (kn, mu, flag) == (2e4, 0.4, 1.0) and kt == pytest.approx(2e4 * 2 / 7) and gt == pytest.approx(gn)
+    assert (kn, mu, flag) == (2e5, 0.4, 1.0) and kt == pytest.approx(2e5 * 2 / 7) and gt == pytest.approx(gn)
     cmds = interaction_commands(DemConfig(theta=20.0, n=50, accelerator="omp", threads=2), lay)
     assert cmds[0] == "pair_style granular"
 
@@ -44,7 +44,7 @@ def test_both_contact_styles_write_the_same_law():
     ({"threads": 0}, "threads = 0"),
     ({"contact_style": "hertz"}, "contact_style = 'hertz'"),
     ({"pour_method": "drop"}, "pour_method = 'drop'"),
-    ({"timestep": 0.004}, r"contact time .* = 1\.57e-02 tau"),
+    ({"timestep": 0.002}, r"contact time .* = 4\.97e-03 tau"),
     ({"max_overlap": 0.5}, "max_overlap"),
     ({"checkpoint_s": 0}, "checkpoint_s"),
 ])
@@ -74,8 +74,10 @@ def test_sequential_pour_places_non_overlapping_particles_reproducibly():
     assert not np.any(owner[pairs[:, 0]] != owner[pairs[:, 1]])
     rho = np.hypot(c1[:, 0], c1[:, 1])
     assert rho.max() <= lay.insert_radius and lay.insert_zlo <= c1[:, 2].min() and c1[:, 2].max() <= lay.insert_zhi
-    # orientations isotropic: the mean ring normal is ~0 (300 normals: |mean| ~ 1/sqrt(3*300) = 0.03)
+    # orientations isotropic: <|n_z|> = 1/2 with s.e. 0.289/sqrt(300) = 0.017 (3 s.e. allowed; the
+    # first wave's create_atoms pour gave 0.596 +- 0.008 for 1500 particles, docs/dem.md)
     normals = Rotation.from_rotvec(r1).apply([0.0, 0.0, 1.0])
+    assert abs(np.abs(normals[:, 2]).mean() - 0.5) < 0.05
     assert np.linalg.norm(normals.mean(axis=0)) < 0.15
     with pytest.raises(ValueError, match="only .* of 5000 C-particles fit"):
         sequential_pour(lay, 5000, make_rng(7), max_tries=20)

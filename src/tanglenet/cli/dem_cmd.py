@@ -68,7 +68,7 @@ def run(
     config: Optional[Path] = typer.Option(None, "--config", help="JSON/TOML file with any other DemConfig parameter."),
     threads: int = typer.Option(1, "--threads", help="OpenMP threads per run (the OPENMP package's styles when "
                                                       "> 1): speed only, another trajectory at round-off level."),
-    paper_stiff: bool = typer.Option(False, "--paper-stiff",
+    first_wave: bool = typer.Option(False, "--first-wave",
                                      help="The first wave's input (pair_style granular, k_n = 2e5 m g/d, dt = 5e-4 "
                                           "tau, create_atoms pour) instead of the default (docs/dem.md)."),
     launcher: Optional[str] = typer.Option(
@@ -103,8 +103,8 @@ def run(
         raise ValueError(f"--mpi {mpi or 1} x --threads {threads} x {runs_at_once} run(s) at once = {need} cores, "
                          f"but this machine has {cores}; lower them or pass --oversubscribe")
     base = load_config(config) if config is not None else {}
-    if paper_stiff:  # the first wave's input; values in --config still win
-        stiff = DemConfig.paper_stiff()
+    if first_wave:  # the first wave's input; values in --config still win
+        stiff = DemConfig.first_wave()
         base = {k: getattr(stiff, k) for k in ("contact_style", "stiffness", "timestep", "pour_method")} | base
     if threads > 1:
         base = dict(base, accelerator="omp", threads=threads)

@@ -34,13 +34,17 @@ implementations of this one law (``contact_style``):
   has made another instance before (every lift, every resume in Python) drops the friction
   history ("Unused restart file peratom fix info"): a resumed run is not the same trajectory.
 
-Stiffness and time step.  The first wave used :math:`k_n = 2\times10^5\,mg/d` and
-:math:`\Delta t = 5\times10^{-4}\tau`.  The default is now :math:`k_n = 2\times10^4\,mg/d`
-with :math:`\Delta t = 1.5\times10^{-3}\tau` (the contact time
-:math:`t_c = \pi\sqrt{m/(2k_n)} = 1.6\times10^{-2}\tau` resolved by 10 steps, as before): a
-softer spring with a 3x larger step, standard DEM practice while the overlap stays small;
-docs/dem.md gives the measured overlaps and the old-vs-new comparison of heights, kinetic energy,
-<k>(t) and S1(t).  ``DemConfig.paper_stiff()`` gives the first wave's numbers.
+Stiffness and time step: :math:`k_n = 2\times10^5\,mg/d`, :math:`\Delta t = 5\times10^{-4}\tau`
+(the contact time :math:`t_c = \pi\sqrt{m/(2k_n)} = 5\times10^{-3}\tau` resolved by 10 steps).
+Softer springs with larger steps (2e4 with 1.5e-3, 5e4 with 1e-3: 3x and 2x fewer steps) were
+measured against it at N = 500 (docs/dem.md, "Speed") and change the packing (heights, <k>):
+they are options (``stiffness``, ``timestep``), not the default.
+
+Pour: ``pour_method = "sequential"`` (default) draws isotropic orientations (uniform on SO(3));
+the first wave's ``"lammps"`` (``create_atoms random``) draws a random axis and a *uniform*
+rotation angle, which is not uniform on SO(3): its ring normals lean towards the vertical
+(<|n_z|> = 0.596 +- 0.008 measured for 1500 particles, isotropic 0.5) and it is O(N^2).
+``DemConfig.first_wave()`` is the first wave's input.
 """
 
 from __future__ import annotations
@@ -98,14 +102,14 @@ class DemConfig:
     times: tuple[float, ...] = (0.0, 1.0, 2.0, 4.0, 8.0)
     # contact model
     contact_style: str = "granular"       # or "hooke/history" (same law, specialised kernel)
-    stiffness: float = 2.0e4              # k_n in m g / d (first wave: 2e5)
+    stiffness: float = 2.0e5              # k_n in m g / d
     tangential_stiffness_ratio: float = 2.0 / 7.0
     tangential_damping_ratio: float = 1.0  # x_gamma,t
     restitution: float = 0.5
     friction: float = 0.4
     wall_friction: float = 0.4
     # numerics
-    timestep: float = 1.5e-3              # tau (first wave: 5e-4)
+    timestep: float = 5.0e-4              # tau
     skin: float = 0.4
     chunk: int = 2000                     # steps between progress updates
     max_overlap: float = 0.01             # refuse k_n whose estimated mean static overlap exceeds this (d)
@@ -162,9 +166,9 @@ class DemConfig:
         return 0.5 * m * max(depth, 1.0) / self.ring_diameter / self.stiffness
 
     @classmethod
-    def paper_stiff(cls, **changes) -> "DemConfig":
+    def first_wave(cls, **changes) -> "DemConfig":
         """The first wave's input: ``pair_style granular``, k_n = 2e5 m g/d, dt = 5e-4 tau, pour by
-        ``create_atoms random``."""
+        ``create_atoms random`` (anisotropic orientations, O(N^2))."""
         return cls(**{"contact_style": "granular", "stiffness": 2.0e5, "timestep": 5.0e-4, "pour_method": "lammps",
                       **changes})
 

@@ -150,7 +150,7 @@ def main(argv=None) -> int:
     times = tuple(float(x) for x in args.times.split(","))
     thetas = [float(x) for x in args.theta.split(",")]
     common = dict(n=args.n, times=times, observables=None, dump=False)
-    a = DemConfig.paper_stiff(**common)
+    a = DemConfig.first_wave(**common)
     extra = {k: v for k, v in (("stiffness", args.stiffness), ("timestep", args.timestep)) if v is not None}
     b = DemConfig(**common, **extra)
     rows_a, rows_b = run_pairs(a, b, thetas, args.seeds, args.out, jobs=args.jobs, entropy=args.entropy,
