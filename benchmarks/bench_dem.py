@@ -4,10 +4,13 @@ For each N (default 500 and 4000, theta = 20 deg) and each *variant*:
 
 * ``first_wave``: the first wave's input (``pair_style granular``, k_n = 2e5 m g/d,
   dt = 5e-4 tau), one process on one core (as every earlier run was made);
-* ``new_1t``: the default input (``gran/hooke/history`` with the same Hooke law and damping,
-  k_n = 2e4 m g/d, dt = 1.5e-3 tau), one process, one thread;
-* ``new_omp2``: the same on 2 OpenMP threads (``package omp 2``, ``suffix omp``): the whole machine;
-* ``new_mpi2``: the same on 2 MPI ranks (``mpiexec -n 2``, ``processors * * 1``).
+* ``default_1t``: the default input (the same contact law, stiffness and step; only the pour
+  differs, which is not timed here), one process, one thread;
+* ``default_omp2``: the same on 2 OpenMP threads (``package omp 2``, ``suffix omp``): the whole
+  machine;
+* ``default_mpi2``: the same on 2 MPI ranks (``mpiexec -n 2``, ``processors * * 1``);
+* ``soft_k5e4_1t``: k_n = 5e4 with dt = 1e-3 tau (2x fewer steps), for information: it changes
+  the packing (docs/dem.md), so it is not the default.
 
 The new input pours and settles one packing (``tanglenet.dem.run_dem``, timing of pour and
 settle recorded; ``--old-settle`` also with the old input, whose ``create_atoms`` pour is
@@ -46,16 +49,21 @@ from tanglenet.io import write_json
 
 VARIANTS = {
     "first_wave": {"physics": "old", "threads": 1, "ranks": 1},
-    "new_1t": {"physics": "new", "threads": 1, "ranks": 1},
-    "new_omp2": {"physics": "new", "threads": 2, "ranks": 1},
-    "new_mpi2": {"physics": "new", "threads": 1, "ranks": 2},
+    "default_1t": {"physics": "new", "threads": 1, "ranks": 1},
+    "default_omp2": {"physics": "new", "threads": 2, "ranks": 1},
+    "default_mpi2": {"physics": "new", "threads": 1, "ranks": 2},
+    "soft_k5e4_1t": {"physics": "k5e4", "threads": 1, "ranks": 1},
 }
 SECTIONS = ("Pair", "Neigh", "Comm", "Modify", "Output", "Other")
 
 
 def physics_config(physics: str, n: int, theta: float, seed: int) -> DemConfig:
     base = dict(theta=theta, n=n, seed=seed, times=(0.0,), observables=None, dump=False)
-    return DemConfig.first_wave(**base) if physics == "old" else DemConfig(**base)
+    if physics == "old":
+        return DemConfig.first_wave(**base)
+    if physics == "k5e4":   # a softer spring: 2x fewer steps, but it changes the packing (docs/dem.md)
+        return DemConfig(**base, stiffness=5e4, timestep=1e-3)
+    return DemConfig(**base)
 
 
 def variant_config(cfg: DemConfig, v: dict) -> DemConfig:
@@ -187,7 +195,7 @@ def main(argv=None) -> int:
             res = {"threads": v["threads"], "ranks": v["ranks"],
                    "shake": shake(cfg, folder, root / f"n{n}_{name}_shake", args.shake_s, v["ranks"])}
             if v["ranks"] == 1:
-                steps = args.profile_steps * (3 if v["physics"] == "old" else 1)
+                steps = args.profile_steps
                 res["profile"] = profile(cfg, folder, root / f"n{n}_{name}_profile", steps)
             row["variants"][name] = res
             print(json.dumps({"n": n, "variant": name, **res}), flush=True)
@@ -195,7 +203,7 @@ def main(argv=None) -> int:
         for name, res in row["variants"].items():
             if base:
                 res["speedup_vs_first_wave"] = (res["shake"]["simulated_s_per_wall_hour"]
-                                                 / base["shake"]["simulated_s_per_wall_hour"])
+                                                / base["shake"]["simulated_s_per_wall_hour"])
         results.append(row)
         doc = {"benchmark": "bench_dem", "theta": args.theta, "shake_s": args.shake_s,
                "lammps_version": int(lammps.__version__), "python": sys.version.split()[0],
