@@ -140,9 +140,11 @@ def test_a_run_killed_between_snapshots_resumes_from_its_checkpoint(tmp_path, mo
     real = DemRun._checkpoint
     calls = []
 
-    def killed_after_two(self, state, step):
+    def killed_after_two(self, state, step, name="checkpoint"):
+        out = real(self, state, step, name)
+        if name != "checkpoint":   # (the settle's checkpoints)
+            return out
         calls.append(step)
-        out = real(self, state, step)
         if len(calls) == 2:
             raise Interrupted("killed after the second checkpoint (test)")
         return out
@@ -213,3 +215,42 @@ def test_ship_run_copies_the_compact_tables_only(tmp_path):
     with pytest.raises(ValueError, match="something other than a shipped copy"):
         ship_run(run, other)
     assert (other / "notes.txt").read_text() == "mine"
+
+
+@pytest.mark.dem
+def test_a_run_killed_while_settling_resumes_from_its_settling_checkpoint(tmp_path, monkeypatch):
+    """Checkpoints also while the pour settles (an N = 4000 settle takes most of an hour): killed
+    after its first one, the run goes on from it (no new pour) and settles at the same step, with
+    the same packing, as a run in one go."""
+    from tanglenet.dem.engine import LammpsMissing, import_lammps
+
+    try:
+        import_lammps()
+    except LammpsMissing as exc:  # pragma: no cover
+        pytest.skip(str(exc))
+    from test_dem import SMALL
+
+    from tanglenet.dem import run_dem
+    from tanglenet.dem.run import DemRun, Interrupted
+
+    cfg = DemConfig(**dict(SMALL, times=(0.0,), checkpoint_s=1e-9, dump=False))
+    whole = run_dem(cfg, tmp_path / "whole", progress=False)
+    real = DemRun._checkpoint
+
+    def killed(self, state, step, name="checkpoint"):
+        out = real(self, state, step, name)
+        if name == "settling":
+            raise Interrupted("killed while settling (test)")
+        return out
+
+    monkeypatch.setattr(DemRun, "_checkpoint", killed)
+    with pytest.raises(Interrupted):
+        run_dem(cfg, tmp_path / "cut", progress=False)
+    state = json.loads((tmp_path / "cut" / "state.json").read_text())
+    assert state["stage"] == "settling" and state["restart"] == "restart/settling.restart"
+    monkeypatch.setattr(DemRun, "_checkpoint", real)
+    resumed = run_dem(cfg, tmp_path / "cut", progress=False)
+    assert list(resumed.observables["step"]) == list(whole.observables["step"])
+    a = pd.read_parquet(tmp_path / "whole" / "snapshots" / "t0.000000.parquet")
+    b = pd.read_parquet(tmp_path / "cut" / "snapshots" / "t0.000000.parquet")
+    np.testing.assert_allclose(a[["x", "y", "z", "nx", "ny", "nz"]], b[["x", "y", "z", "nx", "ny", "nz"]], atol=1e-6)

@@ -35,7 +35,7 @@ import pandas as pd
 from ..io import atomic_write_text, write_json, write_manifest, write_table
 from ..random import make_rng, resolve_entropy, seed_sequence
 from .config import LEGACY_PARAMS, SPEED_ONLY, TIME_UNIT_S, DemConfig, stored_config
-from .inputs import (Layout, build_layout, contact_commands, interaction_commands, molecule_file_text,
+from .inputs import (NEVER, Layout, build_layout, contact_commands, interaction_commands, molecule_file_text,
                      near_wall_commands, placement_commands, pour_commands, resume_commands, sequential_pour,
                      setup_commands, shake_start_commands, wall_fix_args, check_stiffness)
 from .particles import ring_frames
@@ -530,10 +530,15 @@ class DemRun:
         t_fall = math.sqrt(2.0 * lay.pour_zhi)  # free fall from the top of the pour cylinder (tau)
         max_steps = int(round(cfg.settle_max / cfg.timestep))
         t0 = time.perf_counter()
-        steps = 0
+        steps0 = steps = int(state.get("settle_steps_done", 0))   # > 0: resumed from a settling checkpoint
+        last_checkpoint = time.perf_counter()
         while True:
             self.advance(every)
             steps += every
+            if time.perf_counter() - last_checkpoint >= cfg.checkpoint_s:
+                state = self._checkpoint(dict(state, stage="settling", settle_steps_done=steps), self.step,
+                                         name="settling")
+                last_checkpoint = time.perf_counter()
             ke = self.kinetic_energy() / (cfg.n * mass)
             if bar is not None:
                 bar.update(every)
@@ -547,12 +552,18 @@ class DemRun:
                 raise DemError(f"the packing did not settle within settle_max = {cfg.settle_max} tau "
                                f"(KE per particle {ke:.2e} M g d, criterion {cfg.settle_ke:.1e}); raise settle_max")
         self.timing["settle_wall_s"] += time.perf_counter() - t0
-        self.timing["settle_steps"] += steps
+        self.timing["settle_steps"] += steps - steps0
         step = self.step
         self.cmds(shake_start_commands(cfg, step))
         self._pre = True
         state = dict(state, stage="settled", shake_start=step, settle_steps=steps,
                      settled_ke_per_particle=ke, restart=None)
+        return state
+
+    def _settled(self, state: dict) -> dict:
+        state = {k: v for k, v in state.items() if k != "settle_steps_done"}
+        state["restart"] = self._restart("settled")
+        self._commit_state(state)
         return state
 
     def _snapshot(self, state: dict, t: float) -> dict:
@@ -616,10 +627,11 @@ class DemRun:
             raise Interrupted(f"stopped after {self._snapshots_this_call} snapshot(s) (test hook)")
         return state
 
-    def _checkpoint(self, state: dict, step: int) -> dict:
-        """A restart between snapshots (``restart/checkpoint.restart``, replaced each time) named in
-        state.json, so a killed long run resumes from here instead of from its last snapshot."""
-        rel = self._restart("checkpoint")
+    def _checkpoint(self, state: dict, step: int, name: str = "checkpoint") -> dict:
+        """A restart between snapshots (``restart/checkpoint.restart``, or ``settling.restart`` while
+        the pour settles; replaced each time) named in state.json, so a killed long run resumes from
+        here instead of from its last snapshot (or from the pour)."""
+        rel = self._restart(name)
         state = dict(state, restart=rel, checkpoint_step=int(step))
         self._commit_state(state)
         self._pre = True  # set up again, as a run resumed from this restart does (same trajectory)
@@ -643,11 +655,14 @@ class DemRun:
 
                     bar = tqdm(total=None, desc="pour+settle", unit="tau", unit_scale=cfg.timestep, leave=True,
                                bar_format="{desc}: {n:.0f} tau [{elapsed}{postfix}]")
-                state = self._settle(state, bar)
+                state = self._settled(self._settle(state, bar))
                 if bar is not None:
                     bar.close()
-                state["restart"] = self._restart("settled")
-                self._commit_state(state)
+            elif state.get("stage") == "settling":   # killed while settling: go on from its checkpoint
+                self.cmds(self._walled(resume_commands(cfg, self.layout, self.out / state["restart"],
+                                                       shake_start=NEVER, ranks=self.ranks)))
+                self._pre = True
+                state = self._settled(self._settle(state, None))
             else:
                 self.cmds(self._walled(resume_commands(cfg, self.layout, self.out / state["restart"],
                                                        shake_start=state["shake_start"], ranks=self.ranks)))
