@@ -9,12 +9,14 @@ import pytest
 
 from tanglenet.ensembles import NZSpec, SweepSpec, parse_range, run_nz, run_sweep, summarize
 from tanglenet.fss import EXPONENTS_3D, LITERATURE, collapse, fit_collapse, ratio_threshold, wrapping_threshold
+from tanglenet.reference import RING_ETA_C_MEASURED
 
 pytestmark = pytest.mark.slow
 
-#: Periodic ring threshold measured for issue 4 (single-pass sweeps up to N = 1e7, wrapping).
-RING_PERIODIC_ETA_C = 2.1072
-RING_PERIODIC_ETA_C_ERR = 0.0010
+#: Periodic ring threshold measured with this package (single-pass sweeps up to N = 1e7, wrapping).
+RING_PERIODIC_ETA_C = RING_ETA_C_MEASURED.value
+RING_PERIODIC_ETA_C_ERR = RING_ETA_C_MEASURED.error
+PAPER_ETA_C = LITERATURE["ring"]["eta_c"]
 
 
 @pytest.fixture(scope="module")
@@ -44,10 +46,10 @@ def test_ring_walls_collapse_with_3d_exponents(ring_walls):
     """
     summ = summarize(ring_walls)
     for q in ("S1", "S2", "chi"):
-        good = collapse(summ, q, eta_c=2.11, xrange=(-1.5, 1.5))
-        off = min(collapse(summ, q, eta_c=2.11 + d, xrange=(-1.5, 1.5))["quality"] for d in (-0.1, 0.1))
+        good = collapse(summ, q, eta_c=PAPER_ETA_C, xrange=(-1.5, 1.5))
+        off = min(collapse(summ, q, eta_c=PAPER_ETA_C + d, xrange=(-1.5, 1.5))["quality"] for d in (-0.1, 0.1))
         assert good["quality"] < 5 and off > good["quality"], (q, good["quality"], off)
-    fit = fit_collapse(summ, "S1", eta_c=2.11, xrange=(-1.5, 1.5))
+    fit = fit_collapse(summ, "S1", eta_c=PAPER_ETA_C, xrange=(-1.5, 1.5))
     assert abs(fit["nu_bar"] - EXPONENTS_3D["nu_bar"]) < 0.25 * EXPONENTS_3D["nu_bar"], fit
 
 

@@ -27,22 +27,16 @@ import numpy as np
 import pandas as pd
 from scipy import optimize, special
 
+from . import reference
+
 __all__ = ["EXPONENTS_3D", "LITERATURE", "curve_crossings", "ratio_threshold", "nz_ratio_threshold",
            "wrapping_threshold", "scaled", "collapse_quality", "collapse", "fit_collapse",
            "fit_density_vs_degree", "effective_density", "mean_degree_at", "excluded_volume_mc",
            "extrapolate"]
 
-#: 3D percolation exponents (Stauffer & Aharony; Lorenz & Ziff PRE 57, 230 (1998); Ballesteros et al. 1999).
-EXPONENTS_3D = {"beta": 0.418, "gamma": 1.793, "nu": 0.876, "nu_bar": 3 * 0.876, "tau": 2.189, "omega": 1.6}
-
-#: Published thresholds as reduced densities eta_c = n_c v_ex (= <k>_c), with sources.
-LITERATURE = {
-    "ring": {"eta_c": 2.11, "source": "Kim, Wu & Han, Fig. 4b (non-periodic cubes, N <= 16000)"},
-    "sphere": {"eta_c": 2.7351, "eta_c_err": 0.0002,
-               "source": "Lorenz & Ziff, J. Chem. Phys. 114, 3659 (2001): eta_c = 0.34189(2), <k>_c = 8 eta_c"},
-    "disk": {"eta_c": 0.9614 * 6 / np.pi * np.pi**2 / 8, "eta_c_err": 0.0005 * 6 / np.pi * np.pi**2 / 8,
-             "source": "Yi & Tawerghi, PRE 79, 041134 (2009): pi n_c D^3/6 = 0.9614(5), eta_c = n_c pi^2 D^3/8"},
-}
+#: 3D percolation exponents and published thresholds (:mod:`tanglenet.reference`).
+EXPONENTS_3D = reference.EXPONENTS_3D
+LITERATURE = reference.THRESHOLDS
 
 
 # ---------------------------------------------------------------------------------------

@@ -48,6 +48,7 @@ import pandas as pd
 
 from .io import read_manifest, write_json, write_manifest, write_table
 from .random import resolve_entropy
+from .reference import EXPONENTS_3D, PAPER_ETA_C_RING, PAPER_EXPONENTS, report_references
 
 __all__ = ["Scale", "SCALES", "STAGES", "run_reproduce", "stage_entropy", "REPORT_ROWS", "load_stage"]
 
@@ -114,18 +115,8 @@ SCALES = {
                        "single-pass sweeps up to N = 4.1e6"),
 }
 
-#: Reference values: (paper, literature, literature source).
-PAPER = {
-    "vex_ring": (math.pi / 3, math.pi / 3, "exact: pi D^3/3 (paper, Methods, Eq. 9)"),
-    "eta_c_ring": (2.11, None, "paper, Fig. 4b (no independent literature value)"),
-    "k_c_sphere": (2.74, 2.7351, "Lorenz & Ziff, J. Chem. Phys. 114, 3659 (2001)"),
-    "k_c_disk": (2.27, 0.9614 * 6 / math.pi * math.pi ** 2 / 8, "Yi & Tawerghi, PRE 79, 041134 (2009)"),
-    "tau": (2.19, 2.189, "Lorenz & Ziff, PRE 57, 230 (1998)"),
-    "beta": (0.41, 0.418, "3D percolation (Stauffer & Aharony; Ballesteros et al. 1999)"),
-    "gamma": (1.80, 1.793, "3D percolation (Stauffer & Aharony; Ballesteros et al. 1999)"),
-    "nu_bar": (2.64, 3 * 0.876, "3 nu, nu = 0.876 (Ballesteros et al. 1999)"),
-    "C_k2_sphere": (None, 15 / 32, "Dall & Christensen, PRE 66, 016121 (2002): 3D RGG, C = 15/32"),
-}
+#: Reference values: (paper, literature, literature source) (:mod:`tanglenet.reference`).
+PAPER = report_references()
 
 #: The quantities every report table has (the smoke test checks them).
 REPORT_ROWS = ("v_ex ring", "eta_c ring (S2/S1, single-pass)", "eta_c ring (S2/S1, fixed eta)",
@@ -269,9 +260,10 @@ def stage_ring_fss(ctx: Context) -> dict:
     fits = fit_density_vs_degree(summ)
     k_over_eta = {}
     for n, g in summ.groupby("n"):
-        k = _interp(2.11, g["eta"], g["mean_degree"])
-        ke = _interp(2.11, g["eta"], g["mean_degree_sem"])
-        k_over_eta[int(n)] = {"eta": 2.11, "mean_degree": k, "ratio": k / 2.11, "ratio_err": ke / 2.11}
+        k = _interp(PAPER_ETA_C_RING, g["eta"], g["mean_degree"])
+        ke = _interp(PAPER_ETA_C_RING, g["eta"], g["mean_degree_sem"])
+        k_over_eta[int(n)] = {"eta": PAPER_ETA_C_RING, "mean_degree": k, "ratio": k / PAPER_ETA_C_RING,
+                              "ratio_err": ke / PAPER_ETA_C_RING}
     return {"threshold": thr, "fits": fits, "k_over_eta": k_over_eta, "trials": int(len(trials))}
 
 
@@ -405,7 +397,7 @@ def stage_cluster_sizes(ctx: Context) -> dict:
     eta_fig = _interp(2.1, broad["mean_degree"], broad["eta"])
     eta_c = _periodic_ring_threshold(ctx)[0]
     if not np.isfinite(eta_c):
-        eta_c = ctx.results.get("nz_ring", {}).get("threshold", {}).get("eta_c", 2.11)
+        eta_c = ctx.results.get("nz_ring", {}).get("threshold", {}).get("eta_c", PAPER_ETA_C_RING)
     out = {"eta_fig3g": eta_fig, "eta_tau": float(eta_c)}
     jobs = [("fig3g", s.ns_n, eta_fig, False, s.ns_samples), ("tau", s.tau_n, float(eta_c), True, s.tau_samples)]
     for j, (name, n, eta, periodic, reps) in enumerate(jobs):
@@ -582,8 +574,8 @@ def stage_collapse(ctx: Context) -> dict:
             if e is not None and de is not None and np.isfinite(e) and np.isfinite(de):
                 cands.append((float(e), float(de), f"S2/S1 {stage} ({label})"))
     cands = [c for c in cands if np.isfinite(c[0])]
-    eta_c, eta_c_err, source = min(cands, key=lambda c: c[1]) if cands else (2.11, np.nan, "paper (no estimate)")
-    paper = {"beta": 0.41, "gamma": 1.80, "nu_bar": 2.64}
+    eta_c, eta_c_err, source = min(cands, key=lambda c: c[1]) if cands else (PAPER_ETA_C_RING, np.nan, "paper (no estimate)")
+    paper = dict(PAPER_EXPONENTS)
     out = {"eta_c_used": float(eta_c), "eta_c_used_err": eta_c_err, "eta_c_source": source,
            "paper_exponents": paper}
     for q in ("S1", "S2", "chi"):
@@ -606,7 +598,7 @@ def stage_collapse(ctx: Context) -> dict:
     return out
 
 
-def _periodic_fss(path: Path, eta_c: float, eta_c_err: float, nu_bar: float = 3 * 0.876) -> dict:
+def _periodic_fss(path: Path, eta_c: float, eta_c_err: float, nu_bar: float = EXPONENTS_3D["nu_bar"]) -> dict:
     r"""beta and gamma from periodic single-pass sweeps at eta_c (no walls):
     :math:`S_1(\eta_c) \propto N^{-eta/ar
 u}`, :math:`\chi(\eta_c) \propto N^{\gamma/ar

@@ -73,6 +73,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .. import reference
+
 __all__ = [
     "REQUIRED_COLUMNS",
     "DEFAULT_MIN_MASS_G",
@@ -87,10 +89,10 @@ __all__ = [
 ]
 
 REQUIRED_COLUMNS = ("trial", "theta_deg", "t_s", "mass_g")
-DEFAULT_MIN_MASS_G = 3.5
+DEFAULT_MIN_MASS_G = reference.value("paper.min_mass_g")
 DEFAULT_MASS_TOLERANCE = 0.02
 #: Sarle's coefficient of a uniform distribution; larger values suggest bimodality.
-BIMODALITY_THRESHOLD = 5.0 / 9.0
+BIMODALITY_THRESHOLD = reference.value("lit.bimodality")
 
 _OTHER_MASS_COLUMNS = {"mass_kg": "kilograms", "mass_mg": "milligrams", "mass": "unknown units",
                        "weight": "unknown units", "weight_g": "grams (rename it mass_g)",

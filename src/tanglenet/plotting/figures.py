@@ -15,6 +15,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..reference import PAPER_ETA_C_EFF, PAPER_ETA_C_RING, PAPER_EXPONENTS, PAPER_TAU
+
 from . import networks, percolation, spectra
 from .style import new_figure, save_figure
 
@@ -125,7 +127,7 @@ def figure_3(out, results) -> "Figure":
             d = cs[key]
             curves[lab.format(n=d["n"]) + rf", $\langle k\rangle$={d['mean_degree']:.2f}"] = d
     if curves:
-        percolation.cluster_size_distribution(curves, ax[5], tau=2.19)
+        percolation.cluster_size_distribution(curves, ax[5], tau=PAPER_TAU)
     for a, t in zip(ax, "abdefg"):
         _tag(a, t)
     ax[0].set_title("ring CP, N = %d" % int(ring["n"].iloc[0]), fontsize="small")
@@ -142,8 +144,8 @@ def figure_4(out, results) -> "Figure":
     fits = {int(n): (f["p1"], f["p2"], f["p3"]) for n, f in fits.items()}
     percolation.mean_degree_vs_density(fss, ax[0], fits=fits)
     thr = results.get("ring_fss", {}).get("threshold", {})
-    ec = thr.get("eta_c", 2.11)
-    ec = ec if ec is not None and np.isfinite(ec) else 2.11
+    ec = thr.get("eta_c", PAPER_ETA_C_RING)
+    ec = ec if ec is not None and np.isfinite(ec) else PAPER_ETA_C_RING
     percolation.ratio_crossing(fss, ax[1], eta_c=thr.get("eta_c"), eta_c_err=thr.get("eta_c_err"),
                                zoom=(ec - 0.16, ec + 0.16))
     ax[1].set_title(rf"fixed $\eta$: $\eta_c$ = {thr.get('eta_c', np.nan):.3f} ± {thr.get('eta_c_err', np.nan):.3f}",
@@ -158,12 +160,13 @@ def figure_4(out, results) -> "Figure":
     ax[2].set_title(rf"single pass: $\eta_c$ = {nthr.get('eta_c', np.nan):.4f} ± {nthr.get('eta_c_err', np.nan):.4f}",
                     fontsize="small")
     col = results.get("collapse", {})
-    eta_c = col.get("eta_c_used", 2.11)
-    win = fss[np.abs(fss["eta"] - eta_c) * fss["n"] ** (1 / 2.64) <= 8]
+    eta_c = col.get("eta_c_used", PAPER_ETA_C_RING)
+    win = fss[np.abs(fss["eta"] - eta_c) * fss["n"] ** (1 / PAPER_EXPONENTS["nu_bar"]) <= 8]
     percolation.collapse(win, ax[3], eta_c=eta_c, observable="S1")
     percolation.collapse(win, ax[3], eta_c=eta_c, observable="S2")
     ax[3].set_ylabel(r"$S_i\,N^{\beta/\bar\nu}$")
-    ax[3].set_title(rf"$\eta_c$ = {eta_c:.4f}, $(\beta, \gamma, \bar\nu)$ = (0.41, 1.80, 2.64)", fontsize="small")
+    exps = "({beta:.2f}, {gamma:.2f}, {nu_bar:.2f})".format(**PAPER_EXPONENTS)
+    ax[3].set_title(rf"$\eta_c$ = {eta_c:.4f}, $(\beta, \gamma, \bar\nu)$ = {exps}", fontsize="small")
     percolation.collapse(win, ax[4], eta_c=eta_c, observable="chi")
     for a in (ax[3], ax[4]):
         a.set_xlim(-8, 8)
@@ -188,7 +191,7 @@ def extended_data_6(out, results) -> "Figure":
     fig, axes = new_figure(13, 3.6, ncols=3)
     pooled = pooled_cluster_sizes(out)
     items = list(pooled.items())
-    percolation.cluster_size_distribution(dict(items[:2][::-1]), axes[0], tau=2.19)  # line anchored at <k> ~ 2.1
+    percolation.cluster_size_distribution(dict(items[:2][::-1]), axes[0], tau=PAPER_TAU)  # line anchored at <k> ~ 2.1
     percolation.cluster_size_distribution(dict(items[2:]), axes[1], tau=None)
     ring = _csv(out, "ring_broad_summary.csv")
     sph = _csv(out, "sphere_broad_summary.csv")
@@ -206,10 +209,10 @@ def extended_data_7(out, results) -> "Figure":
     fig, axes = new_figure(9.5, 7.4, nrows=2, ncols=2)
     ax = axes.ravel()
     fss = _csv(out, "ring_fss_summary.csv")
-    eta_c = results.get("collapse", {}).get("eta_c_used", 2.11)
+    eta_c = results.get("collapse", {}).get("eta_c_used", PAPER_ETA_C_RING)
     for a, q in zip(ax[:3], ("S1", "S2", "chi")):
         percolation.finite_size_curves(fss, q, a, eta_c=eta_c)
-    percolation.susceptibility_distance(fss, ax[3], eta_c_eff=2.15, gamma=1.80)
+    percolation.susceptibility_distance(fss, ax[3], eta_c_eff=PAPER_ETA_C_EFF, gamma=PAPER_EXPONENTS["gamma"])
     for a, t in zip(ax, "abcd"):
         _tag(a, t)
     return fig

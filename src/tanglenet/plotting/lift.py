@@ -30,6 +30,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..reference import PAPER_ETA_C_RING, PAPER_EXPONENTS
+
 from .style import LABELS, MARKERS, band, color, new_axes, new_figure, save_figure
 
 __all__ = ["Lift", "load_lift", "load_lifts", "runs_by_angle", "lift_table", "cluster_table", "degree_distributions",
@@ -38,8 +40,8 @@ __all__ = ["Lift", "load_lift", "load_lifts", "runs_by_angle", "lift_table", "cl
            "vertical_length_vs_eccentricity", "largest_vertical_length", "vertical_length_panel",
            "effective_density_collapse", "lifted_clusters_3d", "PAPER_FSS"]
 
-#: eta_c and exponents of the paper's collapses (Fig. 4c-f): eta_c = 2.11, standard 3D percolation.
-PAPER_FSS = {"eta_c": 2.11, "beta": 0.41, "gamma": 1.80, "nu_bar": 2.64}
+#: eta_c and exponents of the paper's collapses (Fig. 4c-f; :mod:`tanglenet.reference`).
+PAPER_FSS = {"eta_c": PAPER_ETA_C_RING, **PAPER_EXPONENTS}
 
 _BLACK = "#000000"
 

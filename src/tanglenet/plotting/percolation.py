@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..reference import PAPER_ETA_C_EFF, PAPER_EXPONENTS, PAPER_TAU
+
 from .style import LABELS, MARKERS, band, color, new_axes
 
 __all__ = ["curves", "order_parameter", "susceptibility", "eccentricity", "clustering", "cluster_size_distribution",
@@ -118,7 +120,7 @@ def _log_binned(s, ns, bins_per_decade: int = 5):
     return np.asarray(centres), np.asarray(vals)
 
 
-def cluster_size_distribution(result, ax=None, *, tau: float | None = 2.19, log_bins: bool = True,
+def cluster_size_distribution(result, ax=None, *, tau: float | None = PAPER_TAU, log_bins: bool = True,
                               anchor: float | None = None):
     r"""Fig. 3g / Extended Data Fig. 6: :math:`n_s = N_s/N` against :math:`s` on log-log axes.
 
@@ -226,8 +228,8 @@ def ratio_crossing(table, ax=None, *, eta_c: float | None = None, eta_c_err: flo
     return ax
 
 
-def collapse(table, ax=None, *, eta_c: float, observable: str = "S1", beta: float = 0.41, gamma: float = 1.80,
-             nu_bar: float = 2.64, filled: bool | None = None):
+def collapse(table, ax=None, *, eta_c: float, observable: str = "S1", beta: float = PAPER_EXPONENTS["beta"],
+             gamma: float = PAPER_EXPONENTS["gamma"], nu_bar: float = PAPER_EXPONENTS["nu_bar"], filled: bool | None = None):
     r"""Fig. 4c, d: finite-size-scaling collapse (paper Eqs. 6, 7).
 
     x = :math:`(\eta - \eta_c) N^{1/\bar\nu}`; y = :math:`S_i N^{\beta/\bar\nu}` (``observable`` S1 or S2) or
@@ -263,7 +265,8 @@ def finite_size_curves(table, y: str, ax=None, *, eta_c: float | None = None):
     return ax
 
 
-def susceptibility_distance(table, ax=None, *, eta_c_eff: float = 2.15, gamma: float = 1.80):
+def susceptibility_distance(table, ax=None, *, eta_c_eff: float = PAPER_ETA_C_EFF,
+                            gamma: float = PAPER_EXPONENTS["gamma"]):
     r"""Extended Data Fig. 7d: :math:`\chi` against :math:`|\eta - \eta_c^{\rm eff}|` (log-log), both branches.
 
     Filled markers :math:`\eta > \eta_c^{\rm eff}`, empty :math:`\eta < \eta_c^{\rm eff}`; the blue line has

@@ -18,9 +18,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..reference import PAPER_ETA_C_EFF, PAPER_EXPONENTS, PAPER_TAU
+
 __all__ = ["report_rows", "write_report"]
 
 C_DEGREES = (2.1, 5.7)
+_PAPER_EXPONENTS_TEXT = "({beta:.2f}, {gamma:.2f}, {nu_bar:.2f})".format(**PAPER_EXPONENTS)
 
 
 def _f(x):
@@ -139,7 +142,7 @@ def report_rows(out, results: dict) -> list[dict]:
         qq = col.get(f"quality_{q}", {})
         rows.append(_row(f"collapse quality S({q})", qq.get("quality"), math.nan, paper=None, literature=1.0,
                          source="Houdayer & Hartmann, PRB 70, 014418 (2004): S ~ 1 for a collapse within errors",
-                         method=f"paper's exponents (0.41, 1.80, 2.64), eta_c = {_f(col.get('eta_c_used')):.4f} "
+                         method=f"paper's exponents {_PAPER_EXPONENTS_TEXT}, eta_c = {_f(col.get('eta_c_used')):.4f} "
                                 f"({col.get('eta_c_source')}), x in {qq.get('xrange')}, {qq.get('terms')} terms"))
     for model, name in (("ring", "C ring"), ("sphere", "C sphere")):
         path = out / "data" / f"{model}_broad_summary.csv"
@@ -254,16 +257,16 @@ FIGURE_TEXT = {
                            "<k> (Eq. 1). The paper shows DEM networks here; the DEM stage adds them when available.",
     "fig3_cp_comparison": "Fig. 3 — ring CP model (N = 4000, non-periodic): (a) S1(<k>) with k_1/2, (b) chi(<k>), "
                           "(d) mean eccentricity of the largest cluster, (e) C(<k>) ring vs sphere vs ER, (f) adjacency "
-                          "spectra at the same <k>, (g) n_s near the threshold with the s^-2.19 line.",
+                          f"spectra at the same <k>, (g) n_s near the threshold with the s^-{PAPER_TAU:g} line.",
     "fig4_finite_size_scaling": "Fig. 4 — ring CP FSS: (a) <k> vs eta per N with fits eta = p1<k> + p2<k>^p3, "
                                 "(b) S2/S1 crossing of fixed-eta samples (inset: zoom), (b, single pass) the same from "
                                 "single-pass sweeps, (c) collapse of S1 (empty) and S2 (filled), (d) collapse of chi, "
-                                "with the paper's exponents (0.41, 1.80, 2.64) and the measured eta_c; wrapping "
+                                f"with the paper's exponents {_PAPER_EXPONENTS_TEXT} and the measured eta_c; wrapping "
                                 "probabilities in periodic boxes.",
     "ed_fig6_cluster_sizes": "Extended Data Fig. 6 — n_s of the ring CP model at several <k> and the total "
                              "cluster number sum_s n_s against <k> (ring, sphere, ER).",
     "ed_fig7_finite_size": "Extended Data Fig. 7 — S1, S2, chi against eta for each N (red line: eta_c) and chi "
-                           "against |eta - eta_c^eff| with eta_c^eff = 2.15 and the slope -gamma = -1.8.",
+                           f"against |eta - eta_c^eff| with eta_c^eff = {PAPER_ETA_C_EFF:g} and the slope -gamma = -{PAPER_EXPONENTS['gamma']:g}.",
     "ed_fig9_spectra": "Extended Data Fig. 9d-l — adjacency spectra P(lambda) (unit area, bin width 0.2) of the "
                        "ring CP, sphere CP and ER models at <k> = 0.33, 0.70, 5.7; blue: all clusters, orange: the "
                        "largest cluster.",
