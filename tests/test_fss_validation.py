@@ -86,7 +86,8 @@ def test_walls_and_periodic_boxes_give_one_disk_threshold(tmp_path_factory):
     combined standard deviations.  Measured for issue 4: 2.3044(31) walls, 2.3014(36) periodic.
     The same spanning code on spheres must give Lorenz & Ziff's 2.7351 (within 3 s.d. + 0.0002).
     """
-    from tanglenet.spanning import spanning_samples, spanning_threshold
+    from tanglenet.fss import spanning_threshold
+    from tanglenet.spanning import spanning_samples
 
     walls = spanning_samples("disk", [10_000, 30_000, 100_000, 300_000, 1_000_000], [400, 200, 100, 50, 20],
                              max_density=3.0, seed=17)

@@ -1,4 +1,5 @@
-"""The lifted-network figures (tanglenet.plotting.lift) on hand-built DEM run folders.
+"""The lifted-network tables (tanglenet.dem.results) and figures (tanglenet.study.lift_figures) on
+hand-built DEM run folders.
 
 Each run folder holds what ``tanglenet dem run`` and ``tanglenet dem lift`` write that the figures
 read: manifest.json, observables.csv, networks/t<s>.parquet and lift_t<s>/ (clusters.csv,
@@ -17,7 +18,8 @@ pytest.importorskip("matplotlib")
 from tanglenet.dem.run import snapshot_name  # noqa: E402
 from tanglenet.experiment.evolution import log_growth  # noqa: E402
 from tanglenet.observables import cluster_summary  # noqa: E402
-from tanglenet.plotting import lift as pl  # noqa: E402
+from tanglenet.dem import results as dr  # noqa: E402
+from tanglenet.study import lift_figures as pl  # noqa: E402
 
 N = 12
 RING_D = 8.8
@@ -97,15 +99,15 @@ def _written(path):
 
 def test_loading_and_grouping_by_angle(runs):
     root, groups = runs
-    assert pl.runs_by_angle(root) == groups
-    lf = pl.load_lifts(groups["θ = 20°"][0])
+    assert dr.runs_by_angle(root) == groups
+    lf = dr.load_lifts(groups["θ = 20°"][0])
     assert [x.t for x in lf] == [0.0, 0.2, 0.4]
     assert lf[0].ring_radius == pytest.approx(RING_D / 2) and lf[0].in_container_edges.shape == (len(IN_CONTAINER), 2)
 
 
 def test_lift_table_lifted_degree_is_twice_the_links_over_n(runs):
     _, groups = runs
-    tab = pl.lift_table(groups)
+    tab = dr.lift_table(groups)
     assert len(tab) == 2 * 3 + 1
     for r in tab.itertuples():
         edges = pd.read_parquet(f"{r.run}/lift_{snapshot_name(r.t)}/edges.parquet")
@@ -115,7 +117,7 @@ def test_lift_table_lifted_degree_is_twice_the_links_over_n(runs):
 
 def test_degree_distributions_sum_to_one_and_have_the_mean_degree(runs):
     _, groups = runs
-    dists = pl.degree_distributions(groups)
+    dists = dr.degree_distributions(groups)
     assert {(d["label"], d["state"]) for d in dists} >= {("θ = 20°", "lifted"), ("θ = 112°", "in-container")}
     for d in dists:
         pk = np.asarray(d["P_k"])
@@ -134,7 +136,7 @@ def test_lifted_time_panel_draws_the_replica_means(runs, tmp_path):
     fig = pl.lifted_time_panel(groups, path=tmp_path / "lifted_time")
     assert _written(tmp_path / "lifted_time")
     ax = fig.axes[1]  # chi
-    tab = pl.lift_table(groups)
+    tab = dr.lift_table(groups)
     want = tab[tab["label"] == "θ = 20°"].groupby("t")["chi"].mean()
     line = next(ln for ln in ax.lines if ln.get_label() == "θ = 20°")
     assert np.allclose(line.get_xdata(), want.index) and np.allclose(line.get_ydata(), want.to_numpy())
@@ -142,7 +144,7 @@ def test_lifted_time_panel_draws_the_replica_means(runs, tmp_path):
 
 def test_mean_degree_fits_recover_eq2_and_say_why_not(runs, tmp_path):
     _, groups = runs
-    fits = pl.mean_degree_fits(groups)
+    fits = dr.mean_degree_fits(groups)
     f = fits["θ = 20°"]["in-container"]
     # the two replicas are the law + 0 and + 0.02: the means are the law + 0.01, with s.e. 0.01
     assert f.alpha == pytest.approx(K_LAW[1], rel=1e-3) and f.t0 == pytest.approx(K_LAW[2], rel=1e-3)
@@ -171,7 +173,7 @@ def test_percolation_vs_degree_points_and_ring_curve(runs, tmp_path):
     assert _written(tmp_path / "s1_k")
     curve = next(ln for ln in ax.lines if ln.get_label().startswith("ring CP"))
     assert np.allclose(curve.get_xdata(), ring["mean_degree"]) and np.allclose(curve.get_ydata(), ring["S1"])
-    tab = pl.lift_table(groups)
+    tab = dr.lift_table(groups)
     lifted112 = ax.containers[[c.get_label() for c in ax.containers].index("θ = 112°, lifted")]
     x, y = lifted112.lines[0].get_data()
     row = tab[tab["label"] == "θ = 112°"].iloc[0]
@@ -187,10 +189,10 @@ def test_vertical_length_points_are_the_clusters_csv_column(runs, tmp_path):
     assert _written(tmp_path / "lz")
     ax = fig.axes[0]
     pts = np.concatenate([ln.get_ydata() for ln in ax.lines if ln.get_linestyle() == "None"])
-    want = pl.cluster_table(groups)["L_z_over_D"].to_numpy()
+    want = dr.cluster_table(groups)["L_z_over_D"].to_numpy()
     assert np.allclose(np.sort(pts), np.sort(want))
     # the paper's x axis: the cluster's node-averaged eccentricity (chain of 5: (4+3+2+3+4)/5; triangle: 1)
-    tab = pl.cluster_table(groups, mean_eccentricity=True)
+    tab = dr.cluster_table(groups, mean_eccentricity=True)
     chain = tab[(tab["cluster"] == 0) & (tab["num_links"] == 4)]
     assert np.allclose(chain["mean_eccentricity"], 3.2)
     assert np.allclose(tab.loc[tab["cluster"] == 1, "mean_eccentricity"], 1.0)
@@ -200,7 +202,7 @@ def test_vertical_length_points_are_the_clusters_csv_column(runs, tmp_path):
 def test_effective_density_collapse_uses_the_fit(runs, tmp_path):
     _, groups = runs
     fits = {N: {"p1": 1.0, "p2": 0.0, "p3": 1.0, "k_range": [0.0, 2.4]}}  # eta_eff = <k> for <k> <= 2.4
-    pts = pl.effective_density_points(groups, fits)
+    pts = dr.effective_density_points(groups, fits)
     assert np.allclose(pts["eta_eff"], pts["mean_degree"]) and (pts["fit_n"] == N).all()
     assert (pts["k_extrapolated"] == (pts["mean_degree"] > 2.4)).all()
     fig = pl.effective_density_collapse(groups, fits, eta_c=2.0, path=tmp_path / "fss")
@@ -215,7 +217,7 @@ def test_effective_density_collapse_uses_the_fit(runs, tmp_path):
 
 def test_lifted_clusters_3d_draws_rings_of_the_template_radius(runs, tmp_path):
     _, groups = runs
-    lf = pl.load_lifts(groups["θ = 20°"][0])[-1]
+    lf = dr.load_lifts(groups["θ = 20°"][0])[-1]
     ax = pl.lifted_clusters_3d(lf, clusters=2, arrange="in_place", points=24, path=tmp_path / "3d")
     assert _written(tmp_path / "3d") and hasattr(ax, "zaxis")
     segs = ax.collections[0]._segments3d
@@ -228,15 +230,16 @@ def test_lifted_clusters_3d_draws_rings_of_the_template_radius(runs, tmp_path):
 
 
 def test_reproduce_dem_figures_join_the_report(runs, tmp_path, monkeypatch):
-    """The DEM stage's figures (tanglenet.dem.reproduce._figures) inside a reproduce folder: the
+    """The DEM stage's figures (tanglenet.study.dem._figures) inside a reproduce folder: the
     ring-model results come from its data/ and stages/, a figure without data is skipped with its
     reason, and the report lists it.  Rendering is stubbed out (the other tests render)."""
     import shutil
 
-    from tanglenet.dem.reproduce import _figures
-    from tanglenet.plotting import style
-    from tanglenet.plotting.report import write_report
-    from tanglenet.reproduce import SCALES
+    from tanglenet.plotting import dem as plotting_dem
+    from tanglenet.study import dem as dem_stage
+    from tanglenet.study.dem import _figures
+    from tanglenet.study.report import write_report
+    from tanglenet.study.reproduce import SCALES
 
     saved = []
 
@@ -244,8 +247,8 @@ def test_reproduce_dem_figures_join_the_report(runs, tmp_path, monkeypatch):
         saved.append(path.name)
         return [path.with_suffix(".png")]
 
-    monkeypatch.setattr(style, "save_figure", fake_save)
-    monkeypatch.setattr(pl, "save_figure", fake_save)
+    for module in (plotting_dem, dem_stage, pl):
+        monkeypatch.setattr(module, "save_figure", fake_save)
     root = tmp_path / "run"
     (root / "data").mkdir(parents=True)
     (root / "stages").mkdir()

@@ -13,8 +13,8 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
-from tanglenet.plotting.figures import FIGURES  # noqa: E402
-from tanglenet.reproduce import REPORT_ROWS, SCALES, STAGE_IDS, STAGES, run_reproduce, stage_entropy  # noqa: E402
+from tanglenet.study.figures import FIGURES  # noqa: E402
+from tanglenet.study.reproduce import REPORT_ROWS, SCALES, STAGE_IDS, STAGES, run_reproduce, stage_entropy  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -139,7 +139,7 @@ def test_unknown_scale_is_refused(tmp_path):
 
 
 def test_missing_inputs_are_reported_not_raised(tmp_path):
-    from tanglenet.plotting.figures import write_all_figures
+    from tanglenet.study.figures import write_all_figures
 
     out = write_all_figures(tmp_path, {})
     assert set(out) == set(FIGURES)
@@ -149,7 +149,7 @@ def test_missing_inputs_are_reported_not_raised(tmp_path):
 def test_a_failing_stage_degrades_gracefully(tiny_run, tmp_path, monkeypatch):
     import shutil
 
-    import tanglenet.reproduce as rp
+    import tanglenet.study.reproduce as rp
 
     out, _ = tiny_run
     dst = tmp_path / "copy"

@@ -7,7 +7,8 @@ import pytest
 from tanglenet.clusters import label_clusters
 from tanglenet.geometry import Box
 from tanglenet.models import links_of
-from tanglenet.spanning import face_bits, first_spanning, spanning_samples, spanning_sweep, spanning_threshold
+from tanglenet.fss import spanning_threshold
+from tanglenet.spanning import face_bits, first_spanning, spanning_samples, spanning_sweep
 
 
 def test_face_bits_follow_the_extent_of_each_shape():

@@ -38,19 +38,25 @@ import uuid
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import numba
 import numpy as np
 import pandas as pd
 
 from .io import read_manifest, write_manifest, write_table
+from .models import MODELS, draw_configuration, links_of, model_names, sample
+from .observables import compute_observables
 from .random import resolve_entropy, seed_sequence
+from .spanning import face_bits, first_spanning
+from .shapes import get_shape, shape_names
+from .sweep import box_for_sweep, sample_sweep, sweep_configuration, wrapping_of
 
 __all__ = ["SweepSpec", "NZSpec", "parse_range", "grid_points", "run_trial", "run_sweep", "load_trials",
            "load_arrays", "summarize", "summarize_arrays", "run_nz", "load_nz", "dask_client", "SCALARS"]
 
 SWEEP_KIND = "tanglenet.sweep"
 NZ_KIND = "tanglenet.nz"
-CONTINUUM = ("ring", "sphere", "disk")
-MODELS = ("ring", "sphere", "disk", "er")
+#: The model names (:mod:`tanglenet.shapes` and ``er``), as of import; checks use :func:`model_names`.
+MODELS = MODELS
 
 #: Scalar columns every trial row has (plus wrap_* in periodic continuum boxes).
 SCALARS = ("S1", "S2", "chi", "mean_degree", "num_links", "num_clusters")
@@ -91,8 +97,8 @@ def parse_range(text: str, what: str = "--eta") -> list[float]:
 
 
 def _check_model(model: str) -> None:
-    if model not in MODELS:
-        raise ValueError(f"unknown model {model!r}; choose one of {', '.join(MODELS)}")
+    if model not in model_names():
+        raise ValueError(f"unknown model {model!r}; choose one of {', '.join(model_names())}")
 
 
 def _check_ns(ns) -> tuple[int, ...]:
@@ -214,8 +220,6 @@ def run_trial(point: tuple[str, bool, int, float], p: int, r: int, entropy: int,
 
     Returns ``(row, arrays)``: the scalar row and a dict of 1-D arrays.
     """
-    from .models import sample
-
     model, periodic, n, eta = point
     rng = np.random.Generator(np.random.PCG64(seed_sequence(entropy, (p, r))))
     s = sample(model, int(n), float(eta), periodic=bool(periodic), rng=rng, diameter=diameter)
@@ -224,15 +228,11 @@ def run_trial(point: tuple[str, bool, int, float], p: int, r: int, entropy: int,
     row.update({k: getattr(s.summary, k) for k in SCALARS})
     # wrapping (periodic continuum boxes); NaN elsewhere so every row has the same columns
     wrap = dict.fromkeys(WRAP_COLUMNS, np.nan)
-    if periodic and model in CONTINUUM:
-        from .sweep import wrapping_of
-
+    if periodic and model in shape_names():
         wrap.update({k: float(v) for k, v in wrapping_of(s.positions, s.edges, box=s.box).items()})
     row.update(wrap)
     arrays: dict = {}
     if observables:
-        from .observables import compute_observables
-
         values = compute_observables(int(n), s.edges, observables=list(observables))
         sc, arrays = _split_observables(dict(values))
         for k, v in sc.items():
@@ -247,12 +247,7 @@ def _run_batch(points, keys, entropy, observables, diameter):
 
 
 def _worker_init():
-    try:
-        import numba
-
-        numba.set_num_threads(1)
-    except Exception:  # pragma: no cover
-        pass
+    numba.set_num_threads(1)
 
 
 def dask_client(address: str):
@@ -275,10 +270,6 @@ def _as_completed(executor, futures):
     return cf.as_completed(futures)
 
 
-def _result(future):
-    return future.result()
-
-
 def _execute(tasks, fn, *, executor, workers):
     """Yield fn(*task) results in completion order, through one code path for every executor."""
     if executor is None and workers <= 1:
@@ -295,7 +286,7 @@ def _execute(tasks, fn, *, executor, workers):
     try:
         futures = [executor.submit(fn, *t) for t in tasks]
         for fut in _as_completed(executor, futures):
-            yield _result(fut)
+            yield fut.result()
     finally:
         if own is not None:
             own.shutdown(wait=True, cancel_futures=True)
@@ -549,10 +540,9 @@ class NZSpec:
     diameter: float = 1.0
 
     def __post_init__(self):
-        from .sweep import DEFAULT_MAX_DENSITY
-
-        if self.model not in DEFAULT_MAX_DENSITY:
-            raise ValueError(f"unknown model {self.model!r} for a single-pass sweep; choose ring, sphere or disk")
+        if self.model not in shape_names():
+            raise ValueError(f"unknown model {self.model!r} for a single-pass sweep; choose one of "
+                             f"{', '.join(shape_names())}")
         object.__setattr__(self, "ns", _check_ns(self.ns))
         samples = self.samples
         if isinstance(samples, (int, np.integer)) and not isinstance(samples, bool):
@@ -561,7 +551,7 @@ class NZSpec:
         if len(samples) != len(self.ns) or any(isinstance(k, bool) or int(k) != k or int(k) <= 0 for k in samples):
             raise ValueError(f"samples must be a positive integer or one per size, got {self.samples!r}")
         object.__setattr__(self, "samples", tuple(int(k) for k in samples))
-        eta_max = DEFAULT_MAX_DENSITY[self.model] if self.max_density is None else float(self.max_density)
+        eta_max = get_shape(self.model).max_density if self.max_density is None else float(self.max_density)
         if not (np.isfinite(eta_max) and eta_max > 0):
             raise ValueError(f"the largest density must be > 0, got {eta_max}")
         object.__setattr__(self, "max_density", eta_max)
@@ -580,8 +570,6 @@ class NZSpec:
 
 
 def _nz_sample(spec: NZSpec, p: int, r: int, entropy: int) -> tuple[pd.DataFrame, dict]:
-    from .sweep import sample_sweep
-
     t0 = time.perf_counter()
     n = spec.ns[p]
     rng = np.random.Generator(np.random.PCG64(seed_sequence(entropy, (p, r))))
@@ -589,15 +577,9 @@ def _nz_sample(spec: NZSpec, p: int, r: int, entropy: int) -> tuple[pd.DataFrame
     if spec.periodic:
         sw = sample_sweep(spec.model, n, max_density=spec.max_density, periodic=True, rng=rng, diameter=spec.diameter)
     else:
-        # the draws of sample_sweep, kept here so that spanning uses the same configuration and links
-        from .geometry import random_unit_vectors
-        from .models import links_of
-        from .spanning import face_bits, first_spanning
-        from .sweep import box_for_sweep, sweep_configuration
-
+        # the configuration of sample_sweep (the same draw), kept so that spanning uses its links too
         box = box_for_sweep(spec.model, n, spec.max_density, periodic=False, diameter=spec.diameter)
-        pos = rng.random((n, 3)) * np.asarray(box.lengths)
-        nrm = random_unit_vectors(n, rng=rng) if spec.model in ("ring", "disk") else None
+        pos, nrm = draw_configuration(spec.model, n, box, rng=rng)
         edges = links_of(spec.model, pos, nrm, box=box, diameter=spec.diameter)
         sw = sweep_configuration(spec.model, pos, nrm, box=box, diameter=spec.diameter, edges=edges)
         bits = face_bits(spec.model, pos, nrm, box=box, diameter=spec.diameter)

@@ -28,11 +28,14 @@ import pandas as pd
 from scipy import optimize, special
 
 from . import reference
+from .shapes import get_shape
+from .random import make_rng
+from .spanning import SPAN_KINDS
 
 __all__ = ["EXPONENTS_3D", "LITERATURE", "curve_crossings", "ratio_threshold", "nz_ratio_threshold",
            "wrapping_threshold", "scaled", "collapse_quality", "collapse", "fit_collapse",
            "fit_density_vs_degree", "effective_density", "mean_degree_at", "excluded_volume_mc",
-           "extrapolate"]
+           "extrapolate", "spanning_threshold"]
 
 #: 3D percolation exponents and published thresholds (:mod:`tanglenet.reference`).
 EXPONENTS_3D = reference.EXPONENTS_3D
@@ -627,12 +630,7 @@ def excluded_volume_mc(model: str, *, samples: int = 1_000_000, rng=None, diamet
     :math:`v_{\rm ex} = 8D^3 \hat p`, standard error :math:`8D^3\sqrt{\hat p(1-\hat p)/M}`.
     Exact: ring :math:`\pi D^3/3`, sphere :math:`4\pi D^3/3`, disk :math:`\pi^2 D^3/8`.
     """
-    from .geometry import are_disks_intersecting, is_hopf_linked, random_unit_vectors
-    from .models import excluded_volume
-    from .random import make_rng
-
-    if model not in ("ring", "sphere", "disk"):
-        raise ValueError(f"unknown continuum model {model!r}; choose one of ring, sphere, disk")
+    shape = get_shape(model)
     if int(samples) <= 0:
         raise ValueError("samples must be > 0")
     g = make_rng(rng)
@@ -642,18 +640,29 @@ def excluded_volume_mc(model: str, *, samples: int = 1_000_000, rng=None, diamet
     while done < samples:
         m = min(batch, samples - done)
         r = (g.random((m, 3)) * 2.0 - 1.0) * D
-        if model == "sphere":
-            hits += int(np.count_nonzero(np.einsum("ij,ij->i", r, r) < D * D))
-        else:
-            ni = random_unit_vectors(m, rng=g)
-            nj = random_unit_vectors(m, rng=g)
-            zero = np.zeros((m, 3))
-            if model == "ring":
-                hits += int(np.count_nonzero(is_hopf_linked(zero, ni, r, nj, radius=D / 2)))
-            else:
-                hits += int(np.count_nonzero(are_disks_intersecting(zero, ni, r, nj, radius_i=D / 2, radius_j=D / 2)))
+        ni = shape.sample_orientations(m, rng=g)
+        nj = shape.sample_orientations(m, rng=g)
+        hits += int(np.count_nonzero(shape.pair_test(r, ni, nj, D)))
         done += m
     p = hits / samples
     cube = 8.0 * D**3
-    return {"model": model, "excluded_volume": cube * p, "error": cube * np.sqrt(p * (1 - p) / samples),
-            "exact": excluded_volume(model, D), "samples": int(samples)}
+    return {"model": shape.name, "excluded_volume": cube * p, "error": cube * np.sqrt(p * (1 - p) / samples),
+            "exact": shape.excluded_volume(D), "samples": int(samples)}
+
+
+def spanning_threshold(samples: pd.DataFrame, *, kind: str = "x", **kwargs) -> dict:
+    """eta_c from spanning probabilities of consecutive sizes (walls), as
+    :func:`wrapping_threshold` does from wrapping: ``kind`` in any, x, y, z, all, one
+    (``censored="beyond"``: a sample that never spanned counts as spanning beyond its sweep)."""
+    cols = {f"first_span_{k}": f"first_wrap_{k}" for k in SPAN_KINDS}
+    missing = [c for c in cols if c not in samples.columns]
+    if missing:
+        raise ValueError(f"not a spanning table: missing columns {missing}")
+    used = ["first_span_x", "first_span_y", "first_span_z"] if kind == "one" else [f"first_span_{kind}"]
+    if kind not in SPAN_KINDS + ("one",):
+        raise ValueError(f"unknown spanning kind {kind!r}; choose one of {', '.join(SPAN_KINDS + ('one',))}")
+    if kwargs.get("censored", "raise") == "raise" and (samples[used] <= 0).to_numpy().any():
+        raise ValueError(f"some samples never spanned ({kind}): raise the largest density of the sweep, or pass "
+                         "censored='beyond'")
+    table = samples.drop(columns=[c for c in samples.columns if c.startswith("first_wrap_")])
+    return wrapping_threshold(table.rename(columns=cols), kind=kind, **kwargs)

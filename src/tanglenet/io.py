@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import json
 import os
+import math
 import subprocess
-import tempfile
+import uuid
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -20,31 +21,24 @@ import pandas as pd
 
 from . import __version__
 
-__all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text", "write_json", "write_table", "read_table",
+__all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text", "jsonable", "to_json", "write_json", "write_npz", "write_table", "read_table",
            "read_configuration", "read_edges", "git_revision", "write_manifest", "read_manifest"]
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-_FILE_MODE = 0o666 & ~_umask()
 
 
 @contextmanager
 def atomic_path(path):
     """Yield a temporary path beside ``path``; on success it is renamed onto ``path``.
 
-    On any error the temporary file is removed and ``path`` is left as it was."""
+    The temporary file is created with mode 0666 less the process umask (the usual permissions
+    of a new file, without reading or changing the umask, a process-wide setting).  On any error
+    it is removed and ``path`` is left as it was.  Every writer of the package goes through here
+    (tables, JSON, text, figures, ``.npz`` arrays)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
+    tmp = path.parent / f".{path.name}.{uuid.uuid4().hex[:12]}.tmp"
+    os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
     try:
-        yield tmp
-        os.chmod(tmp, _FILE_MODE)  # mkstemp creates 0600; give the usual permissions
+        yield str(tmp)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -65,6 +59,14 @@ def atomic_write_text(path, text: str) -> Path:
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
+def write_npz(path, **arrays) -> Path:
+    """``np.savez`` of ``arrays`` to ``path``, atomically."""
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
+    return Path(path)
+
+
 def _json_default(o):
     if isinstance(o, np.integer):
         return int(o)
@@ -75,6 +77,24 @@ def _json_default(o):
     if isinstance(o, Path):
         return str(o)
     raise TypeError(f"cannot write {type(o).__name__} as JSON")
+
+
+def jsonable(obj, *, finite_only: bool = False):
+    """A JSON-ready copy of a result: dict keys as strings, tuples and arrays as lists, numpy
+    scalars as Python numbers; tables (DataFrame, Series) are dropped from dicts and lists.
+    ``finite_only``: NaN and infinities become None (strict JSON); otherwise they are kept."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v, finite_only=finite_only) for k, v in obj.items()
+                if not isinstance(v, (pd.DataFrame, pd.Series))}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v, finite_only=finite_only) for v in obj if not isinstance(v, (pd.DataFrame, pd.Series))]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist(), finite_only=finite_only)
+    if isinstance(obj, (np.bool_, np.integer, np.floating)):
+        obj = obj.item()
+    if finite_only and isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
 
 
 def to_json(obj, indent: int | None = 2) -> str:

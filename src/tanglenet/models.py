@@ -27,32 +27,32 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .clusters import label_clusters
-from .geometry import Box, random_unit_vectors
-from .neighbors import find_links
+from .geometry import Box
 from .observables import ClusterSummary, cluster_summary
 from .random import make_rng
+from .shapes import Shape, get_shape, shape_names
 
-__all__ = ["MODELS", "excluded_volume", "box_for", "Sample", "sample", "sample_ring", "sample_sphere",
-           "sample_disk", "sample_er", "sample_configuration", "links_of"]
+__all__ = ["MODELS", "model_names", "excluded_volume", "box_for", "Sample", "sample", "draw_configuration", "sample_configuration",
+           "links_of"]
 
-MODELS = ("ring", "sphere", "disk", "er")
+#: Every model name: the registered shapes (:mod:`tanglenet.shapes`) and ``er``.  Read it through
+#: :func:`model_names` where shapes may be registered later (a tuple taken at import is fixed).
+MODELS = shape_names() + ("er",)
 
 
-def excluded_volume(model: str, diameter: float = 1.0) -> float:
-    """Orientation-averaged excluded volume of two identical objects of diameter D."""
-    d3 = float(diameter) ** 3
-    if model == "ring":
-        return np.pi * d3 / 3.0
-    if model == "sphere":
-        return 4.0 * np.pi * d3 / 3.0
-    if model == "disk":
-        return np.pi**2 * d3 / 8.0
-    raise ValueError(f"unknown continuum model {model!r}; choose one of ring, sphere, disk")
+def model_names() -> tuple[str, ...]:
+    """The model names as of now: registered shapes, then ``er``."""
+    return shape_names() + ("er",)
+
+
+def excluded_volume(model: str | Shape, diameter: float = 1.0) -> float:
+    """Orientation-averaged excluded volume of two identical objects of diameter D (:mod:`tanglenet.shapes`)."""
+    return get_shape(model).excluded_volume(diameter)
 
 
 def _check(model: str, n, density) -> None:
-    if model not in MODELS:
-        raise ValueError(f"unknown model {model!r}; choose one of {', '.join(MODELS)}")
+    if model not in model_names():
+        raise ValueError(f"unknown model {model!r}; choose one of {', '.join(model_names())}")
     if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n <= 0:
         raise ValueError(f"N must be a positive integer, got {n!r}")
     if not np.isfinite(density) or density < 0:
@@ -61,12 +61,24 @@ def _check(model: str, n, density) -> None:
         raise ValueError(f"mean degree {density} is impossible for N = {n} (at most N - 1)")
 
 
-def box_for(model: str, n: int, density: float, *, periodic: bool = False, diameter: float = 1.0) -> Box:
-    """The cube holding ``n`` objects at reduced density ``density``: L^3 = N v_ex / eta."""
-    if density <= 0:
-        raise ValueError(f"a continuum model needs a density > 0 to set its box, got {density}")
+def box_for(model: str | Shape, n: int, density: float, *, periodic: bool = False, diameter: float = 1.0) -> Box:
+    """The cube holding ``n`` objects at reduced density ``density``: L^3 = N v_ex / eta.
+
+    The one box of the package: a sample at eta, and a sweep's fixed box at its largest density."""
+    if not (np.isfinite(density) and density > 0):
+        raise ValueError(f"a continuum model needs a finite density > 0 to set its box, got {density}")
     length = (n * excluded_volume(model, diameter) / density) ** (1.0 / 3.0)
     return Box.cube(length, periodic=periodic)
+
+
+def draw_configuration(model: str | Shape, n: int, box: Box, *, rng) -> tuple[np.ndarray, np.ndarray | None]:
+    """``n`` centres uniform in ``box``, then (oriented shapes) ``n`` normals uniform on the sphere.
+
+    The one random draw of a configuration: samples, single-pass sweeps, spanning sweeps and the
+    sweep store all call it, so a seed gives the same objects in each of them."""
+    rng = make_rng(rng)
+    positions = rng.random((int(n), 3)) * np.asarray(box.lengths)
+    return positions, get_shape(model).sample_orientations(int(n), rng=rng)
 
 
 @dataclass(frozen=True)
@@ -93,21 +105,19 @@ class Sample:
 
 def sample_configuration(model: str, n: int, density: float, *, periodic: bool = False, rng,
                          diameter: float = 1.0) -> tuple[Box, np.ndarray, np.ndarray | None]:
-    """Centres uniform in the box and (rings, disks) normals uniform on the sphere."""
+    """The box at ``density`` and a configuration drawn in it (:func:`draw_configuration`)."""
     _check(model, n, density)
-    rng = make_rng(rng)
     box = box_for(model, n, density, periodic=periodic, diameter=diameter)
-    positions = rng.random((n, 3)) * np.asarray(box.lengths)
-    normals = random_unit_vectors(n, rng=rng) if model in ("ring", "disk") else None
+    positions, normals = draw_configuration(model, n, box, rng=rng)
     return box, positions, normals
 
 
-def links_of(model: str, positions, normals, *, box: Box, diameter: float = 1.0) -> np.ndarray:
-    """Edges of a continuum-model configuration (the model's own pair test)."""
+def links_of(model: str | Shape, positions, normals, *, box: Box, diameter: float = 1.0) -> np.ndarray:
+    """Edges of a continuum-model configuration (the shape's own pair test)."""
+    shape = get_shape(model)
     n = len(positions)
-    density = n * excluded_volume(model, diameter) / box.volume
-    return find_links(positions, normals, box=box, kind=model, radius=diameter / 2.0, validate=False,
-                      expected_links=int(n * density / 2) + 16)
+    density = n * shape.excluded_volume(diameter) / box.volume
+    return shape.links(positions, normals, box=box, diameter=diameter, expected_links=int(n * density / 2) + 16)
 
 
 def _er_edges(n: int, mean_degree: float, rng: np.random.Generator) -> np.ndarray:
@@ -163,23 +173,3 @@ def sample(model: str, n: int, density: float, *, periodic: bool = False, rng=No
     return Sample(model=model, n=n, density=float(density), box=box, positions=positions, normals=normals,
                   edges=edges, labels=labels, sizes=sizes, summary=summary,
                   seconds=time.perf_counter() - t0)
-
-
-def sample_ring(n: int, density: float, *, periodic: bool = False, rng=None, diameter: float = 1.0) -> Sample:
-    """Ring CP model (thin circles, Hopf links)."""
-    return sample("ring", n, density, periodic=periodic, rng=rng, diameter=diameter)
-
-
-def sample_sphere(n: int, density: float, *, periodic: bool = False, rng=None, diameter: float = 1.0) -> Sample:
-    """Sphere CP model (overlapping spheres of diameter D)."""
-    return sample("sphere", n, density, periodic=periodic, rng=rng, diameter=diameter)
-
-
-def sample_disk(n: int, density: float, *, periodic: bool = False, rng=None, diameter: float = 1.0) -> Sample:
-    """Thin-disk CP model in 3D."""
-    return sample("disk", n, density, periodic=periodic, rng=rng, diameter=diameter)
-
-
-def sample_er(n: int, mean_degree: float, *, rng=None) -> Sample:
-    """Erdős–Rényi G(N, M) graph with M = round(N <k> / 2)."""
-    return sample("er", n, mean_degree, rng=rng)

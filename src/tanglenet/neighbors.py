@@ -20,9 +20,11 @@ import types
 import numba
 import numpy as np
 
-from .geometry import Box, disks_intersect, hopf_chords, hopf_eq5, validate_configuration
+from .geometry import (Box, are_disks_intersecting, are_rings_linked, disks_intersect, hopf_chords, hopf_eq5,
+                       is_hopf_linked, validate_configuration)
 
-__all__ = ["KIND_RING", "KIND_RING_RADII", "KIND_DISK", "KIND_SPHERE", "find_links", "find_links_brute_force", "cutoff_for"]
+__all__ = ["KIND_RING", "KIND_RING_RADII", "KIND_DISK", "KIND_SPHERE", "find_links", "find_links_brute_force",
+           "candidate_pairs", "cutoff_for", "sort_edges"]
 
 KIND_RING = 0        # Eq. 5, common radius
 KIND_RING_RADII = 1  # chord-interleaving test, per-particle radii
@@ -32,7 +34,9 @@ KIND_SPHERE = 3      # centre distance < D
 _KINDS = {"ring": KIND_RING, "ring_radii": KIND_RING_RADII, "disk": KIND_DISK, "sphere": KIND_SPHERE}
 
 
-def cutoff_for(kind: int, radius: float, radii: np.ndarray | None) -> float:
+def cutoff_for(radius: float, radii: np.ndarray | None = None) -> float:
+    """The link range of every pair test: 2R (equal objects of radius R) or twice the largest of
+    per-particle radii (rings of different radii link only below R_i + R_j)."""
     if radii is not None:
         return 2.0 * float(np.max(radii))
     return 2.0 * float(radius)
@@ -466,7 +470,7 @@ def find_links(positions, normals=None, *, box: Box, kind: str | int = "ring", r
     if not (np.isfinite(radius) and radius > 0):
         raise ValueError(f"radius must be finite and > 0, got {radius}")
     origin, lengths = box.as_arrays()
-    cutoff = cutoff_for(kind_code, radius, radii)
+    cutoff = cutoff_for(radius, radii)
     if box.periodic and np.any(lengths < 2.0 * cutoff):
         raise ValueError(f"periodic box {box.lengths} is smaller than twice the link range {cutoff}: "
                          "the minimum-image convention would miss links; use more particles")
@@ -506,11 +510,20 @@ def find_links(positions, normals=None, *, box: Box, kind: str | int = "ring", r
     return out
 
 
+def candidate_pairs(positions, *, box: Box, cutoff: float, expected_links: int | None = None) -> np.ndarray:
+    """All pairs with centre distance below ``cutoff`` (minimum image in a periodic box), by the same
+    O(N) cell-list pass as :func:`find_links`: the query a pair test of any shape can then filter.
+
+    Returns ``(m, 2)`` rows ``i < j`` in cell order (see :func:`find_links`)."""
+    if not (np.isfinite(cutoff) and cutoff > 0):
+        raise ValueError(f"cutoff must be finite and > 0, got {cutoff}")
+    return find_links(positions, None, box=box, kind=KIND_SPHERE, radius=0.5 * float(cutoff),
+                      expected_links=expected_links)
+
+
 def find_links_brute_force(positions, normals=None, *, box: Box, kind: str | int = "ring", radius: float = 0.5,
                            radii=None) -> np.ndarray:
     """O(N^2) reference: every pair tested; edges sorted lexicographically.  For tests."""
-    from .geometry import are_disks_intersecting, are_rings_linked, is_hopf_linked
-
     kind_code = _KINDS[kind] if isinstance(kind, str) else int(kind)
     pos, nrm, rad = validate_configuration(positions, normals, radii)
     n = pos.shape[0]

@@ -12,7 +12,7 @@ density are a uniform sample at density :math:`m v_{\rm ex}/V`, so one pass of a
 that also ORs six face bits per cluster gives, for each sample, the number of objects at which
 a spanning cluster first appears: in x (one fixed direction), in any direction, and in all
 three directions by one cluster.  These are drop-in replacements for the wrapping indices of a
-periodic sweep, so :func:`spanning_threshold` reuses
+periodic sweep, so :func:`tanglenet.fss.spanning_threshold` reuses
 :func:`tanglenet.fss.wrapping_threshold` (crossings of the fixed-density spanning
 probabilities of consecutive sizes, and the mean spanning density extrapolated as
 :math:`\eta_c + a L^{-1/\nu}`).
@@ -29,28 +29,23 @@ import numpy as np
 import pandas as pd
 
 from .clusters import find_root
-from .geometry import Box, random_unit_vectors
-from .models import excluded_volume, links_of
-from .random import make_rng
+from .geometry import Box
+from .models import box_for, draw_configuration, excluded_volume, links_of
+from .shapes import get_shape
 
-__all__ = ["face_bits", "first_spanning", "spanning_sweep", "spanning_samples", "spanning_threshold"]
+__all__ = ["SPAN_KINDS", "face_bits", "first_spanning", "spanning_sweep", "spanning_samples"]
 
-_KINDS = ("any", "x", "y", "z", "all")
+#: Directions of the first-spanning indices (the same keys as a periodic sweep's first wrapping).
+SPAN_KINDS = ("any", "x", "y", "z", "all")
 
 
 def face_bits(model: str, positions, normals, *, box: Box, diameter: float = 1.0) -> np.ndarray:
     """Six face bits per object: bit 2a = touches the low face normal to axis a, 2a+1 the high one."""
-    if model not in ("ring", "sphere", "disk"):
-        raise ValueError(f"unknown continuum model {model!r}; spanning needs one of ring, sphere, disk")
+    shape = get_shape(model)
     if box.periodic:
         raise ValueError("spanning needs a box with walls (periodic=False); in a periodic box use wrapping")
     pos = np.asarray(positions, dtype=np.float64)
-    r = 0.5 * float(diameter)
-    if model == "sphere":
-        ext = np.full(pos.shape, r)
-    else:
-        nrm = np.asarray(normals, dtype=np.float64)
-        ext = r * np.sqrt(np.clip(1.0 - nrm * nrm, 0.0, None))
+    ext = shape.half_extents(normals, len(pos), diameter)
     lo = np.asarray(box.origin)
     hi = lo + np.asarray(box.lengths)
     bits = np.zeros(len(pos), dtype=np.int64)
@@ -105,7 +100,7 @@ def first_spanning(n: int, edges, bits) -> dict:
     start = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(later, minlength=n), out=start[1:])
     res = _first_spanning(int(n), start, np.ascontiguousarray(other[order]), np.asarray(bits, dtype=np.int64))
-    return dict(zip(_KINDS, (int(v) for v in res)))
+    return dict(zip(SPAN_KINDS, (int(v) for v in res)))
 
 
 def spanning_sweep(model: str, n: int, *, max_density: float, rng=None, diameter: float = 1.0) -> dict:
@@ -116,10 +111,8 @@ def spanning_sweep(model: str, n: int, *, max_density: float, rng=None, diameter
     if not (np.isfinite(max_density) and max_density > 0):
         raise ValueError(f"the largest density must be finite and > 0, got {max_density!r}")
     vex = excluded_volume(model, diameter)
-    box = Box.cube((n * vex / float(max_density)) ** (1.0 / 3.0), periodic=False)
-    g = make_rng(rng)
-    pos = g.random((int(n), 3)) * np.asarray(box.lengths)
-    nrm = random_unit_vectors(int(n), rng=g) if model in ("ring", "disk") else None
+    box = box_for(model, int(n), float(max_density), periodic=False, diameter=diameter)
+    pos, nrm = draw_configuration(model, int(n), box, rng=rng)
     bits = face_bits(model, pos, nrm, box=box, diameter=diameter)
     edges = links_of(model, pos, nrm, box=box, diameter=diameter)
     first = first_spanning(int(n), edges, bits)
@@ -146,23 +139,3 @@ def spanning_samples(model: str, sizes, samples, *, max_density: float, seed: in
                                diameter=diameter)
             rows.append({"size": i, "sample": k, **r})
     return pd.DataFrame(rows)
-
-
-def spanning_threshold(samples: pd.DataFrame, *, kind: str = "x", **kwargs) -> dict:
-    """eta_c from spanning probabilities of consecutive sizes (walls), as
-    :func:`tanglenet.fss.wrapping_threshold` does from wrapping: ``kind`` in any, x, y, z, all, one
-    (``censored="beyond"``: a sample that never spanned counts as spanning beyond its sweep)."""
-    from .fss import wrapping_threshold
-
-    cols = {f"first_span_{k}": f"first_wrap_{k}" for k in _KINDS}
-    missing = [c for c in cols if c not in samples.columns]
-    if missing:
-        raise ValueError(f"not a spanning table: missing columns {missing}")
-    used = ["first_span_x", "first_span_y", "first_span_z"] if kind == "one" else [f"first_span_{kind}"]
-    if kind not in _KINDS + ("one",):
-        raise ValueError(f"unknown spanning kind {kind!r}; choose one of {', '.join(_KINDS + ('one',))}")
-    if kwargs.get("censored", "raise") == "raise" and (samples[used] <= 0).to_numpy().any():
-        raise ValueError(f"some samples never spanned ({kind}): raise the largest density of the sweep, or pass "
-                         "censored='beyond'")
-    table = samples.drop(columns=[c for c in samples.columns if c.startswith("first_wrap_")])
-    return wrapping_threshold(table.rename(columns=cols), kind=kind, **kwargs)

@@ -81,14 +81,15 @@ import numpy as np
 from scipy import special
 
 from .geometry import Box
-from .models import excluded_volume, links_of
-from .random import make_rng
+from .models import box_for, draw_configuration, excluded_volume, links_of
+from .shapes import get_shape, shape_names
 
 __all__ = ["NZSweep", "sweep_configuration", "sample_sweep", "wrapping_of", "box_for_sweep",
            "convolve_fixed_density", "wrapping_probability", "DEFAULT_MAX_DENSITY"]
 
-#: Default largest density of a sweep, per model (eta = n v_ex; ~1.4 eta_c).
-DEFAULT_MAX_DENSITY = {"ring": 3.0, "sphere": 3.8, "disk": 3.2}
+#: Default largest density of a sweep, per shape as registered at import (eta = n v_ex; ~1.4 eta_c):
+#: :attr:`tanglenet.shapes.Shape.max_density`.
+DEFAULT_MAX_DENSITY = {name: get_shape(name).max_density for name in shape_names()}
 
 _BINS_UNKNOWN = 1 << 9  # bin code of an object outside the box (its image shifts come from the formula)
 
@@ -674,14 +675,6 @@ class NZSweep:
         r""":math:`\eta_m = m v_{\rm ex}/V`, shape (N + 1,)."""
         return np.arange(self.n + 1) * self.excluded_volume / self.box.volume
 
-    def fixed_number(self) -> dict[str, np.ndarray]:
-        r"""The fixed-m ("canonical") curve: ``density``, ``S1``, ``S2``, ``chi``, ``mean_degree`` (m >= 1)."""
-        m = np.arange(1, self.n + 1, dtype=np.float64)
-        s1 = self.largest[1:].astype(np.float64)
-        return {"m": np.arange(1, self.n + 1), "density": self.densities[1:], "S1": s1 / m,
-                "S2": self.second[1:] / m, "chi": (self.sum_squares[1:] - s1 * s1) / m,
-                "mean_degree": 2.0 * self.num_links[1:] / m}
-
     def at_numbers(self, m) -> dict[str, np.ndarray]:
         """The fixed-m curve at given numbers of objects m (1 <= m <= N)."""
         m = np.asarray(m, dtype=np.int64)
@@ -767,11 +760,10 @@ def convolve_fixed_density(values, densities, *, n: int, volume: float, excluded
 
 
 def box_for_sweep(model: str, n: int, max_density: float, *, periodic: bool, diameter: float = 1.0) -> Box:
-    """The fixed box of a sweep: N objects reach ``max_density`` (V = N v_ex / eta_max)."""
+    """The fixed box of a sweep: N objects reach ``max_density`` (:func:`tanglenet.models.box_for` there)."""
     if not (np.isfinite(max_density) and max_density > 0):
         raise ValueError(f"the largest density of a sweep must be > 0, got {max_density}")
-    length = (n * excluded_volume(model, diameter) / max_density) ** (1.0 / 3.0)
-    return Box.cube(length, periodic=periodic)
+    return box_for(model, n, max_density, periodic=periodic, diameter=diameter)
 
 
 def sweep_configuration(model: str, positions, normals, *, box: Box, diameter: float = 1.0,
@@ -815,21 +807,17 @@ def sample_sweep(model: str, n: int, *, max_density: float | None = None, period
                  diameter: float = 1.0) -> NZSweep:
     r"""Sample N objects in the box where they reach ``max_density`` and sweep them one at a time.
 
-    ``rng``: Generator, SeedSequence or integer entropy (keyword-only).  Positions are drawn
-    first, then normals (rings, disks), exactly as :func:`tanglenet.models.sample_configuration`.
+    ``rng``: Generator, SeedSequence or integer entropy (keyword-only).  The objects are those of
+    :func:`tanglenet.models.draw_configuration` (positions, then normals of oriented shapes).
+    ``max_density`` defaults to the shape's (:attr:`tanglenet.shapes.Shape.max_density`).
     """
-    from .geometry import random_unit_vectors
-
-    if model not in DEFAULT_MAX_DENSITY:
-        raise ValueError(f"unknown continuum model {model!r}; a sweep needs one of ring, sphere, disk")
+    shape = get_shape(model)
     if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n <= 0:
         raise ValueError(f"N must be a positive integer, got {n!r}")
-    eta_max = DEFAULT_MAX_DENSITY[model] if max_density is None else float(max_density)
-    box = box_for_sweep(model, int(n), eta_max, periodic=periodic, diameter=diameter)
-    g = make_rng(rng)
-    positions = g.random((int(n), 3)) * np.asarray(box.lengths)
-    normals = random_unit_vectors(int(n), rng=g) if model in ("ring", "disk") else None
-    return sweep_configuration(model, positions, normals, box=box, diameter=diameter)
+    eta_max = shape.max_density if max_density is None else float(max_density)
+    box = box_for_sweep(shape.name, int(n), eta_max, periodic=periodic, diameter=diameter)
+    positions, normals = draw_configuration(shape, int(n), box, rng=rng)
+    return sweep_configuration(shape.name, positions, normals, box=box, diameter=diameter)
 
 
 def wrapping_of(positions, edges, *, box: Box) -> dict:

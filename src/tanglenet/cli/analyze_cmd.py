@@ -8,6 +8,9 @@ from typing import Optional
 
 import typer
 
+from ..io import read_edges
+from ..observables import _parse_names, build_graph, compute_observables
+from ..random import resolve_entropy
 from .app import app, echo_json
 
 
@@ -26,10 +29,6 @@ def analyze(
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ):
     """Network observables (S1, S2, chi, P(k), n_s, clustering, eccentricity, spectrum) of an edge list."""
-    from ..io import read_edges
-    from ..observables import build_graph, compute_observables, _parse_names
-    from ..random import resolve_entropy
-
     names = _parse_names(observables)
     e = read_edges(edges)
     with warnings.catch_warnings():

@@ -9,6 +9,12 @@ import numpy as np
 import pandas as pd
 import typer
 
+from ..geometry import Box, validate_configuration
+from ..io import read_configuration, write_table
+from ..models import sample as sample_model
+from ..neighbors import find_links, sort_edges
+from ..observables import compute_observables
+from ..random import resolve_entropy
 from .app import app, echo_json
 
 MODEL_HELP = ("ring: thin rings of diameter D linked by Hopf links (Eq. 5), v_ex = pi D^3/3; "
@@ -28,9 +34,6 @@ def sample(
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ):
     """Sample one network of a continuum-percolation model (or ER graph) and print S1, S2, chi, <k>."""
-    from ..models import sample as sample_model
-    from ..random import resolve_entropy
-
     entropy = resolve_entropy(seed)
     s = sample_model(model, n, eta, periodic=periodic, rng=entropy)
     out = {"model": model, "n": n, "eta": eta, "periodic": periodic, "seed": entropy,
@@ -38,8 +41,6 @@ def sample(
            "chi": s.summary.chi, "num_links": s.summary.num_links, "num_clusters": s.summary.num_clusters,
            "seconds": s.seconds}
     if observables:
-        from ..observables import compute_observables
-
         out.update(compute_observables(n, s.edges, observables=observables))
     if json_out:
         echo_json(out)
@@ -58,10 +59,6 @@ def links(
     json_out: bool = typer.Option(False, "--json", help="Print a JSON summary."),
 ):
     """Hopf links between real ring-like particles (e.g. C-particle centreline circles)."""
-    from ..geometry import Box, validate_configuration
-    from ..io import read_configuration, write_table
-    from ..neighbors import find_links, sort_edges
-
     pos, nrm, rad = read_configuration(config)
     if radius is not None:
         if not (np.isfinite(radius) and radius > 0):

@@ -8,14 +8,19 @@ from typing import Optional
 import numpy as np
 import typer
 
+from .. import fss
+from ..ensembles import (MODELS, NZSpec, NZ_KIND, SweepSpec, dask_client, load_nz, load_trials, parse_range, run_nz,
+                         run_sweep, summarize as summarize_table)
+from ..fss import excluded_volume_mc
+from ..io import jsonable, read_manifest, write_table
+from ..random import resolve_entropy
+from ..stats import mean_sem
 from .app import app, echo_json, parse_int_list
 
 MODEL_HELP = "ring, sphere, disk (continuum models) or er (Erdos-Renyi; eta is then <k>)"
 
 
 def _models(text: str) -> tuple[str, ...]:
-    from ..ensembles import MODELS
-
     out = tuple(m.strip() for m in text.split(",") if m.strip())
     for m in out:
         if m not in MODELS:
@@ -42,8 +47,6 @@ def sweep(
     json_out: bool = typer.Option(False, "--json", help="Print a JSON summary of the run."),
 ):
     """Sweep a grid of (model, N, eta, boundary) with T trials per point into a resumable result folder."""
-    from ..ensembles import SweepSpec, dask_client, parse_range, run_sweep
-
     models = _models(model)
     ns = parse_int_list(n, "--n")
     dens = parse_range(eta, "--eta")
@@ -60,8 +63,6 @@ def sweep(
     finally:
         if executor is not None:
             executor.close()
-    from ..io import read_manifest
-
     info = {"out": str(out), "trials": int(len(table)), "grid_points": int(table["point"].nunique()) if len(table) else 0,
             "entropy": read_manifest(out)["entropy"]}
     if json_out:
@@ -76,19 +77,14 @@ def summarize(
     json_out: bool = typer.Option(False, "--json", help="Print the table as JSON records."),
 ):
     """Means and standard errors per grid point (written to FOLDER/summary.csv)."""
-    from ..ensembles import NZ_KIND, load_nz, load_trials, summarize as summarize_table
-    from ..io import read_manifest, write_table
-
     man = read_manifest(folder)
     if man.get("kind") == NZ_KIND:
         data = load_nz(folder)
         c = data["curves"].drop(columns=["sample", "size"])
-        g = c.groupby(["n", "ensemble", "eta"], sort=True)
-        mean = g.mean()
-        sem = g.std(ddof=1) / np.sqrt(g.count())
-        table = mean.join(sem, rsuffix="_sem")
-        table.insert(0, "samples", g.size())
-        table = table.reset_index()
+        keys = ["n", "ensemble", "eta"]
+        cols = [k for k in c.columns if k not in keys]
+        table = mean_sem(c, keys, cols, count="samples")
+        table = table[keys + ["samples"] + cols + [f"{k}_sem" for k in cols]]
     else:
         trials = load_trials(folder)
         if len(trials) == 0:
@@ -115,8 +111,6 @@ def nz(
     json_out: bool = typer.Option(False, "--json", help="Print a JSON summary."),
 ):
     """Single-pass (Newman-Ziff) sweeps: all densities of N objects in one pass, several sizes in one folder."""
-    from ..ensembles import NZSpec, parse_range, run_nz
-
     ns = parse_int_list(n, "--n")
     ks = parse_int_list(samples, "--samples")
     if len(ks) not in (1, len(ns)):
@@ -135,24 +129,12 @@ def nz(
         typer.echo(f"{info['sweeps']} sweeps of sizes {info['sizes']} in {out} (seed {info['entropy']})")
 
 
-def _clean(obj):
-    """Drop DataFrames from a result dict (for JSON)."""
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items() if not hasattr(v, "to_dict")}
-    if isinstance(obj, list):
-        return [_clean(v) for v in obj]
-    return obj
-
-
 def threshold_report(folder, *, n_boot: int = 400, seed: int = 0, collapse_fit: bool = True, window=None) -> dict:
     """Every threshold estimate of a result folder (the `tanglenet threshold` report).
 
     ``window`` = (lo, hi) restricts the S2/S1 crossing search (default: all densities; for
     periodic single-pass folders, the extrapolated mean wrapping density +- 0.1).
     """
-    from .. import fss
-    from ..ensembles import NZ_KIND, load_nz, load_trials, summarize as summarize_table
-    from ..io import read_manifest
 
     man = read_manifest(folder)
     groups = []
@@ -170,11 +152,9 @@ def threshold_report(folder, *, n_boot: int = 400, seed: int = 0, collapse_fit: 
                 c = methods["wrap_any_mean"]["eta_c"]
                 window = (c - 0.1, c + 0.1)
         elif "first_span_x" in data["samples"].columns:
-            from ..spanning import spanning_threshold
-
             for kind in ("x", "one", "any", "all"):
                 try:
-                    w = spanning_threshold(data["samples"], kind=kind, n_boot=max(50, n_boot // 4), seed=seed)
+                    w = fss.spanning_threshold(data["samples"], kind=kind, n_boot=max(50, n_boot // 4), seed=seed)
                 except ValueError as exc:  # e.g. some sweeps never spanned
                     methods[f"span_{kind}_mean"] = {"error": str(exc)}
                     continue
@@ -217,7 +197,7 @@ def threshold_report(folder, *, n_boot: int = 400, seed: int = 0, collapse_fit: 
             except ValueError as exc:
                 methods["degree_fit"] = {"error": str(exc)}
             groups.append({"model": model, "periodic": bool(periodic), "methods": methods})
-    out = {"folder": str(folder), "kind": man.get("kind"), "groups": _clean(groups)}
+    out = {"folder": str(folder), "kind": man.get("kind"), "groups": jsonable(groups)}
     if len(groups) == 1:
         out["model"] = groups[0]["model"]
         out["periodic"] = groups[0]["periodic"]
@@ -268,9 +248,6 @@ def excluded_volume_cmd(
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ):
     """Monte Carlo excluded volume of a model with its standard error (units of D^3)."""
-    from ..fss import excluded_volume_mc
-    from ..random import resolve_entropy
-
     entropy = resolve_entropy(seed)
     r = excluded_volume_mc(model, samples=samples, rng=entropy)
     r["seed"] = entropy

@@ -5,9 +5,16 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Optional
 
-import numpy as np
 import typer
 
+from ..dem.particles import build_c_particle
+from ..experiment.evolution import fit_log_growth_table
+from ..experiment.simulated import simulate_cluster_weights, write_simulated
+from ..experiment.volume import packing_table, sphere_union_volume, torus_segment_volume
+from ..experiment.weights import summarize_weights
+from ..io import atomic_write_bytes, read_table, write_manifest, write_table
+from ..plotting import experiment as figs
+from ..io import jsonable
 from .app import app, echo_json
 
 experiment = typer.Typer(help="Measured data: cluster weights (S1, chi), Eq. 2 fits of <k>(t), alpha-shape volume "
@@ -48,33 +55,21 @@ def _per_dataset(text: Optional[str], what: str, integer: bool = False):
     return out
 
 
-def _clean(obj):
+def _strict(obj):
     """NaN/inf -> None, numpy scalars -> Python, for strict JSON."""
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, (np.bool_, bool)):
-        return bool(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if np.isfinite(obj) else None
-    return obj
+    return jsonable(obj, finite_only=True)
 
 
 def _plotting():
     try:
         import matplotlib  # noqa: F401
 
-        from ..plotting import experiment as figs
     except ImportError as exc:
         raise ValueError(f"figures need matplotlib (pip install 'tanglenet[plot]'), or pass --no-figures: {exc}") from exc
     return figs
 
 
 def _save(fig, path: Path) -> str:
-    from ..io import atomic_write_bytes
     import io
 
     buf = io.BytesIO()
@@ -102,8 +97,6 @@ def summarize(
     json_out: bool = typer.Option(False, "--json", help="Print a JSON list, one object per (theta, t)."),
 ):
     """S1, chi per trial and their ensemble mean, standard error and bimodality per (theta, t)."""
-    from ..experiment.weights import summarize_weights
-
     if fmt not in ("csv", "parquet"):
         raise ValueError(f"--format must be csv or parquet, got {fmt!r}")
     res = summarize_weights(table, particle_mass_g=_per_dataset(particle_mass, "--particle-mass"),
@@ -111,8 +104,6 @@ def summarize(
                             min_mass_g=min_mass, mass_tolerance=mass_tolerance)
     written = []
     if out is not None:
-        from ..io import write_manifest, write_table
-
         out.mkdir(parents=True, exist_ok=True)
         for name, df in (("conditions", res.conditions), ("trials", res.trials), ("clusters", res.clusters)):
             written.append(write_table(out / f"{name}.{fmt}", df).name)
@@ -156,16 +147,11 @@ def fit_evolution(
     """Fit Eq. 2, y(t) = k0 + alpha ln(1 + t/t0), with parameter errors and goodness of fit."""
     import pandas as pd
 
-    from ..experiment.evolution import fit_log_growth_table
-    from ..io import read_table
-
     df = read_table(table)
     fits = fit_log_growth_table(df, value=value, time=time, group=None if group.lower() == "none" else group,
                                 sigma=sigma, average=not per_trial)
-    rows = [_clean(f.as_dict()) for f in fits]
+    rows = [_strict(f.as_dict()) for f in fits]
     if out is not None:
-        from ..io import write_manifest, write_table
-
         written = [write_table(out / "fits.csv", pd.DataFrame(rows)).name]
         if figures:
             figs = _plotting()
@@ -206,16 +192,11 @@ def volume(
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object (a list with --by)."),
 ):
     """Alpha-shape volume V, n = N/V, eta = n pi D^3/3 and packing fraction phi = n v_p."""
-    from ..experiment.volume import packing_table, sphere_union_volume, torus_segment_volume
-    from ..io import read_table
-
     df = read_table(config)
     vp, vp_kind = None, None
     if spheres is not None:
         if thickness is None or opening_deg is None:
             raise ValueError("--spheres needs --thickness (sphere diameter) and --opening-deg")
-        from ..dem.particles import build_c_particle
-
         cp = build_c_particle(opening_deg, spheres, sphere_diameter=thickness, ring_diameter=diameter)
         vp, _ = sphere_union_volume(cp.positions, thickness)
         vp_kind = f"union of {spheres} spheres of diameter {thickness:g}"
@@ -227,10 +208,8 @@ def volume(
     cols = [c.strip() for c in by.split(",") if c.strip()] if by else []
     res = packing_table(df, diameter=diameter, by=cols, alpha=alpha, particle_volume=vp)
     res["particle_volume_kind"] = vp_kind
-    rows = [_clean(r) for r in res.to_dict(orient="records")]
+    rows = [_strict(r) for r in res.to_dict(orient="records")]
     if out is not None:
-        from ..io import write_manifest, write_table
-
         write_table(out / "packing.csv", res)
         write_manifest(out, {"command": "experiment volume", "config": str(config), "diameter": diameter,
                              "alpha": alpha if alpha is not None else diameter, "thickness": thickness,
@@ -256,8 +235,6 @@ def simulate_weights(
     json_out: bool = typer.Option(False, "--json", help="Print the metadata as JSON."),
 ):
     """Write a SIMULATED cluster-weight table from ring-model samples (the shipped example; not measured data)."""
-    from ..experiment.simulated import simulate_cluster_weights, write_simulated
-
     if n_particles < 1 or trials < 1:
         raise ValueError("--n-particles and --trials must be >= 1")
     sim = simulate_cluster_weights(n_particles=n_particles, trials=trials, rng=seed)

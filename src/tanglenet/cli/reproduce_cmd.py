@@ -8,6 +8,7 @@ from typing import Optional
 
 import typer
 
+from ..study.reproduce import run_reproduce
 from .app import app, echo_json
 
 
@@ -24,8 +25,6 @@ def reproduce(
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Show the stage and trial progress."),
 ):
     """Run the ring/sphere/ER Monte Carlo study, write every figure (PNG, PDF) and report.md / report.html."""
-    from ..reproduce import run_reproduce
-
     if sum([quick, full, tiny]) > 1:
         raise ValueError("choose one of --quick, --full (and the hidden --tiny)")
     if workers is not None and workers <= 0:

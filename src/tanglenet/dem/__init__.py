@@ -7,16 +7,16 @@ starts, and it raises :class:`~tanglenet.dem.engine.LammpsMissing` with the inst
 Modules: ``particles`` (C-particle templates), ``container`` (the funnel), ``config`` (parameters
 and units), ``inputs`` (LAMMPS commands), ``engine`` (loading LAMMPS), ``run`` (pour, settle,
 shake, snapshots), ``lift`` (lifting clusters out of the container), ``worker`` (a run in its own
-process), ``reproduce`` (the DEM stage of ``tanglenet reproduce``).
+process), ``results`` (a run folder -> tables: lifts, observables, fits).  The DEM stage of
+``tanglenet reproduce`` is :mod:`tanglenet.study.dem`.
 """
 
 from .config import DemConfig, load_config
 from .container import Funnel, build_funnel
 from .engine import LammpsMissing, import_lammps, lammps_info
 from .particles import PAPER_SPHERE_COUNTS, CParticle, build_c_particle, ring_frames
-from .reproduce import DEM_SCALES, reproduce_stage
 from .run import DemError, DemResult, in_container_network, run_dem, snapshot_packing
 
 __all__ = ["DemConfig", "load_config", "Funnel", "build_funnel", "LammpsMissing", "import_lammps", "lammps_info",
            "PAPER_SPHERE_COUNTS", "CParticle", "build_c_particle", "ring_frames", "DemError", "DemResult",
-           "in_container_network", "run_dem", "snapshot_packing", "reproduce_stage", "DEM_SCALES"]
+           "in_container_network", "run_dem", "snapshot_packing"]

@@ -32,6 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..geometry import circle_through_points
+
 __all__ = ["PAPER_SPHERE_COUNTS", "CParticle", "build_c_particle", "default_num_spheres",
            "ring_frames"]
 
@@ -170,8 +172,6 @@ def ring_frames(sphere_positions, template: CParticle) -> tuple[np.ndarray, np.n
         The circle through the first, middle and last sphere (exact for a rigid arc); the normal
         is oriented like the template's +z (right-handed along the chain).
     """
-    from ..geometry import circle_through_points
-
     x = np.asarray(sphere_positions, dtype=np.float64)
     if x.ndim != 3 or x.shape[1:] != (template.num_spheres, 3):
         raise ValueError(f"sphere positions must have shape (n, {template.num_spheres}, 3), got {x.shape}")

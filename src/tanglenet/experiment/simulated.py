@@ -26,6 +26,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .. import __version__
+from ..io import write_json, write_table
+from ..models import sample
+from ..random import make_rng, resolve_entropy, seed_sequence
+from .volume import torus_segment_volume
+
 __all__ = ["STEEL_DENSITY_G_PER_MM3", "DEFAULT_STAND_IN", "SimulatedWeights", "simulate_cluster_weights",
            "write_simulated", "EXAMPLE_STEM", "example_path"]
 
@@ -66,10 +72,6 @@ def simulate_cluster_weights(*, n_particles: int = 300, stand_in: dict | None = 
     ``rng`` is the root entropy (an integer, recorded in ``meta``).  Cost: one ring-model sample
     of ``n_particles`` per trial.
     """
-    from ..models import sample
-    from ..random import resolve_entropy, seed_sequence, make_rng
-    from .volume import torus_segment_volume
-
     entropy = resolve_entropy(rng)
     stand_in = dict(DEFAULT_STAND_IN if stand_in is None else stand_in)
     times = [float(t) for t in times]
@@ -106,9 +108,6 @@ def simulate_cluster_weights(*, n_particles: int = 300, stand_in: dict | None = 
 
 def write_simulated(folder, sim: SimulatedWeights) -> list[Path]:
     """Write the two CSV tables and the JSON metadata (atomic writes); returns the paths."""
-    from .. import __version__
-    from ..io import write_json, write_table
-
     folder = Path(folder)
     w = sim.weights.copy()
     w["mass_g"] = w["mass_g"].map(lambda m: float(f"{m:.6g}"))

@@ -50,6 +50,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..models import excluded_volume
+from ..random import make_rng
+
 __all__ = ["AlphaShape", "alpha_shape", "alpha_shape_volume", "tetrahedron_circumradii", "Packing", "packing",
            "torus_segment_volume", "sphere_union_volume", "lens_volume", "packing_table"]
 
@@ -210,8 +213,6 @@ def sphere_union_volume(centres, diameters, *, rng=None, num_samples: int = 2_00
     if rng is None:
         raise ValueError("three or more spheres overlap pairwise, so the union needs the Monte Carlo estimate: "
                          "pass rng= (a seed) to make it reproducible")
-    from ..random import make_rng
-
     gen = make_rng(rng)
     lo, hi = (c - r[:, None]).min(axis=0), (c + r[:, None]).max(axis=0)
     box = float(np.prod(hi - lo))
@@ -258,8 +259,6 @@ def packing(positions, *, diameter: float, alpha: float | None = None,
     ``alpha``); ``particle_volume`` :math:`v_p` e.g. from :func:`torus_segment_volume` or
     :func:`sphere_union_volume`.  Lengths in one unit throughout.
     """
-    from ..models import excluded_volume
-
     D = float(diameter)
     if not (np.isfinite(D) and D > 0):
         raise ValueError(f"diameter must be > 0, got {diameter}")

@@ -74,6 +74,7 @@ import numpy as np
 import pandas as pd
 
 from .. import reference
+from ..io import read_table
 
 __all__ = [
     "REQUIRED_COLUMNS",
@@ -184,8 +185,6 @@ def load_weights(table, *, particle_mass_g=None, n_particles=None,
         df = table.reset_index(drop=True).copy()
         source = "table"
     else:
-        from ..io import read_table
-
         df = read_table(table)
         source = str(Path(table))
     if len(df) == 0:

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .style import LABELS, band, color, new_axes
+from .style import LABELS, band, color, new_axes, new_figure, save_figure
 
 __all__ = ["observable_vs_time", "s1_vs_time", "chi_vs_time", "mean_degree_vs_time", "dem_panel",
            "lifted_vs_in_container", "lifted_vs_time_panel"]
@@ -57,8 +57,6 @@ def mean_degree_vs_time(runs: dict, ax=None):
 
 def dem_panel(runs: dict, path=None):
     """S1, chi and <k> against t side by side; saved (png + pdf) if ``path`` is given. Returns the Figure."""
-    from .style import new_figure, save_figure
-
     fig, axes = new_figure(11.0, 3.2, ncols=3)
     for ax, col in zip(axes, ("S1", "chi", "mean_degree")):
         observable_vs_time(runs, col, ax)
@@ -91,8 +89,6 @@ def lifted_vs_time_panel(runs: dict, lifts: dict, path=None):
     """S1 and <k> against t: the in-container curves of ``runs`` (as :func:`dem_panel`) and, as open
     squares of the same colour, the lifted values of ``lifts`` (label -> lift ``summary.json`` dicts,
     each with its snapshot time ``t``).  Saved (png + pdf) if ``path`` is given. Returns the Figure."""
-    from .style import new_figure, save_figure
-
     fig, axes = new_figure(7.6, 3.2, ncols=2)
     for ax, col in zip(axes, ("S1", "mean_degree")):
         observable_vs_time(runs, col, ax)

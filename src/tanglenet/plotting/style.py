@@ -8,11 +8,11 @@ deficiency (Okabe & Ito 2008, https://jfly.uni-koeln.de/color/).
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from ..io import atomic_path
 
 __all__ = ["OKABE_ITO", "MARKERS", "color", "new_axes", "new_figure", "band", "save_figure", "LABELS"]
 
@@ -85,23 +85,12 @@ def band(ax, x, y, err=None, *, color: str, label: str | None = None, marker: st
 
 
 def save_figure(fig, path, *, formats=("png", "pdf"), dpi: int = 150) -> list[Path]:
-    """Write ``fig`` as ``path`` with each suffix in ``formats``, atomically (temporary name, rename)."""
+    """Write ``fig`` as ``path`` with each suffix in ``formats``, atomically (:func:`tanglenet.io.atomic_path`)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     written = []
     for fmt in formats:
         target = path.with_suffix("." + fmt)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.stem}.", suffix="." + fmt)
-        os.close(fd)
-        try:
+        with atomic_path(target) as tmp:
             fig.savefig(tmp, format=fmt, dpi=dpi)
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a figure is for everyone to read
-            os.replace(tmp, target)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
         written.append(target)
     return written

@@ -18,7 +18,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..reference import PAPER_ETA_C_EFF, PAPER_EXPONENTS, PAPER_TAU
+from .. import __version__
+from ..io import atomic_write_text, git_revision, write_table
+from ..reference import PAPER_ETA_C_EFF, PAPER_EXPONENTS, PAPER_TAU, report_references
+from ..stats import weighted_least_squares
+
+#: Reference values of the comparison table: (paper, literature, literature source).
+PAPER = report_references()
 
 __all__ = ["report_rows", "write_report"]
 
@@ -57,9 +63,7 @@ def _interp_with_err(x, xs, ys, es):
 
 
 def report_rows(out, results: dict) -> list[dict]:
-    """The comparison table as a list of dicts (one per quantity; see :data:`tanglenet.reproduce.REPORT_ROWS`)."""
-    from ..reproduce import PAPER
-
+    """The comparison table as a list of dicts (one per quantity; see :data:`tanglenet.study.reproduce.REPORT_ROWS`)."""
     out = Path(out)
     rows = []
     r = results
@@ -178,14 +182,9 @@ def report_rows(out, results: dict) -> list[dict]:
         e = np.array([_f(d.get("ratio_err")) for _, d in ke])
         ok = np.isfinite(y) & np.isfinite(e) & (e > 0)
         if ok.sum() >= 3:
-            A = np.column_stack([np.ones(ok.sum()), x[ok]])
-            W = 1 / e[ok] ** 2
-            cov = np.linalg.inv(A.T @ (A * W[:, None]))
-            p_ = cov @ (A.T @ (W * y[ok]))
-            chi2 = float((((y[ok] - A @ p_) / e[ok]) ** 2).sum())
-            dof = int(ok.sum()) - 2
-            scale = max(1.0, chi2 / dof) if dof > 0 else 1.0
-            rows.append(_row("<k>/eta extrapolated to N -> inf", p_[0], math.sqrt(cov[0, 0] * scale), literature=1.0,
+            fit = weighted_least_squares(np.column_stack([np.ones(ok.sum()), x[ok]]), y[ok], e[ok])
+            p_, cov, chi2, dof = fit
+            rows.append(_row("<k>/eta extrapolated to N -> inf", p_[0], math.sqrt(cov[0, 0] * fit.scale), literature=1.0,
                              source="N -> inf limit (paper Fig. 4a, Dall & Christensen 2002)",
                              method=f"weighted fit r_inf + a N^(-1/3) to the rows above (a = {p_[1]:.3f}, "
                                     f"chi2/dof = {chi2:.1f}/{dof}; error scaled by sqrt(chi2/dof) when > 1)"))
@@ -330,9 +329,6 @@ def _dem_table(dem: dict) -> list[str]:
 
 def write_report(out, results: dict, *, scale, root: int) -> dict:
     """Write ``report.md``, ``report.html`` and ``report_table.csv`` into ``out``; returns their names and the rows."""
-    from .. import __version__
-    from ..io import atomic_write_text, git_revision, write_table
-
     out = Path(out)
     rows = report_rows(out, results)
     write_table(out / "report_table.csv", pd.DataFrame(rows))

@@ -1,12 +1,9 @@
-r"""Figures of the lifted networks (issue 6): the DEM clusters lifted out one by one, compared with
+r"""Figures of the lifted networks: the DEM clusters lifted out one by one, compared with
 the in-container network and the ring CP model (Kim, Wu & Han, Figs. 1d,f,g,i, 2b-d, 3a-d, 4e,f;
 Extended Data Figs. 2, 4, 5, 7e,f).
 
-Inputs.  ``runs`` maps a label (one opening angle, e.g. ``"θ = 20°"``) to a run folder of
-``tanglenet dem run`` or a list of them (replicas: mean and standard error over the runs); a
-single folder or a list of folders is also accepted (then grouped by the angle in their
-manifests, as :func:`runs_by_angle` does for a parent folder).  A run's lifts are its finished
-``lift_t<s>/`` folders (those with a ``summary.json``, :func:`tanglenet.dem.lift.lift_clusters`).
+Inputs.  ``runs``: run folders of ``tanglenet dem run`` by label, as :mod:`tanglenet.dem.results`
+reads them (a dict label -> folder or list of replica folders, a folder, or a list of folders).
 
 Conventions (the paper's): filled markers are in-container networks, empty markers lifted
 networks; black curves the ring CP model; bands or bars are standard errors over replicas
@@ -16,26 +13,24 @@ the lifted links, as in ``summary.json``.
 
 Every figure function takes ``ax`` (or ``axes``) to draw into, or draws a new figure, and writes
 it as PNG and PDF through :func:`~tanglenet.plotting.style.save_figure` (atomic) when ``path``
-is given.  The table functions (:func:`lift_table`, :func:`cluster_table`,
-:func:`degree_distributions`, :func:`effective_density_points`) return the numbers drawn.
+is given.  The numbers drawn are the tables of :mod:`tanglenet.dem.results` (``lift_table``,
+``cluster_table``, ``degree_distributions``, ``effective_density_points``).
 """
 
 from __future__ import annotations
 
-import json
-from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from ..dem.results import (Lift, cluster_table, degree_distributions, effective_density_points, lift_table, load_lift,
+                           mean_degree_fits, run_groups, run_observables, time_series)
+from ..plotting.style import LABELS, MARKERS, band, color, new_axes, new_figure, save_figure
 from ..reference import PAPER_ETA_C_RING, PAPER_EXPONENTS
+from ..stats import mean_sem
 
-from .style import LABELS, MARKERS, band, color, new_axes, new_figure, save_figure
-
-__all__ = ["Lift", "load_lift", "load_lifts", "runs_by_angle", "lift_table", "cluster_table", "degree_distributions",
-           "mean_degree_fits", "effective_density_points", "lifted_vs_time", "lifted_time_panel",
+__all__ = ["lifted_vs_time", "lifted_time_panel",
            "mean_degree_evolution", "degree_distribution_panel", "percolation_vs_degree", "percolation_panel",
            "vertical_length_vs_eccentricity", "largest_vertical_length", "vertical_length_panel",
            "effective_density_collapse", "lifted_clusters_3d", "PAPER_FSS"]
@@ -44,348 +39,6 @@ __all__ = ["Lift", "load_lift", "load_lifts", "runs_by_angle", "lift_table", "cl
 PAPER_FSS = {"eta_c": PAPER_ETA_C_RING, **PAPER_EXPONENTS}
 
 _BLACK = "#000000"
-
-
-# ----------------------------------------------------------------------------------------------
-# loading
-# ----------------------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class Lift:
-    """One finished lift of a DEM run.
-
-    ``clusters``: clusters.csv (lift order); ``members``: members.parquet (cluster, particle, mol,
-    ring centre x, y, z and normal nx, ny, nz at completion); ``edges``: (M, 2) int64, the lifted
-    links of all clusters (rows of the snapshot table), ``edge_cluster`` (M,) the cluster of each;
-    ``in_container_edges``: (M0, 2) the in-container links of the same snapshot
-    (``networks/t<s>.parquet``), or None if not stored; ``ring_radius``: R = D/2 of the run's
-    particle template (d); ``summary``: summary.json.
-    """
-
-    run: Path
-    folder: Path
-    theta: float
-    n: int
-    t: float
-    ring_radius: float
-    clusters: pd.DataFrame
-    members: pd.DataFrame
-    edges: np.ndarray
-    edge_cluster: np.ndarray
-    in_container_edges: np.ndarray | None
-    summary: dict
-
-
-def _manifest(run: Path) -> dict:
-    from ..io import read_manifest
-
-    return read_manifest(run)
-
-
-def _ring_radius(params: dict) -> float:
-    from ..dem.particles import build_c_particle
-
-    tpl = build_c_particle(float(params["theta"]), params.get("num_spheres"),
-                           ring_diameter=float(params.get("ring_diameter", 8.8)))
-    return float(tpl.ring_radius)
-
-
-def load_lift(folder) -> Lift:
-    """The lift stored in ``folder`` (``<run>/lift_t<s>/``); raises ``ValueError`` if it is not finished.
-
-    Read once per version of its ``summary.json`` (the figures of one report share it): treat the
-    tables of the returned :class:`Lift` as read-only."""
-    folder = Path(folder)
-    summary = folder / "summary.json"
-    if not summary.exists():
-        raise ValueError(f"{folder} holds no finished lift (no summary.json)")
-    return _read_lift(folder.resolve(), summary.stat().st_mtime_ns)
-
-
-@lru_cache(maxsize=64)
-def _read_lift(folder: Path, _version: int) -> Lift:
-    from ..dem.run import snapshot_name
-
-    run = folder.parent
-    params = _manifest(run)["params"]
-    summary = json.loads((folder / "summary.json").read_text())
-    t = float(summary["t"])
-    clusters = pd.read_csv(folder / "clusters.csv")
-    members = pd.read_parquet(folder / "members.parquet")
-    e = pd.read_parquet(folder / "edges.parquet")
-    edges = e[["i", "j"]].to_numpy(np.int64).reshape(-1, 2)
-    net = run / "networks" / f"{snapshot_name(t)}.parquet"
-    ic = pd.read_parquet(net)[["i", "j"]].to_numpy(np.int64).reshape(-1, 2) if net.exists() else None
-    return Lift(run=run, folder=folder, theta=float(params["theta"]), n=int(summary["n"]), t=t,
-                ring_radius=_ring_radius(params), clusters=clusters, members=members, edges=edges,
-                edge_cluster=e["cluster"].to_numpy(np.int64), in_container_edges=ic, summary=summary)
-
-
-def load_lifts(run) -> list[Lift]:
-    """Every finished lift of the run folder ``run``, by snapshot time."""
-    lifts = [load_lift(p) for p in sorted(Path(run).glob("lift_t*")) if (p / "summary.json").exists()]
-    return sorted(lifts, key=lambda x: x.t)
-
-
-def _angle_label(theta: float) -> str:
-    return f"θ = {theta:g}°"
-
-
-def runs_by_angle(folder) -> dict:
-    """``{"θ = 20°": [run folders], ...}`` for the run folders (``theta*_r*``) below ``folder``, by angle."""
-    out = {}
-    runs = [p for p in Path(folder).iterdir() if (p / "manifest.json").exists() and (p / "observables.csv").exists()]
-    for p in sorted(runs, key=lambda p: (float(_manifest(p)["params"]["theta"]), p.name)):
-        out.setdefault(_angle_label(float(_manifest(p)["params"]["theta"])), []).append(p)
-    return out
-
-
-def _groups(runs) -> dict:
-    """label -> list of run folders."""
-    if isinstance(runs, dict):
-        return {str(k): [Path(r) for r in (v if isinstance(v, (list, tuple)) else [v])] for k, v in runs.items()}
-    items = runs if isinstance(runs, (list, tuple)) else [runs]
-    out = {}
-    for r in items:
-        r = Path(r)
-        out.setdefault(_angle_label(float(_manifest(r)["params"]["theta"])), []).append(r)
-    return out
-
-
-def _observables(run: Path) -> pd.DataFrame:
-    return pd.read_csv(run / "observables.csv")
-
-
-def _at(obs: pd.DataFrame, t: float) -> pd.Series | None:
-    hit = obs[np.isclose(obs["t"].to_numpy(float), t, rtol=0, atol=1e-9)]
-    return hit.iloc[0] if len(hit) else None
-
-
-# ----------------------------------------------------------------------------------------------
-# tables
-# ----------------------------------------------------------------------------------------------
-
-def lift_table(runs) -> pd.DataFrame:
-    """One row per lift: label, run, theta, n, t, the lifted S1, S2, chi, mean_degree, num_links,
-    num_clusters, the largest lifted cluster's size, L_z/D and W (d), and the in-container values
-    ``ic_S1``, ``ic_S2``, ``ic_chi``, ``ic_mean_degree`` of the same snapshot (observables.csv)."""
-    rows = []
-    for label, folders in _groups(runs).items():
-        for run in folders:
-            obs = _observables(run)
-            for lf in load_lifts(run):
-                s = lf.summary
-                c = lf.clusters
-                big = c.loc[c["size"].idxmax()] if len(c) else None
-                o = _at(obs, lf.t)
-                rows.append({"label": label, "run": str(run), "theta": lf.theta, "n": lf.n, "t": lf.t,
-                             "S1": s["S1"], "S2": s.get("S2", np.nan), "chi": s["chi"], "mean_degree": s["mean_degree"],
-                             "num_links": s["num_links"], "num_clusters": s["num_clusters"],
-                             "largest_size": np.nan if big is None else int(big["size"]),
-                             "largest_L_z_over_D": np.nan if big is None else float(big["L_z_over_D"]),
-                             "largest_W": np.nan if big is None else float(big["W"]),
-                             **{f"ic_{k}": np.nan if o is None else float(o.get(k, np.nan))
-                                for k in ("S1", "S2", "chi", "mean_degree")}})
-    return pd.DataFrame(rows, columns=["label", "run", "theta", "n", "t", "S1", "S2", "chi", "mean_degree", "num_links",
-                                       "num_clusters", "largest_size", "largest_L_z_over_D", "largest_W", "ic_S1",
-                                       "ic_S2", "ic_chi", "ic_mean_degree"])
-
-
-def _cluster_mean_eccentricity(lf: Lift) -> np.ndarray:
-    """Node-averaged eccentricity of each lifted cluster's own network (its largest component)."""
-    from ..observables import eccentricities
-
-    out = np.zeros(len(lf.clusters))
-    for k, cid in enumerate(lf.clusters["cluster"].to_numpy()):
-        nodes = np.sort(lf.members.loc[lf.members["cluster"] == cid, "particle"].to_numpy(np.int64))
-        ce = lf.edges[lf.edge_cluster == cid]
-        if len(nodes) < 2 or len(ce) == 0:
-            continue
-        out[k] = eccentricities(len(nodes), np.searchsorted(nodes, ce)).mean
-    return out
-
-
-def cluster_table(runs, *, mean_eccentricity: bool = False) -> pd.DataFrame:
-    """Every lifted cluster of every lift: the columns of clusters.csv plus label, run, theta, n,
-    t, ``rank`` (1 = the largest of its lift, ties in lift order) and, with ``mean_eccentricity``,
-    the node-averaged eccentricity of the cluster's own lifted network (``mean_eccentricity``;
-    its largest component, :func:`tanglenet.observables.eccentricities`)."""
-    parts = []
-    for label, folders in _groups(runs).items():
-        for run in folders:
-            for lf in load_lifts(run):
-                c = lf.clusters.copy()
-                c.insert(0, "label", label)
-                c.insert(1, "run", str(run))
-                c.insert(2, "theta", lf.theta)
-                c.insert(3, "n", lf.n)
-                c.insert(4, "t", lf.t)
-                order = np.lexsort((c["cluster"].to_numpy(), -c["size"].to_numpy()))
-                rank = np.empty(len(c), dtype=np.int64)
-                rank[order] = np.arange(1, len(c) + 1)
-                c["rank"] = rank
-                if mean_eccentricity:
-                    c["mean_eccentricity"] = _cluster_mean_eccentricity(lf)
-                parts.append(c)
-    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
-
-
-def degree_distributions(runs) -> list[dict]:
-    r"""P(k) of the in-container and the lifted network at each lift time, averaged over replicas.
-
-    One dict per (label, t, state) with ``label``, ``t``, ``state`` ("in-container" or "lifted"),
-    ``P_k`` (:math:`P(k) = N_k/N`, k = 0..k_max, the mean over replicas; each sums to 1),
-    ``P_k_err`` (standard error, NaN for one replica), ``mean_degree`` (mean over replicas of
-    :math:`\langle k\rangle = 2M/N`), ``replicas`` and ``n``.  The lifted network is the union of
-    the lifted clusters' links on all N particles; in-container links come from
-    ``networks/t<s>.parquet`` (runs without it give no in-container entry).
-    """
-    from ..observables import degree_distribution
-
-    acc = {}
-    for label, folders in _groups(runs).items():
-        for run in folders:
-            for lf in load_lifts(run):
-                for state, edges in (("in-container", lf.in_container_edges), ("lifted", lf.edges)):
-                    if edges is None:
-                        continue
-                    pk = degree_distribution(lf.n, edges)
-                    acc.setdefault((label, round(lf.t, 9), state), []).append((pk, 2.0 * len(edges) / lf.n, lf.n))
-    out = []
-    for (label, t, state), items in acc.items():
-        kmax = max(len(p) for p, _, _ in items)
-        mat = np.zeros((len(items), kmax))
-        for r, (p, _, _) in enumerate(items):
-            mat[r, :len(p)] = p
-        m = len(items)
-        out.append({"label": label, "t": t, "state": state, "P_k": mat.mean(axis=0),
-                    "P_k_err": mat.std(axis=0, ddof=1) / np.sqrt(m) if m > 1 else np.full(kmax, np.nan),
-                    "mean_degree": float(np.mean([k for _, k, _ in items])), "replicas": m,
-                    "n": sorted({n for _, _, n in items})})
-    return out
-
-
-def _mean_sem(df: pd.DataFrame, by: list, cols: list) -> pd.DataFrame:
-    g = df.groupby(by, sort=True)
-    mean = g[cols].mean()
-    cnt = g[cols[0]].count()
-    sem = g[cols].std(ddof=1).div(np.sqrt(cnt), axis=0)
-    sem.columns = [f"{c}_sem" for c in cols]
-    res = pd.concat([mean, sem], axis=1).reset_index()
-    res["replicas"] = cnt.to_numpy()
-    return res
-
-
-def _time_series(runs, column: str) -> dict:
-    """label -> {"in-container": (t, mean, sem, per-run table), "lifted": (...)}: ``column`` against t."""
-    out = {}
-    lifts = lift_table(runs)
-    for label, folders in _groups(runs).items():
-        ic = pd.concat([_observables(r)[["t", column]].assign(run=str(r)) for r in folders], ignore_index=True)
-        lt = lifts[lifts["label"] == label][["t", column, "run"]]
-        out[label] = {}
-        for state, df in (("in-container", ic), ("lifted", lt)):
-            if len(df):
-                s = _mean_sem(df, ["t"], [column])
-                out[label][state] = (s["t"].to_numpy(), s[column].to_numpy(), s[f"{column}_sem"].to_numpy(), df)
-    return out
-
-
-def mean_degree_fits(runs) -> dict:
-    r"""Fits of Eq. 2, :math:`\langle k\rangle(t) = k_0 + \alpha\ln(1 + t/t_0)`, to the in-container
-    and the lifted :math:`\langle k\rangle(t)` of each label (:func:`tanglenet.experiment.evolution.fit_log_growth`).
-
-    Returns ``{label: {"in-container": fit or reason, "lifted": fit or reason}}``: a
-    :class:`~tanglenet.experiment.evolution.LogGrowthFit`, or a string saying why there is none
-    (fewer than 3 distinct times, or no convergence).  With replicas whose standard errors are
-    all > 0 the means are fitted with them as absolute errors; otherwise every run's point is
-    fitted unweighted (errors from the scatter, needs 4 points); with exactly 3 points and one
-    replica the curve goes through them (``extra["exact"]``; its errors mean nothing).
-    """
-    from dataclasses import replace
-
-    from ..experiment.evolution import fit_log_growth
-
-    out = {}
-    for label, series in _time_series(runs, "mean_degree").items():
-        out[label] = {}
-        for state, (t, y, e, df) in series.items():
-            if len(t) < 3:
-                out[label][state] = f"{len(t)} time(s): Eq. 2 needs 3"
-                continue
-            try:
-                if np.all(np.isfinite(e) & (e > 0)):
-                    fit = fit_log_growth(t, y, sigma=e, label=f"{label}, {state}")
-                elif len(df) >= 4:
-                    fit = fit_log_growth(df["t"], df["mean_degree"], label=f"{label}, {state}")
-                else:
-                    fit = fit_log_growth(t, y, sigma=np.ones_like(y), label=f"{label}, {state}")
-                    fit = replace(fit, extra={"exact": True})
-            except ValueError as exc:
-                out[label][state] = str(exc)
-                continue
-            out[label][state] = fit
-    return out
-
-
-def _density_fits(fits) -> dict:
-    """eta(<k>; N) fits: a dict (``stages/ring_fss.json`` "fits"), a reproduce folder, or a
-    ring_fss summary table (fitted here with :func:`tanglenet.fss.fit_density_vs_degree`)."""
-    from ..fss import fit_density_vs_degree
-
-    if isinstance(fits, pd.DataFrame):
-        return fit_density_vs_degree(fits)
-    if isinstance(fits, (str, Path)):
-        p = Path(fits)
-        if (p / "stages" / "ring_fss.json").exists():
-            return {int(k): v for k, v in json.loads((p / "stages" / "ring_fss.json").read_text())["fits"].items()}
-        if (p / "data" / "ring_fss_summary.csv").exists():
-            return fit_density_vs_degree(pd.read_csv(p / "data" / "ring_fss_summary.csv"))
-        raise ValueError(f"{p} holds no ring_fss stage (stages/ring_fss.json or data/ring_fss_summary.csv)")
-    return {int(k): v for k, v in dict(fits).items()}
-
-
-def effective_density_points(runs, fits, *, states=("lifted", "in-container")) -> pd.DataFrame:
-    r"""Per run and time, :math:`\eta_{\rm eff}(\langle k\rangle; N)` (:func:`tanglenet.fss.effective_density`,
-    the ring-model density with the same :math:`\langle k\rangle`) with S1, S2, chi and <k>.
-
-    ``fits``: the eta(<k>; N) fits (see :func:`_density_fits`).  Lifted points at the lift
-    times, in-container points at every snapshot time.  Columns: label, run, n, t, state,
-    mean_degree, S1, S2, chi, eta_eff, ``fit_n`` (the fitted N used: the run's own, the nearest
-    when N lies outside the fitted sizes, -1 when the two neighbouring sizes are interpolated),
-    ``n_extrapolated`` (N outside the fitted sizes), ``k_range`` (the <k> range the fit(s) used
-    were fitted on) and ``k_extrapolated`` (<k> outside it).
-    """
-    from ..fss import effective_density
-
-    f = _density_fits(fits)
-    sizes = sorted(f)
-    rows = []
-    lifts = lift_table(runs)
-    for label, folders in _groups(runs).items():
-        for run in folders:
-            n = int(_manifest(run)["params"]["n"])
-            parts = []
-            if "lifted" in states:
-                mine = lifts[lifts["run"] == str(run)]
-                parts.append(mine[["t", "mean_degree", "S1", "S2", "chi"]].assign(state="lifted"))
-            if "in-container" in states:
-                o = _observables(run)
-                parts.append(o[["t", "mean_degree", "S1", "S2", "chi"]].assign(state="in-container"))
-            # the fit effective_density uses: this N's, the nearest fitted size outside their range,
-            # or (fit_n = -1) the two neighbours interpolated in log N
-            fit_n = n if n in f else sizes[0] if n < sizes[0] else sizes[-1] if n > sizes[-1] else -1
-            ranges = [f[s].get("k_range", [-np.inf, np.inf]) for s in ([fit_n] if fit_n > 0 else sizes)]
-            k_lo, k_hi = max(r[0] for r in ranges), min(r[1] for r in ranges)
-            for df in parts:
-                for r in df.itertuples(index=False):
-                    k = float(r.mean_degree)
-                    rows.append({"label": label, "run": str(run), "n": n, "t": float(r.t), "state": r.state,
-                                 "mean_degree": k, "S1": float(r.S1), "S2": float(r.S2), "chi": float(r.chi),
-                                 "eta_eff": float(effective_density(k, n, f)), "fit_n": int(fit_n),
-                                 "n_extrapolated": fit_n not in (n, -1), "k_extrapolated": not (k_lo <= k <= k_hi),
-                                 "k_range": (float(k_lo), float(k_hi))})
-    return pd.DataFrame(rows)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -420,7 +73,7 @@ def lifted_vs_time(runs, column: str = "S1", ax=None, *, in_container: bool = Fa
     t, mean :math:`\pm` s.e. over replicas per label (empty markers); ``in_container`` adds the
     in-container curve (filled markers, thin).  Returns the Axes."""
     ax = new_axes(ax)
-    for i, (label, series) in enumerate(_time_series(runs, column).items()):
+    for i, (label, series) in enumerate(time_series(runs, column).items()):
         if in_container and "in-container" in series:
             t, y, e, _ = series["in-container"]
             band(ax, t, y, e, color=color(i), label=f"{label}, in-container", markersize=2.5, alpha=0.12)
@@ -455,7 +108,7 @@ def mean_degree_evolution(runs, ax=None, *, fits=True, path=None):
     ax = new_axes(ax, width=4.6)
     fitted = fits if isinstance(fits, dict) else mean_degree_fits(runs) if fits else {}
     notes = []
-    for i, (label, series) in enumerate(_time_series(runs, "mean_degree").items()):
+    for i, (label, series) in enumerate(time_series(runs, "mean_degree").items()):
         for state, filled in (("in-container", True), ("lifted", False)):
             if state not in series:
                 continue
@@ -500,7 +153,7 @@ def degree_distribution_panel(runs, axes=None, *, log: bool = False, path=None):
         fig, axes = new_figure(8.4, 3.4, ncols=2, sharey=True)
     fig = axes[0].figure
     dists = degree_distributions(runs)
-    keys = sorted({(d["label"], d["t"]) for d in dists}, key=lambda k: (list(_groups(runs)).index(k[0]), k[1]))
+    keys = sorted({(d["label"], d["t"]) for d in dists}, key=lambda k: (list(run_groups(runs)).index(k[0]), k[1]))
     for ax, state, filled in ((axes[0], "in-container", True), (axes[1], "lifted", False)):
         mine = [d for d in dists if d["state"] == state]
         kmax = max([len(d["P_k"]) for d in mine] + [int(np.ceil(d["mean_degree"] + 4 * np.sqrt(d["mean_degree"]))) + 2
@@ -556,14 +209,14 @@ def percolation_vs_degree(runs, column: str = "S1", ax=None, *, ring=None, per_r
         band(ax, r["mean_degree"], r[column], r.get(f"{column}_sem"), color=_BLACK, marker=None, alpha=0.2,
              label="ring CP" + (f", N = {ns[0]}" if len(ns) == 1 else ""), zorder=1)
     lifts = lift_table(runs)
-    for i, (label, folders) in enumerate(_groups(runs).items()):
-        ic = pd.concat([_observables(r)[["t", "mean_degree", column]].assign(run=str(r)) for r in folders],
+    for i, (label, folders) in enumerate(run_groups(runs).items()):
+        ic = pd.concat([run_observables(r)[["t", "mean_degree", column]].assign(run=str(r)) for r in folders],
                        ignore_index=True)
         lt = lifts[lifts["label"] == label][["t", "mean_degree", column, "run"]]
         for state, df, filled in (("in-container", ic, True), ("lifted", lt, False)):
             if not len(df):
                 continue
-            s = _mean_sem(df, ["t"], ["mean_degree", column])
+            s = mean_sem(df, ["t"], ["mean_degree", column], count="replicas")
             c = color(i)
             if per_run and s["replicas"].max() > 1:
                 ax.plot(df["mean_degree"], df[column], ls="none", marker=".", ms=2.5, color=c, alpha=0.4)
@@ -600,7 +253,7 @@ def vertical_length_vs_eccentricity(runs, ax=None, *, eccentricity: str = "hook"
     if "spilled" in tab:
         tab = tab[~tab["spilled"].fillna(False).astype(bool)]
     xcol = {"hook": "hook_eccentricity", "mean": "mean_eccentricity"}[eccentricity]
-    groups = list(_groups(runs))
+    groups = list(run_groups(runs))
     m = len(groups)
     hi = 0.0
     for i, label in enumerate(groups):
@@ -657,11 +310,11 @@ def largest_vertical_length(runs, ax=None, *, ring=None, k_half: dict | float | 
              marker=None, alpha=0.2, label="ring CP, mean eccentricity" + (f", N = {ns[0]}" if len(ns) == 1 else ""),
              zorder=1)
     lifts = lift_table(runs)
-    for i, label in enumerate(_groups(runs)):
+    for i, label in enumerate(run_groups(runs)):
         g = lifts[lifts["label"] == label]
         if not len(g):
             continue
-        s = _mean_sem(g, ["t"], ["mean_degree", "largest_L_z_over_D"])
+        s = mean_sem(g, ["t"], ["mean_degree", "largest_L_z_over_D"], count="replicas")
         rep = s["replicas"] > 1
         c = color(i)
         ax.errorbar(s["mean_degree"] / kh(label), s["largest_L_z_over_D"],
@@ -715,15 +368,15 @@ def effective_density_collapse(runs, fits, axes=None, *, eta_c: float = PAPER_FS
     axes = np.asarray(axes).reshape(2, 2)
     fig = axes[0, 0].figure
     pts = effective_density_points(runs, fits, states=states)
-    order = list(_groups(runs))
+    order = list(run_groups(runs))
     keys = sorted({(r.label, r.n) for r in pts.itertuples()}, key=lambda k: (order.index(k[0]), k[1]))
     shape = {"lifted": "o", "in-container": "s"}
     left_out = 0
     for (label, n), g in pts.groupby(["label", "n"], sort=False):
         c = color(keys.index((label, n)))
         for state, gs in g.groupby("state"):
-            s = _mean_sem(gs.assign(k_extrapolated=gs["k_extrapolated"].astype(float)), ["t"],
-                          ["eta_eff", "S1", "S2", "chi", "k_extrapolated"])
+            s = mean_sem(gs.assign(k_extrapolated=gs["k_extrapolated"].astype(float)), ["t"],
+                         ["eta_eff", "S1", "S2", "chi", "k_extrapolated"], count="replicas")
             faded = s["k_extrapolated"].to_numpy() > 0
             if not extrapolate:
                 left_out += int(faded.sum())

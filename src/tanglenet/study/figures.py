@@ -1,7 +1,7 @@
 r"""The paper's multi-panel figures, assembled from a ``tanglenet reproduce`` output folder.
 
 Each ``figure_*`` function takes the output folder and the stage results (``{stage: dict}``, as
-:func:`tanglenet.reproduce.run_reproduce` returns) and returns a :class:`matplotlib.figure.Figure`
+:func:`tanglenet.study.reproduce.run_reproduce` returns) and returns a :class:`matplotlib.figure.Figure`
 whose panels come from the single-kind functions of :mod:`.networks`, :mod:`.percolation` and
 :mod:`.spectra`.  :func:`write_all_figures` writes them all (PNG and PDF) under ``figures/``.
 The Monte Carlo stand-ins: the paper's Figs. 2 and 3 compare DEM networks with the ring CP model;
@@ -17,8 +17,9 @@ import pandas as pd
 
 from ..reference import PAPER_ETA_C_EFF, PAPER_ETA_C_RING, PAPER_EXPONENTS, PAPER_TAU
 
-from . import networks, percolation, spectra
-from .style import new_figure, save_figure
+from ..ensembles import load_arrays, load_trials, summarize_arrays
+from ..plotting import networks, percolation, spectra
+from ..plotting.style import new_figure, save_figure
 
 __all__ = ["FIGURES", "write_all_figures", "figure_2", "figure_3", "figure_4", "extended_data_6",
            "extended_data_7", "extended_data_9", "pooled_cluster_sizes", "mean_degree_distributions"]
@@ -33,16 +34,12 @@ def _csv(out: Path, name: str) -> pd.DataFrame:
 
 
 def _arrays(out: Path, sweep: str):
-    from ..ensembles import load_arrays, load_trials
-
     folder = Path(out) / "sweeps" / sweep
     return load_trials(folder), load_arrays(folder)
 
 
 def mean_degree_distributions(out, targets=(1.0, 2.1, 3.0, 5.0)) -> list[dict]:
     """Mean P(k) of the ring N = 4000 sweep at the grid points whose <k> is closest to ``targets``."""
-    from ..ensembles import summarize_arrays
-
     trials, arrays = _arrays(out, "ring_broad")
     summ = _csv(out, "ring_broad_summary.csv")
     avg = summarize_arrays(trials, arrays[arrays["name"] == "P_k"])
@@ -64,8 +61,6 @@ def pooled_cluster_sizes(out, targets=(1.0, 2.1, 3.0, 5.0)) -> dict:
     The sweep store keeps n_s per trial as a dense histogram ``n_s[s - 1]``
     (:mod:`tanglenet.ensembles`), so the average is :func:`~tanglenet.ensembles.summarize_arrays`.
     """
-    from ..ensembles import summarize_arrays
-
     trials, arrays = _arrays(out, "ring_broad")
     summ = _csv(out, "ring_broad_summary.csv")
     avg = summarize_arrays(trials, arrays[arrays["name"] == "n_s"])

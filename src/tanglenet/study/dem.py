@@ -5,7 +5,7 @@
 (eta, phi) at a few snapshot times, lifts the clusters out where the scale's time budget allows,
 and draws S1/chi/<k> against t and in-container against lifted values
 (:mod:`tanglenet.plotting.dem`) and, where lifts ran, the lifted-network figures of
-:mod:`tanglenet.plotting.lift` (Figs. 1d,f,g,i, 2b-d, 3a-d, 4e,f) against the ring-model results
+:mod:`tanglenet.study.lift_figures` (Figs. 1d,f,g,i, 2b-d, 3a-d, 4e,f) against the ring-model results
 of the enclosing ``tanglenet reproduce`` run (:func:`_ring_results`).
 
 =====  =================================================  ============================================
@@ -37,9 +37,22 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+
+import pandas as pd
+
+from ..dem.config import DemConfig
+from ..dem.results import effective_density_points, load_lifts
+from ..dem.run import snapshot_name
+from ..dem.worker import run_workers
+from ..io import jsonable
+from ..plotting.dem import dem_panel, lifted_vs_time_panel, observable_vs_time
+from ..plotting.style import new_figure, save_figure
+from ..reference import PAPER_ETA_C_RING
+from . import lift_figures as pl
 
 __all__ = ["DemScale", "DEM_SCALES", "reproduce_stage"]
 
@@ -71,14 +84,6 @@ _OBS_COLUMNS = ("t", "S1", "chi", "mean_degree", "num_links", "height_mean", "vo
                 "packing_fraction")
 
 
-def _finite(x):
-    try:
-        x = float(x)
-    except (TypeError, ValueError):
-        return None
-    return x if math.isfinite(x) else None
-
-
 def _label(theta: float) -> str:
     return f"θ = {theta:g}°"
 
@@ -95,11 +100,6 @@ def reproduce_stage(out_dir, *, scale: str, seed: int, jobs: int | None = None) 
     ``figures_skipped`` (stem -> why that figure was not drawn) and ``wall_s``.  Raises
     ``RuntimeError`` with the worker's log tail if a run fails.
     """
-    import pandas as pd
-
-    from .config import DemConfig
-    from .run import snapshot_name
-
     if scale not in DEM_SCALES:
         raise ValueError(f"unknown DEM scale {scale!r}; choose one of {', '.join(DEM_SCALES)}")
     sc = DEM_SCALES[scale]
@@ -112,8 +112,6 @@ def reproduce_stage(out_dir, *, scale: str, seed: int, jobs: int | None = None) 
                                        spawn_key=[p, 0]))
         specs.append({"config": cfg.to_dict(), "out": str(out / f"theta{theta:g}_r0"), "ranks": 1,
                       "progress": scale == "full", "lift_times": list(sc.lift_times)})
-    from .worker import run_workers
-
     jobs = jobs or max(1, min(len(specs), os.cpu_count() or 1))
     done = run_workers(specs, jobs=jobs)
     failed = [d for d in done if d["returncode"] != 0]
@@ -125,7 +123,7 @@ def reproduce_stage(out_dir, *, scale: str, seed: int, jobs: int | None = None) 
         folder = Path(spec["out"])
         obs = pd.read_csv(folder / "observables.csv")
         cols = [c for c in _OBS_COLUMNS if c in obs.columns]
-        rows = [{k: _finite(v) for k, v in r.items()} for r in obs[cols].to_dict("records")]
+        rows = jsonable(obs[cols].astype(float).to_dict("records"), finite_only=True)
         summaries = []
         for t in sc.lift_times:
             s = json.loads((folder / f"lift_{snapshot_name(t)}" / "summary.json").read_text())
@@ -148,8 +146,6 @@ def _ring_results(out: Path) -> dict:
     the curve tables ``ring`` (data/ring_broad_summary.csv) and ``eccentricity``
     (data/ring_eccentricity_summary.csv), the eta(<k>; N) ``fits`` (stages/ring_fss.json) and the
     collapse's ``eta_c`` (stages/collapse.json); each None when that stage has not run."""
-    import pandas as pd
-
     root = out.parent
     res = {"ring": None, "eccentricity": None, "fits": None, "eta_c": None}
     try:
@@ -170,17 +166,12 @@ def _ring_results(out: Path) -> dict:
 def _figures(out: Path, tables: dict, lifts: dict, *, folders: dict | None = None, skipped: dict | None = None) -> dict:
     """figures/dem_time (S1, chi, <k> against t), figures/dem_packing (alpha-shape eta and phi
     against t) and, with lifts, figures/dem_lifted (in-container vs lifted S1 and <k> against t)
-    and the lifted-network figures of :mod:`tanglenet.plotting.lift` (``folders``: label -> run
+    and the lifted-network figures of :mod:`tanglenet.study.lift_figures` (``folders``: label -> run
     folder): dem_lifted_time (Figs. 1f,g,i), dem_degree_time (Fig. 2d), dem_degree_distribution
     (Fig. 2b,c), dem_percolation (Fig. 3a,b, against the ring CP curve of this reproduce run),
     dem_vertical_length (Fig. 3c,d), dem_fss (Fig. 4e,f with this run's eta(<k>; N) fits) and
     dem_lifted_3d (Fig. 1d); PNG + PDF.  A figure whose data are missing is not drawn: its reason
     goes to ``skipped`` (stem -> reason) and to stderr."""
-    import sys
-
-    from ..plotting.dem import dem_panel, lifted_vs_time_panel, observable_vs_time
-    from ..plotting.style import new_figure, save_figure
-
     skipped = {} if skipped is None else skipped
     fig_dir = out / "figures"
     figs = {}
@@ -199,8 +190,6 @@ def _figures(out: Path, tables: dict, lifts: dict, *, folders: dict | None = Non
     figs["dem_lifted"] = "figures/dem_lifted.png"
     if not folders:
         return figs
-
-    from ..plotting import lift as pl
 
     runs = {label: f for label, f in folders.items() if lifts.get(label)}
     ring = _ring_results(out)
@@ -245,16 +234,16 @@ def _figures(out: Path, tables: dict, lifts: dict, *, folders: dict | None = Non
     if not ring["fits"]:
         skip("dem_fss", "no eta(<k>; N) fits of the ring model (the ring_fss stage of this reproduce run is missing)")
     else:
-        pts = pl.effective_density_points(runs, ring["fits"])
+        pts = effective_density_points(runs, ring["fits"])
         if not len(pts) or pts["k_extrapolated"].all():
             k_lo, k_hi = pts["k_range"].iloc[0] if len(pts) else (math.nan, math.nan)
             skip("dem_fss", f"every DEM <k> lies outside the range the eta(<k>; N) fit was made on "
                             f"([{k_lo:.2f}, {k_hi:.2f}])")
         else:
-            eta_c = ring["eta_c"] if ring["eta_c"] is not None else pl.PAPER_FSS["eta_c"]
+            eta_c = ring["eta_c"] if ring["eta_c"] is not None else PAPER_ETA_C_RING
             draw("dem_fss", lambda p: pl.effective_density_collapse(runs, ring["fits"], eta_c=float(eta_c), path=p))
     first = next(iter(runs.values()))
-    done = pl.load_lifts(first)
+    done = load_lifts(first)
     if done:
         draw("dem_lifted_3d", lambda p: pl.lifted_clusters_3d(done[-1], path=p))
     else:

@@ -21,7 +21,7 @@ cluster_sizes      n_s at the threshold and the exponent tau (Fig. 3g)
 spectra            adjacency spectra of ring, sphere and ER networks at <k> = 0.33, 0.70, 5.7 (Fig. 3f, ED 9)
 network            one ring network for the force-directed drawing (Fig. 2a)
 collapse           FSS collapses and fitted exponents (Fig. 4c, d); beta, gamma at eta_c in periodic boxes
-dem                DEM figures: a hook, run only when LAMMPS and ``tanglenet.dem.reproduce_stage`` exist
+dem                the DEM study and its figures (:mod:`tanglenet.study.dem`), run only when LAMMPS is installed
 figures            every figure as PNG and PDF (``figures/``)
 report             ``report.md`` and ``report.html`` (figures inline) with the comparison table
 =================  ==============================================================================
@@ -46,9 +46,21 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .io import read_manifest, write_json, write_manifest, write_table
-from .random import resolve_entropy
-from .reference import EXPONENTS_3D, PAPER_ETA_C_RING, PAPER_EXPONENTS, report_references
+from tqdm.auto import tqdm
+
+from ..ensembles import NZSpec, SweepSpec, load_trials, run_nz, run_sweep, summarize
+from ..fss import (collapse, excluded_volume_mc, fit_collapse, fit_density_vs_degree, nz_ratio_threshold,
+                   ratio_threshold, spanning_threshold, wrapping_threshold)
+from ..io import jsonable, read_manifest, write_json, write_manifest, write_npz, write_table
+from ..models import sample
+from ..observables import adjacency_eigenvalues, fit_cluster_exponent, spectral_density
+from ..random import resolve_entropy
+from ..reference import EXPONENTS_3D, PAPER_ETA_C_RING, PAPER_EXPONENTS, report_references
+from ..stats import interpolate, mean_sem, ratio_with_error, weighted_least_squares
+from ..dem.engine import lammps_info
+from . import dem as dem_stage
+from .figures import write_all_figures
+from .report import write_report
 
 __all__ = ["Scale", "SCALES", "STAGES", "run_reproduce", "stage_entropy", "REPORT_ROWS", "load_stage"]
 
@@ -163,44 +175,16 @@ class Context:
 
 
 def _tqdm(ctx: Context, total: int, desc: str):
-    from tqdm.auto import tqdm
-
     return tqdm(total=total, desc=desc, unit="trial", disable=not ctx.progress, dynamic_ncols=True, leave=False)
 
 
 def _sweep(ctx: Context, name: str, spec):
-    from .ensembles import load_trials, run_sweep
-
     folder = ctx.out / "sweeps" / name
     run_sweep(spec, folder, seed=ctx.entropy if not (folder / "manifest.json").exists() else None,
               workers=ctx.workers, progress=ctx.progress)
     return load_trials(folder)
 
 
-def _summary(trials: pd.DataFrame) -> pd.DataFrame:
-    from .ensembles import summarize
-
-    return summarize(trials)
-
-
-def _interp(x, xs, ys):
-    xs = np.asarray(xs, dtype=float)
-    ys = np.asarray(ys, dtype=float)
-    o = np.argsort(xs)
-    return float(np.interp(x, xs[o], ys[o], left=np.nan, right=np.nan))
-
-
-def _clean(obj):
-    """JSON-safe copy (drops DataFrames, turns numpy scalars into Python)."""
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items() if not isinstance(v, pd.DataFrame)}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (np.floating, np.integer, np.bool_)):
-        return obj.item()
-    return obj
 
 
 # ---------------------------------------------------------------------------------------------
@@ -209,8 +193,6 @@ def _clean(obj):
 
 def stage_excluded_volume(ctx: Context) -> dict:
     """Monte Carlo excluded volumes (ring vs pi/3; sphere, disk as checks)."""
-    from .fss import excluded_volume_mc
-
     out = {}
     for i, model in enumerate(("ring", "sphere", "disk")):
         m = ctx.scale.vex_samples if model == "ring" else max(ctx.scale.vex_samples // 4, 10_000)
@@ -240,19 +222,16 @@ def _ratio_window(ctx: Context, half_width: float = 0.25) -> tuple[float, float]
 
 
 def stage_ring_fss(ctx: Context) -> dict:
-    from .ensembles import SweepSpec
-    from .fss import fit_density_vs_degree, ratio_threshold
-
     s = ctx.scale
     trials = _sweep(ctx, "ring_fss", SweepSpec(models=("ring",), ns=s.fss_ns, densities=s.fss_etas,
                                                trials=s.fss_trials))
-    summ = _summary(trials)
+    summ = summarize(trials)
     ratio = trials.assign(ratio=trials["S2"] / trials["S1"])
-    rs = ratio.groupby(["n", "eta"])["ratio"].agg(["mean", "sem"]).reset_index()
-    summ = summ.merge(rs.rename(columns={"mean": "ratio_trialmean", "sem": "ratio_trialmean_sem"}), on=["n", "eta"])
+    rs = mean_sem(ratio, ["n", "eta"], ["ratio"]).drop(columns="count")
+    summ = summ.merge(rs.rename(columns={"ratio": "ratio_trialmean", "ratio_sem": "ratio_trialmean_sem"}),
+                      on=["n", "eta"])
     # the paper's S2/S1 is the ratio of the ensemble means; its error by propagation
-    summ["ratio"] = summ["S2"] / summ["S1"]
-    summ["ratio_sem"] = summ["ratio"] * np.sqrt((summ["S2_sem"] / summ["S2"]) ** 2 + (summ["S1_sem"] / summ["S1"]) ** 2)
+    summ["ratio"], summ["ratio_sem"] = ratio_with_error(summ["S2"], summ["S2_sem"], summ["S1"], summ["S1_sem"])
     write_table(ctx.path("data", "ring_fss_summary.csv"), summ)
     window = _ratio_window(ctx)
     thr = ratio_threshold(trials, n_boot=s.n_boot, seed=ctx.entropy % 2**32, window=window)
@@ -260,25 +239,23 @@ def stage_ring_fss(ctx: Context) -> dict:
     fits = fit_density_vs_degree(summ)
     k_over_eta = {}
     for n, g in summ.groupby("n"):
-        k = _interp(PAPER_ETA_C_RING, g["eta"], g["mean_degree"])
-        ke = _interp(PAPER_ETA_C_RING, g["eta"], g["mean_degree_sem"])
+        k = interpolate(PAPER_ETA_C_RING, g["eta"], g["mean_degree"])
+        ke = interpolate(PAPER_ETA_C_RING, g["eta"], g["mean_degree_sem"])
         k_over_eta[int(n)] = {"eta": PAPER_ETA_C_RING, "mean_degree": k, "ratio": k / PAPER_ETA_C_RING,
                               "ratio_err": ke / PAPER_ETA_C_RING}
     return {"threshold": thr, "fits": fits, "k_over_eta": k_over_eta, "trials": int(len(trials))}
 
 
 def stage_ring_broad(ctx: Context) -> dict:
-    from .ensembles import SweepSpec
-
     s = ctx.scale
     spec = SweepSpec(models=("ring",), ns=(s.broad_n,), densities=s.broad_etas, trials=s.broad_trials,
                      observables=("clustering", "clustering_k2", "P_k", "n_s"))
     trials = _sweep(ctx, "ring_broad", spec)
-    summ = _summary(trials)
+    summ = summarize(trials)
     # the exact eccentricity costs ~0.5 s per dense sample: its own, coarser sweep (every other eta)
     ecc = SweepSpec(models=("ring",), ns=(s.broad_n,), densities=s.broad_etas[1::2], trials=s.ecc_trials,
                     observables=("eccentricity_mean",))
-    esum = _summary(_sweep(ctx, "ring_eccentricity", ecc))
+    esum = summarize(_sweep(ctx, "ring_eccentricity", ecc))
     write_table(ctx.path("data", "ring_eccentricity_summary.csv"), esum)
     write_table(ctx.path("data", "ring_broad_summary.csv"), summ)
     s1 = summ.sort_values("eta")
@@ -294,13 +271,11 @@ def stage_ring_broad(ctx: Context) -> dict:
 
 
 def stage_sphere_broad(ctx: Context) -> dict:
-    from .ensembles import SweepSpec
-
     s = ctx.scale
     spec = SweepSpec(models=("sphere",), ns=(s.broad_n,), densities=s.broad_etas, trials=s.broad_trials,
                      boundaries=(False, True), observables=("clustering", "clustering_k2"))
     trials = _sweep(ctx, "sphere_broad", spec)
-    summ = _summary(trials)
+    summ = summarize(trials)
     write_table(ctx.path("data", "sphere_broad_summary.csv"), summ)
     per = summ[summ["periodic"]]
     # Dall & Christensen: C (k >= 2 nodes) = 15/32 for 3D random geometric graphs; dense points only
@@ -313,20 +288,15 @@ def stage_sphere_broad(ctx: Context) -> dict:
 
 
 def stage_er_broad(ctx: Context) -> dict:
-    from .ensembles import SweepSpec
-
     s = ctx.scale
     spec = SweepSpec(models=("er",), ns=(s.broad_n,), densities=s.er_degrees, trials=s.er_trials,
                      observables=("clustering",))
-    summ = _summary(_sweep(ctx, "er_broad", spec))
+    summ = summarize(_sweep(ctx, "er_broad", spec))
     write_table(ctx.path("data", "er_broad_summary.csv"), summ)
     return {"rows": int(len(summ))}
 
 
 def stage_nz_ring(ctx: Context) -> dict:
-    from .ensembles import NZSpec, run_nz
-    from .fss import nz_ratio_threshold
-
     s = ctx.scale
     folder = ctx.out / "sweeps" / "nz_ring"
     spec = NZSpec(model="ring", ns=s.nz_ns, samples=s.nz_samples, periodic=False, max_density=3.0,
@@ -339,10 +309,8 @@ def stage_nz_ring(ctx: Context) -> dict:
                              window=window)
     thr["window"] = list(window)
     c = curves[curves["ensemble"] == "fixed_m"]
-    agg = c.groupby(["n", "eta"]).agg(S1=("S1", "mean"), S2=("S2", "mean"), S1_sem=("S1", "sem"),
-                                      S2_sem=("S2", "sem")).reset_index()
-    agg["ratio"] = agg["S2"] / agg["S1"]
-    agg["ratio_sem"] = agg["ratio"] * np.sqrt((agg["S2_sem"] / agg["S2"]) ** 2 + (agg["S1_sem"] / agg["S1"]) ** 2)
+    agg = mean_sem(c, ["n", "eta"], ["S1", "S2"]).drop(columns="count")
+    agg["ratio"], agg["ratio_sem"] = ratio_with_error(agg["S2"], agg["S2_sem"], agg["S1"], agg["S1_sem"])
     write_table(ctx.path("data", "nz_ring_ratio.csv"), agg)
     return {"threshold": thr, "spanning": _walled_spanning(res["samples"], n_boot=s.n_boot, seed=ctx.entropy % 2**32)}
 
@@ -353,8 +321,6 @@ def _walled_spanning(samples: pd.DataFrame, *, n_boot: int, seed: int) -> dict:
     direction (mean over x, y, z) and in any direction (a sweep that never spanned, at small N,
     counts as spanning beyond its end: exact for the crossings well below eta = 3); ``{"error":
     ...}`` where it cannot be had."""
-    from .spanning import spanning_threshold
-
     out = {}
     for kind in ("one", "any"):
         try:
@@ -365,9 +331,6 @@ def _walled_spanning(samples: pd.DataFrame, *, n_boot: int, seed: int) -> dict:
 
 
 def stage_nz_periodic(ctx: Context) -> dict:
-    from .ensembles import NZSpec, run_nz
-    from .fss import wrapping_threshold
-
     s = ctx.scale
     out = {}
     for i, model in enumerate(("ring", "sphere", "disk")):
@@ -379,9 +342,7 @@ def stage_nz_periodic(ctx: Context) -> dict:
         res = run_nz(spec, folder, seed=None if (folder / "manifest.json").exists() else ent, progress=ctx.progress)
         w = wrapping_threshold(res["samples"], kind="any", n_boot=s.n_boot, seed=ent % 2**32)
         wc = res["curves"][res["curves"]["ensemble"] == "poisson"]
-        agg = wc.groupby(["n", "eta"]).agg(wrap_any=("wrap_any", "mean"), wrap_any_sem=("wrap_any", "sem"),
-                                           S1=("S1", "mean"), S1_sem=("S1", "sem"),
-                                           chi=("chi", "mean"), chi_sem=("chi", "sem")).reset_index()
+        agg = mean_sem(wc, ["n", "eta"], ["wrap_any", "S1", "chi"]).drop(columns="count")
         write_table(ctx.path("data", f"nz_periodic_{model}.csv"), agg)
         out[model] = w
     return out
@@ -389,12 +350,9 @@ def stage_nz_periodic(ctx: Context) -> dict:
 
 def stage_cluster_sizes(ctx: Context) -> dict:
     """n_s at the threshold: N = 4000 non-periodic at <k> ~ 2.1 (Fig. 3g) and a large periodic box for tau."""
-    from .models import sample
-    from .observables import fit_cluster_exponent
-
     s = ctx.scale
     broad = pd.read_csv(ctx.out / "data" / "ring_broad_summary.csv").sort_values("mean_degree")
-    eta_fig = _interp(2.1, broad["mean_degree"], broad["eta"])
+    eta_fig = interpolate(2.1, broad["mean_degree"], broad["eta"])
     eta_c = _periodic_ring_threshold(ctx)[0]
     if not np.isfinite(eta_c):
         eta_c = ctx.results.get("nz_ring", {}).get("threshold", {}).get("eta_c", PAPER_ETA_C_RING)
@@ -424,9 +382,7 @@ def stage_cluster_sizes(ctx: Context) -> dict:
             bar.close()
             k_mean = float(np.mean(ks))
             offsets = np.concatenate([[0], np.cumsum([len(a) for a in sizes])])
-            tmp = path.with_suffix(".tmp.npz")
-            np.savez(tmp, sizes=np.concatenate(sizes), offsets=offsets, mean_degree=k_mean, n=n, eta=eta)
-            os.replace(tmp, path)
+            write_npz(path, sizes=np.concatenate(sizes), offsets=offsets, mean_degree=k_mean, n=n, eta=eta)
         allsz = np.concatenate(sizes)
         counts = np.bincount(allsz)
         svals = np.nonzero(counts)[0]
@@ -450,8 +406,6 @@ def stage_cluster_sizes(ctx: Context) -> dict:
 def _split_largest(smp) -> tuple[np.ndarray, np.ndarray]:
     """Eigenvalues of the largest cluster and of the rest of the network (the spectrum of a
     block-diagonal adjacency matrix is the union of its blocks'), so the giant is diagonalised once."""
-    from .observables import adjacency_eigenvalues
-
     big = adjacency_eigenvalues(smp.n, smp.edges, part="largest")
     in_big = smp.labels == smp.labels[np.argmax(np.bincount(smp.labels))]
     keep = ~in_big
@@ -469,9 +423,6 @@ SPECTRUM_BINS = 0.2 * (np.arange(-101, 103) - 0.5)
 
 def _spectrum_sample(model: str, n: int, eta: float, entropy: int, key: tuple) -> tuple:
     """One sample's unit-area P(lambda) of the whole network and of its largest cluster, and its <k>."""
-    from .models import sample
-    from .observables import spectral_density
-
     smp = sample(model, int(n), float(eta), rng=np.random.SeedSequence(entropy, spawn_key=key))
     big, rest = _split_largest(smp)
     return (key, spectral_density(np.concatenate([big, rest]), bins=SPECTRUM_BINS).density,
@@ -518,7 +469,7 @@ def stage_spectra(ctx: Context) -> dict:
                 eta = k
             else:
                 c = curves[model].sort_values("mean_degree")
-                eta = _interp(k, c["mean_degree"], c["eta"])
+                eta = interpolate(k, c["mean_degree"], c["eta"])
                 if not np.isfinite(eta):  # outside the broad grid: <k> ~ eta
                     eta = k
             jobs[key] = (model, k, float(eta), [(i, j, r) for r in range(s.spectra_samples)])
@@ -538,10 +489,8 @@ def stage_spectra(ctx: Context) -> dict:
                 dens_big = np.mean([t[2] for t in res], axis=0)
                 kmean = float(np.mean([t[3] for t in res]))
                 path = ctx.path("data", "spectra", f"{key}.npz")
-                tmp = path.with_suffix(".tmp.npz")
-                np.savez(tmp, bins=SPECTRUM_BINS, all=dens_all, largest=dens_big, eta=eta, mean_degree=kmean,
-                         samples=len(res))
-                os.replace(tmp, path)
+                write_npz(path, bins=SPECTRUM_BINS, all=dens_all, largest=dens_big, eta=eta, mean_degree=kmean,
+                          samples=len(res))
                 out[key] = {"model": model, "target_mean_degree": k, "eta": eta, "mean_degree": kmean,
                             "samples": len(res)}
             bar.close()
@@ -552,8 +501,6 @@ def stage_spectra(ctx: Context) -> dict:
 
 
 def stage_network(ctx: Context) -> dict:
-    from .models import sample
-
     n = ctx.scale.drawing_n
     smp = sample("ring", n, 3.0, rng=np.random.SeedSequence(ctx.entropy))
     write_table(ctx.path("data", "network_edges.csv"), pd.DataFrame(smp.edges, columns=["i", "j"]))
@@ -562,8 +509,6 @@ def stage_network(ctx: Context) -> dict:
 
 def stage_collapse(ctx: Context) -> dict:
     """Collapse quality with the paper's exponents and eta_c; exponents fitted from the collapse."""
-    from .fss import EXPONENTS_3D, collapse, fit_collapse
-
     summ = pd.read_csv(ctx.out / "data" / "ring_fss_summary.csv")
     # the most precise threshold of this run (smallest uncertainty) among its estimates
     cands = [_periodic_ring_threshold(ctx)]
@@ -600,11 +545,9 @@ def stage_collapse(ctx: Context) -> dict:
 
 def _periodic_fss(path: Path, eta_c: float, eta_c_err: float, nu_bar: float = EXPONENTS_3D["nu_bar"]) -> dict:
     r"""beta and gamma from periodic single-pass sweeps at eta_c (no walls):
-    :math:`S_1(\eta_c) \propto N^{-eta/ar
-u}`, :math:`\chi(\eta_c) \propto N^{\gamma/ar
-u}`,
-    weighted least squares in log-log with nu_bar = 3 x 0.876; the error adds (in quadrature) the
-    shift of the slope when eta_c moves by its error."""
+    :math:`S_1(\eta_c) \propto N^{-\beta/\bar\nu}`, :math:`\chi(\eta_c) \propto N^{\gamma/\bar\nu}`,
+    weighted least squares in log-log with :math:`\bar\nu = 3\nu` (3D percolation); the error adds
+    (in quadrature) the shift of the slope when eta_c moves by its error."""
     if not path.exists():
         return {}
     d = pd.read_csv(path)
@@ -622,12 +565,8 @@ u}`,
         if len(xs) < 3:
             return np.nan, np.nan, np.nan
         xs, ys, es = map(np.asarray, (xs, ys, es))
-        w = 1 / es**2
-        A = np.column_stack([np.ones_like(xs), xs])
-        cov = np.linalg.inv(A.T @ (A * w[:, None]))
-        p = cov @ (A.T @ (w * ys))
-        chi2 = float((((ys - A @ p) / es) ** 2).sum())
-        return float(p[1]), float(np.sqrt(cov[1, 1])), chi2
+        fit = weighted_least_squares(np.column_stack([np.ones_like(xs), xs]), ys, es)
+        return float(fit.params[1]), float(np.sqrt(fit.cov[1, 1])), fit.chi2
 
     out = {"eta_c": eta_c, "nu_bar": nu_bar, "sizes": sorted(int(n) for n in d["n"].unique())}
     for q, name, sign in (("S1", "beta", -1.0), ("chi", "gamma", 1.0)):
@@ -645,40 +584,27 @@ u}`,
 
 
 def stage_dem(ctx: Context) -> dict:
-    """The DEM study: runs ``tanglenet.dem.reproduce_stage(out/"dem", scale=..., seed=..., jobs=...)``
-    when LAMMPS is installed and the DEM package provides that function; otherwise says why not.
-    Its figure paths come back relative to ``out`` (``dem/figures/...``) for the report."""
-    try:
-        from . import dem
-        from .dem import lammps_info
-    except Exception as exc:  # pragma: no cover
-        return {"available": False, "reason": f"tanglenet.dem cannot be imported ({exc})"}
+    """The DEM study (:func:`tanglenet.study.dem.reproduce_stage` into ``out/dem``) when LAMMPS is
+    installed with the packages it needs; otherwise says why not.  Its figure paths come back
+    relative to ``out`` (``dem/figures/...``) for the report."""
     try:
         info = lammps_info(check_mpi=False)
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - any failure to load LAMMPS means "not available"
         return {"available": False, "reason": f"LAMMPS not usable ({exc})"}
     if not info.get("ok"):
         return {"available": False, "reason": "LAMMPS lacks the GRANULAR/RIGID packages the DEM needs", "lammps": info}
-    hook = getattr(dem, "reproduce_stage", None)
-    if hook is None:
-        return {"available": False, "reason": "tanglenet.dem provides no reproduce_stage(out_dir, scale, seed) yet",
-                "lammps": info}
-    res = dict(hook(ctx.out / "dem", scale=ctx.scale.name, seed=ctx.entropy, jobs=ctx.workers) or {})
+    res = dict(dem_stage.reproduce_stage(ctx.out / "dem", scale=ctx.scale.name, seed=ctx.entropy, jobs=ctx.workers))
     # figure paths relative to the run folder, as the report expects them
     res["figures"] = {k: f"dem/{v}" for k, v in res.get("figures", {}).items()}
     return {"available": True, **res}
 
 
 def stage_figures(ctx: Context) -> dict:
-    from .plotting.figures import write_all_figures
-
     formats = ("png",) if ctx.scale.name == "tiny" else ("png", "pdf")
     return {"figures": write_all_figures(ctx.out, ctx.results, formats=formats), "formats": list(formats)}
 
 
 def stage_report(ctx: Context) -> dict:
-    from .plotting.report import write_report
-
     return write_report(ctx.out, ctx.results, scale=ctx.scale, root=ctx.root)
 
 
@@ -770,7 +696,7 @@ def run_reproduce(out, *, scale: str | Scale = "quick", workers: int | None = No
         ctx.log(f"[{i + 1}/{len(STAGES)}] {name} ...")
         t0 = time.monotonic()
         try:
-            res = _clean(fn(ctx))
+            res = jsonable(fn(ctx))
         except Exception as exc:  # degrade: later stages and the report go on, a rerun retries this one
             msg = f"{type(exc).__name__}: {exc}"
             ctx.log(f"[{i + 1}/{len(STAGES)}] {name} FAILED ({msg}); the report marks what depends on it "

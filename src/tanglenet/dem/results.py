@@ -1,0 +1,348 @@
+r"""A DEM run folder -> tables: its finished lifts, the lifted and in-container observables, P(k),
+the Eq. 2 fits of <k>(t) and eta_eff(<k>; N) (Kim, Wu & Han, Figs. 1f,g,i, 2b-d, 3a-d, 4e,f).
+
+Inputs.  ``runs`` maps a label (one opening angle, e.g. ``"θ = 20°"``) to a run folder of
+``tanglenet dem run`` or a list of them (replicas: mean and standard error over the runs); a
+single folder or a list of folders is also accepted (then grouped by the angle in their
+manifests, as :func:`runs_by_angle` does for a parent folder).  A run's lifts are its finished
+``lift_t<s>/`` folders (those with a ``summary.json``, :func:`tanglenet.dem.lift.lift_clusters`).
+
+The lifted network is the union of the networks of all lifted clusters of one lift, on all N
+particles: :math:`\langle k\rangle_{\rm lifted} = 2M/N` with M the lifted links, as in
+``summary.json``.  The figures of these tables: :mod:`tanglenet.study.lift_figures`.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, replace
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..experiment.evolution import fit_log_growth
+from ..fss import effective_density, fit_density_vs_degree
+from ..io import read_manifest
+from ..observables import degree_distribution, eccentricities
+from ..stats import mean_sem
+from .particles import build_c_particle
+from .run import snapshot_name
+
+__all__ = ["Lift", "load_lift", "load_lifts", "runs_by_angle", "lift_table", "cluster_table", "degree_distributions",
+           "time_series", "mean_degree_fits", "density_fits", "effective_density_points", "angle_label", "run_groups",
+           "run_observables"]
+
+
+# ----------------------------------------------------------------------------------------------
+# loading
+# ----------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Lift:
+    """One finished lift of a DEM run.
+
+    ``clusters``: clusters.csv (lift order); ``members``: members.parquet (cluster, particle, mol,
+    ring centre x, y, z and normal nx, ny, nz at completion); ``edges``: (M, 2) int64, the lifted
+    links of all clusters (rows of the snapshot table), ``edge_cluster`` (M,) the cluster of each;
+    ``in_container_edges``: (M0, 2) the in-container links of the same snapshot
+    (``networks/t<s>.parquet``), or None if not stored; ``ring_radius``: R = D/2 of the run's
+    particle template (d); ``summary``: summary.json.
+    """
+
+    run: Path
+    folder: Path
+    theta: float
+    n: int
+    t: float
+    ring_radius: float
+    clusters: pd.DataFrame
+    members: pd.DataFrame
+    edges: np.ndarray
+    edge_cluster: np.ndarray
+    in_container_edges: np.ndarray | None
+    summary: dict
+
+
+def _manifest(run: Path) -> dict:
+    return read_manifest(run)
+
+
+def _ring_radius(params: dict) -> float:
+    tpl = build_c_particle(float(params["theta"]), params.get("num_spheres"),
+                           ring_diameter=float(params.get("ring_diameter", 8.8)))
+    return float(tpl.ring_radius)
+
+
+def load_lift(folder) -> Lift:
+    """The lift stored in ``folder`` (``<run>/lift_t<s>/``); raises ``ValueError`` if it is not finished.
+
+    Read once per version of its ``summary.json`` (the figures of one report share it): treat the
+    tables of the returned :class:`Lift` as read-only."""
+    folder = Path(folder)
+    summary = folder / "summary.json"
+    if not summary.exists():
+        raise ValueError(f"{folder} holds no finished lift (no summary.json)")
+    return _read_lift(folder.resolve(), summary.stat().st_mtime_ns)
+
+
+@lru_cache(maxsize=64)
+def _read_lift(folder: Path, _version: int) -> Lift:
+    run = folder.parent
+    params = _manifest(run)["params"]
+    summary = json.loads((folder / "summary.json").read_text())
+    t = float(summary["t"])
+    clusters = pd.read_csv(folder / "clusters.csv")
+    members = pd.read_parquet(folder / "members.parquet")
+    e = pd.read_parquet(folder / "edges.parquet")
+    edges = e[["i", "j"]].to_numpy(np.int64).reshape(-1, 2)
+    net = run / "networks" / f"{snapshot_name(t)}.parquet"
+    ic = pd.read_parquet(net)[["i", "j"]].to_numpy(np.int64).reshape(-1, 2) if net.exists() else None
+    return Lift(run=run, folder=folder, theta=float(params["theta"]), n=int(summary["n"]), t=t,
+                ring_radius=_ring_radius(params), clusters=clusters, members=members, edges=edges,
+                edge_cluster=e["cluster"].to_numpy(np.int64), in_container_edges=ic, summary=summary)
+
+
+def load_lifts(run) -> list[Lift]:
+    """Every finished lift of the run folder ``run``, by snapshot time."""
+    lifts = [load_lift(p) for p in sorted(Path(run).glob("lift_t*")) if (p / "summary.json").exists()]
+    return sorted(lifts, key=lambda x: x.t)
+
+
+def angle_label(theta: float) -> str:
+    return f"θ = {theta:g}°"
+
+
+def runs_by_angle(folder) -> dict:
+    """``{"θ = 20°": [run folders], ...}`` for the run folders (``theta*_r*``) below ``folder``, by angle."""
+    out = {}
+    runs = [p for p in Path(folder).iterdir() if (p / "manifest.json").exists() and (p / "observables.csv").exists()]
+    for p in sorted(runs, key=lambda p: (float(_manifest(p)["params"]["theta"]), p.name)):
+        out.setdefault(angle_label(float(_manifest(p)["params"]["theta"])), []).append(p)
+    return out
+
+
+def run_groups(runs) -> dict:
+    """label -> list of run folders."""
+    if isinstance(runs, dict):
+        return {str(k): [Path(r) for r in (v if isinstance(v, (list, tuple)) else [v])] for k, v in runs.items()}
+    items = runs if isinstance(runs, (list, tuple)) else [runs]
+    out = {}
+    for r in items:
+        r = Path(r)
+        out.setdefault(angle_label(float(_manifest(r)["params"]["theta"])), []).append(r)
+    return out
+
+
+def run_observables(run: Path) -> pd.DataFrame:
+    return pd.read_csv(run / "observables.csv")
+
+
+def _at(obs: pd.DataFrame, t: float) -> pd.Series | None:
+    hit = obs[np.isclose(obs["t"].to_numpy(float), t, rtol=0, atol=1e-9)]
+    return hit.iloc[0] if len(hit) else None
+
+
+# ----------------------------------------------------------------------------------------------
+# tables
+# ----------------------------------------------------------------------------------------------
+
+def lift_table(runs) -> pd.DataFrame:
+    """One row per lift: label, run, theta, n, t, the lifted S1, S2, chi, mean_degree, num_links,
+    num_clusters, the largest lifted cluster's size, L_z/D and W (d), and the in-container values
+    ``ic_S1``, ``ic_S2``, ``ic_chi``, ``ic_mean_degree`` of the same snapshot (observables.csv)."""
+    rows = []
+    for label, folders in run_groups(runs).items():
+        for run in folders:
+            obs = run_observables(run)
+            for lf in load_lifts(run):
+                s = lf.summary
+                c = lf.clusters
+                big = c.loc[c["size"].idxmax()] if len(c) else None
+                o = _at(obs, lf.t)
+                rows.append({"label": label, "run": str(run), "theta": lf.theta, "n": lf.n, "t": lf.t,
+                             "S1": s["S1"], "S2": s.get("S2", np.nan), "chi": s["chi"], "mean_degree": s["mean_degree"],
+                             "num_links": s["num_links"], "num_clusters": s["num_clusters"],
+                             "largest_size": np.nan if big is None else int(big["size"]),
+                             "largest_L_z_over_D": np.nan if big is None else float(big["L_z_over_D"]),
+                             "largest_W": np.nan if big is None else float(big["W"]),
+                             **{f"ic_{k}": np.nan if o is None else float(o.get(k, np.nan))
+                                for k in ("S1", "S2", "chi", "mean_degree")}})
+    return pd.DataFrame(rows, columns=["label", "run", "theta", "n", "t", "S1", "S2", "chi", "mean_degree", "num_links",
+                                       "num_clusters", "largest_size", "largest_L_z_over_D", "largest_W", "ic_S1",
+                                       "ic_S2", "ic_chi", "ic_mean_degree"])
+
+
+def _cluster_mean_eccentricity(lf: Lift) -> np.ndarray:
+    """Node-averaged eccentricity of each lifted cluster's own network (its largest component)."""
+    out = np.zeros(len(lf.clusters))
+    for k, cid in enumerate(lf.clusters["cluster"].to_numpy()):
+        nodes = np.sort(lf.members.loc[lf.members["cluster"] == cid, "particle"].to_numpy(np.int64))
+        ce = lf.edges[lf.edge_cluster == cid]
+        if len(nodes) < 2 or len(ce) == 0:
+            continue
+        out[k] = eccentricities(len(nodes), np.searchsorted(nodes, ce)).mean
+    return out
+
+
+def cluster_table(runs, *, mean_eccentricity: bool = False) -> pd.DataFrame:
+    """Every lifted cluster of every lift: the columns of clusters.csv plus label, run, theta, n,
+    t, ``rank`` (1 = the largest of its lift, ties in lift order) and, with ``mean_eccentricity``,
+    the node-averaged eccentricity of the cluster's own lifted network (``mean_eccentricity``;
+    its largest component, :func:`tanglenet.observables.eccentricities`)."""
+    parts = []
+    for label, folders in run_groups(runs).items():
+        for run in folders:
+            for lf in load_lifts(run):
+                c = lf.clusters.copy()
+                c.insert(0, "label", label)
+                c.insert(1, "run", str(run))
+                c.insert(2, "theta", lf.theta)
+                c.insert(3, "n", lf.n)
+                c.insert(4, "t", lf.t)
+                order = np.lexsort((c["cluster"].to_numpy(), -c["size"].to_numpy()))
+                rank = np.empty(len(c), dtype=np.int64)
+                rank[order] = np.arange(1, len(c) + 1)
+                c["rank"] = rank
+                if mean_eccentricity:
+                    c["mean_eccentricity"] = _cluster_mean_eccentricity(lf)
+                parts.append(c)
+    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
+
+
+def degree_distributions(runs) -> list[dict]:
+    r"""P(k) of the in-container and the lifted network at each lift time, averaged over replicas.
+
+    One dict per (label, t, state) with ``label``, ``t``, ``state`` ("in-container" or "lifted"),
+    ``P_k`` (:math:`P(k) = N_k/N`, k = 0..k_max, the mean over replicas; each sums to 1),
+    ``P_k_err`` (standard error, NaN for one replica), ``mean_degree`` (mean over replicas of
+    :math:`\langle k\rangle = 2M/N`), ``replicas`` and ``n``.  The lifted network is the union of
+    the lifted clusters' links on all N particles; in-container links come from
+    ``networks/t<s>.parquet`` (runs without it give no in-container entry).
+    """
+    acc = {}
+    for label, folders in run_groups(runs).items():
+        for run in folders:
+            for lf in load_lifts(run):
+                for state, edges in (("in-container", lf.in_container_edges), ("lifted", lf.edges)):
+                    if edges is None:
+                        continue
+                    pk = degree_distribution(lf.n, edges)
+                    acc.setdefault((label, round(lf.t, 9), state), []).append((pk, 2.0 * len(edges) / lf.n, lf.n))
+    out = []
+    for (label, t, state), items in acc.items():
+        kmax = max(len(p) for p, _, _ in items)
+        mat = np.zeros((len(items), kmax))
+        for r, (p, _, _) in enumerate(items):
+            mat[r, :len(p)] = p
+        m = len(items)
+        out.append({"label": label, "t": t, "state": state, "P_k": mat.mean(axis=0),
+                    "P_k_err": mat.std(axis=0, ddof=1) / np.sqrt(m) if m > 1 else np.full(kmax, np.nan),
+                    "mean_degree": float(np.mean([k for _, k, _ in items])), "replicas": m,
+                    "n": sorted({n for _, _, n in items})})
+    return out
+
+
+def time_series(runs, column: str) -> dict:
+    """label -> {"in-container": (t, mean, sem, per-run table), "lifted": (...)}: ``column`` against t."""
+    out = {}
+    lifts = lift_table(runs)
+    for label, folders in run_groups(runs).items():
+        ic = pd.concat([run_observables(r)[["t", column]].assign(run=str(r)) for r in folders], ignore_index=True)
+        lt = lifts[lifts["label"] == label][["t", column, "run"]]
+        out[label] = {}
+        for state, df in (("in-container", ic), ("lifted", lt)):
+            if len(df):
+                s = mean_sem(df, ["t"], [column], count="replicas")
+                out[label][state] = (s["t"].to_numpy(), s[column].to_numpy(), s[f"{column}_sem"].to_numpy(), df)
+    return out
+
+
+def mean_degree_fits(runs) -> dict:
+    r"""Fits of Eq. 2, :math:`\langle k\rangle(t) = k_0 + \alpha\ln(1 + t/t_0)`, to the in-container
+    and the lifted :math:`\langle k\rangle(t)` of each label (:func:`tanglenet.experiment.evolution.fit_log_growth`).
+
+    Returns ``{label: {"in-container": fit or reason, "lifted": fit or reason}}``: a
+    :class:`~tanglenet.experiment.evolution.LogGrowthFit`, or a string saying why there is none
+    (fewer than 3 distinct times, or no convergence).  With replicas whose standard errors are
+    all > 0 the means are fitted with them as absolute errors; otherwise every run's point is
+    fitted unweighted (errors from the scatter, needs 4 points); with exactly 3 points and one
+    replica the curve goes through them (``extra["exact"]``; its errors mean nothing).
+    """
+    out = {}
+    for label, series in time_series(runs, "mean_degree").items():
+        out[label] = {}
+        for state, (t, y, e, df) in series.items():
+            if len(t) < 3:
+                out[label][state] = f"{len(t)} time(s): Eq. 2 needs 3"
+                continue
+            try:
+                if np.all(np.isfinite(e) & (e > 0)):
+                    fit = fit_log_growth(t, y, sigma=e, label=f"{label}, {state}")
+                elif len(df) >= 4:
+                    fit = fit_log_growth(df["t"], df["mean_degree"], label=f"{label}, {state}")
+                else:
+                    fit = fit_log_growth(t, y, sigma=np.ones_like(y), label=f"{label}, {state}")
+                    fit = replace(fit, extra={"exact": True})
+            except ValueError as exc:
+                out[label][state] = str(exc)
+                continue
+            out[label][state] = fit
+    return out
+
+
+def density_fits(fits) -> dict:
+    """eta(<k>; N) fits: a dict (``stages/ring_fss.json`` "fits"), a reproduce folder, or a
+    ring_fss summary table (fitted here with :func:`tanglenet.fss.fit_density_vs_degree`)."""
+    if isinstance(fits, pd.DataFrame):
+        return fit_density_vs_degree(fits)
+    if isinstance(fits, (str, Path)):
+        p = Path(fits)
+        if (p / "stages" / "ring_fss.json").exists():
+            return {int(k): v for k, v in json.loads((p / "stages" / "ring_fss.json").read_text())["fits"].items()}
+        if (p / "data" / "ring_fss_summary.csv").exists():
+            return fit_density_vs_degree(pd.read_csv(p / "data" / "ring_fss_summary.csv"))
+        raise ValueError(f"{p} holds no ring_fss stage (stages/ring_fss.json or data/ring_fss_summary.csv)")
+    return {int(k): v for k, v in dict(fits).items()}
+
+
+def effective_density_points(runs, fits, *, states=("lifted", "in-container")) -> pd.DataFrame:
+    r"""Per run and time, :math:`\eta_{\rm eff}(\langle k\rangle; N)` (:func:`tanglenet.fss.effective_density`,
+    the ring-model density with the same :math:`\langle k\rangle`) with S1, S2, chi and <k>.
+
+    ``fits``: the eta(<k>; N) fits (see :func:`density_fits`).  Lifted points at the lift
+    times, in-container points at every snapshot time.  Columns: label, run, n, t, state,
+    mean_degree, S1, S2, chi, eta_eff, ``fit_n`` (the fitted N used: the run's own, the nearest
+    when N lies outside the fitted sizes, -1 when the two neighbouring sizes are interpolated),
+    ``n_extrapolated`` (N outside the fitted sizes), ``k_range`` (the <k> range the fit(s) used
+    were fitted on) and ``k_extrapolated`` (<k> outside it).
+    """
+    f = density_fits(fits)
+    sizes = sorted(f)
+    rows = []
+    lifts = lift_table(runs)
+    for label, folders in run_groups(runs).items():
+        for run in folders:
+            n = int(_manifest(run)["params"]["n"])
+            parts = []
+            if "lifted" in states:
+                mine = lifts[lifts["run"] == str(run)]
+                parts.append(mine[["t", "mean_degree", "S1", "S2", "chi"]].assign(state="lifted"))
+            if "in-container" in states:
+                o = run_observables(run)
+                parts.append(o[["t", "mean_degree", "S1", "S2", "chi"]].assign(state="in-container"))
+            # the fit effective_density uses: this N's, the nearest fitted size outside their range,
+            # or (fit_n = -1) the two neighbours interpolated in log N
+            fit_n = n if n in f else sizes[0] if n < sizes[0] else sizes[-1] if n > sizes[-1] else -1
+            ranges = [f[s].get("k_range", [-np.inf, np.inf]) for s in ([fit_n] if fit_n > 0 else sizes)]
+            k_lo, k_hi = max(r[0] for r in ranges), min(r[1] for r in ranges)
+            for df in parts:
+                for r in df.itertuples(index=False):
+                    k = float(r.mean_degree)
+                    rows.append({"label": label, "run": str(run), "n": n, "t": float(r.t), "state": r.state,
+                                 "mean_degree": k, "S1": float(r.S1), "S2": float(r.S2), "chi": float(r.chi),
+                                 "eta_eff": float(effective_density(k, n, f)), "fit_n": int(fit_n),
+                                 "n_extrapolated": fit_n not in (n, -1), "k_extrapolated": not (k_lo <= k <= k_hi),
+                                 "k_range": (float(k_lo), float(k_hi))})
+    return pd.DataFrame(rows)

@@ -1,0 +1,149 @@
+r"""The particle shapes of the continuum models, in one registry.
+
+A :class:`Shape` knows everything the samplers, sweeps, spanning and the excluded-volume Monte
+Carlo need of it:
+
+* its excluded volume :math:`v_{\rm ex}(D)` (orientation-averaged, two identical objects of
+  diameter :math:`D`), which sets the box :math:`L^3 = N v_{\rm ex}/\eta`;
+* its link range (all linked pairs have centre distance below ``cutoff_factor`` :math:`\times D`);
+* its pair test: a compiled kernel of :mod:`tanglenet.neighbors` (``kernel``, one of the
+  ``KIND_*`` codes) for the fused cell-list pass, and a vectorised test ``pair_test(r, n_i, n_j,
+  D)`` on displacements :math:`\mathbf r = \mathbf r_j - \mathbf r_i` (the brute-force check and
+  the Monte Carlo of :math:`v_{\rm ex}`); a shape without a kernel links by candidate pairs within
+  the link range (:func:`tanglenet.neighbors.candidate_pairs`) filtered by its pair test;
+* whether it has an orientation (a unit normal, uniform on the sphere) and its half-extent along
+  each axis (which walls it touches, :mod:`tanglenet.spanning`);
+* the default largest density of a single-pass sweep (about 1.4 :math:`\eta_c`).
+
+Registered: ``ring`` (thin circles, Hopf link, Eq. 5), ``sphere`` (centre distance < D) and
+``disk`` (thin solid disks).  A new shape is one module that calls :func:`register`; every model
+name of the package is looked up here (``er``, the Erdős–Rényi graph, is no shape).
+
+Examples
+--------
+>>> from tanglenet.shapes import get_shape
+>>> ring = get_shape("ring")
+>>> round(ring.excluded_volume(1.0), 6), ring.oriented, ring.cutoff(1.0)
+(1.047198, True, 1.0)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .geometry import Box, are_disks_intersecting, is_hopf_linked, random_unit_vectors
+from .neighbors import KIND_DISK, KIND_RING, KIND_SPHERE, candidate_pairs, find_links
+
+__all__ = ["Shape", "register", "get_shape", "shape_names", "SHAPES"]
+
+
+@dataclass(frozen=True)
+class Shape:
+    """One particle shape (see the module docstring).
+
+    ``volume_of_cube`` maps :math:`D^3` to :math:`v_{\\rm ex}` (a function, so that each shape
+    keeps its own floating-point expression); ``pair_test(r, ni, nj, diameter)`` returns a boolean
+    array over pairs; ``kernel`` is a compiled pair test of :mod:`tanglenet.neighbors` or None.
+    """
+
+    name: str
+    volume_of_cube: Callable[[float], float]
+    pair_test: Callable[..., np.ndarray]
+    oriented: bool
+    max_density: float
+    kernel: int | None = None
+    cutoff_factor: float = 1.0
+    description: str = ""
+
+    def excluded_volume(self, diameter: float = 1.0) -> float:
+        """Orientation-averaged excluded volume of two objects of diameter D."""
+        return self.volume_of_cube(float(diameter) ** 3)
+
+    def cutoff(self, diameter: float = 1.0) -> float:
+        """The link range: every linked pair has centre distance below it."""
+        return self.cutoff_factor * float(diameter)
+
+    def sample_orientations(self, n: int, *, rng: np.random.Generator) -> np.ndarray | None:
+        """``n`` unit normals uniform on the sphere (None for a shape without orientation)."""
+        return random_unit_vectors(int(n), rng=rng) if self.oriented else None
+
+    def half_extents(self, normals, n: int, diameter: float = 1.0) -> np.ndarray:
+        """``(n, 3)`` half-extents along x, y, z: D/2 for a sphere; :math:`(D/2)\\sqrt{1 - n_a^2}` for a
+        thin circle or disk with unit normal n."""
+        r = 0.5 * float(diameter)
+        if not self.oriented:
+            return np.full((int(n), 3), r)
+        nrm = np.asarray(normals, dtype=np.float64)
+        return r * np.sqrt(np.clip(1.0 - nrm * nrm, 0.0, None))
+
+    def links(self, positions, normals, *, box: Box, diameter: float = 1.0,
+              expected_links: int | None = None) -> np.ndarray:
+        """Edges ``(M, 2)``, i < j, of a configuration of this shape (the compiled kernel if it has one)."""
+        if self.kernel is not None:
+            return find_links(positions, normals, box=box, kind=self.kernel, radius=diameter / 2.0, validate=False,
+                              expected_links=expected_links)
+        pos = np.asarray(positions, dtype=np.float64)
+        pairs = candidate_pairs(pos, box=box, cutoff=self.cutoff(diameter))
+        if len(pairs) == 0:
+            return pairs
+        i, j = pairs[:, 0], pairs[:, 1]
+        r = box.minimum_image(pos[j] - pos[i])
+        nrm = np.asarray(normals, dtype=np.float64) if self.oriented else None
+        ok = self.pair_test(r, None if nrm is None else nrm[i], None if nrm is None else nrm[j], float(diameter))
+        return pairs[np.asarray(ok, dtype=bool)]
+
+
+SHAPES: dict[str, Shape] = {}
+
+
+def register(shape: Shape, *, replace: bool = False) -> Shape:
+    """Add ``shape`` to the registry under ``shape.name`` (``replace`` to overwrite one); returns it."""
+    if not isinstance(shape, Shape):
+        raise TypeError(f"register() takes a Shape, got {type(shape).__name__}")
+    if shape.name in SHAPES and not replace:
+        raise ValueError(f"a shape named {shape.name!r} is registered already")
+    if shape.name == "er":
+        raise ValueError("'er' names the Erdős–Rényi graph model, not a shape")
+    SHAPES[shape.name] = shape
+    return shape
+
+
+def get_shape(name) -> Shape:
+    """The registered shape ``name`` (a Shape passes through); ``ValueError`` naming the known ones."""
+    if isinstance(name, Shape):
+        return name
+    try:
+        return SHAPES[name]
+    except (KeyError, TypeError):
+        raise ValueError(f"unknown continuum model {name!r}; choose one of {', '.join(SHAPES)}") from None
+
+
+def shape_names() -> tuple[str, ...]:
+    """Names of the registered shapes, in registration order."""
+    return tuple(SHAPES)
+
+
+def _ring_test(r, ni, nj, diameter):
+    return is_hopf_linked(np.zeros(np.shape(r)), ni, r, nj, radius=diameter / 2)
+
+
+def _sphere_test(r, ni, nj, diameter):
+    r = np.asarray(r)
+    return np.einsum("ij,ij->i", r, r) < diameter * diameter
+
+
+def _disk_test(r, ni, nj, diameter):
+    return are_disks_intersecting(np.zeros(np.shape(r)), ni, r, nj, radius_i=diameter / 2, radius_j=diameter / 2)
+
+
+register(Shape("ring", lambda d3: np.pi * d3 / 3.0, _ring_test, oriented=True, max_density=3.0, kernel=KIND_RING,
+               description="thin circles of diameter D, linked when they form a Hopf link (paper Eq. 5); "
+                           "v_ex = pi D^3/3 (paper, Methods)"))
+register(Shape("sphere", lambda d3: 4.0 * np.pi * d3 / 3.0, _sphere_test, oriented=False, max_density=3.8,
+               kernel=KIND_SPHERE, description="spheres of diameter D, linked when they overlap; v_ex = 4 pi D^3/3"))
+register(Shape("disk", lambda d3: np.pi**2 * d3 / 8.0, _disk_test, oriented=True, max_density=3.2, kernel=KIND_DISK,
+               description="thin solid disks of diameter D, linked when they intersect; v_ex = pi^2 D^3/8 "
+                           "(Onsager 1949)"))
