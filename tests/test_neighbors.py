@@ -55,19 +55,39 @@ def test_periodic_wraps_positions_outside_the_box(rng):
     assert np.array_equal(sort_edges(find_links(shifted, nrm, box=box)), base)
 
 
-def test_order_independent_of_thread_count(rng):
+@pytest.mark.parametrize("kind,periodic,expected", [("ring", False, None), ("ring", True, 10), ("disk", True, None),
+                                                    ("sphere", False, 50)])
+def test_parallel_chunked_link_pass_equals_serial_and_brute_force_above_threshold(rng, monkeypatch, kind, periodic,
+                                                                                  expected):
+    """Above PARALLEL_MIN_N the threaded kernels and the chunked x-row pass run (here the threshold is
+    lowered to 1000 so that a small N reaches them): the edge list must equal the serial pass element
+    for element, whatever the number of threads, and equal the O(N^2) test as a set.  A too small
+    ``expected_links`` forces the rerun of overflowing chunks."""
     import numba
 
-    pos, nrm = _config(20000, 17.0, rng)
-    box = Box.cube(17.0)
-    a = find_links(pos, nrm, box=box)
+    from tanglenet import neighbors
+
+    n, length = 3000, 9.0
+    pos, nrm = _config(n, length, rng)
+    box = Box.cube(length, periodic=periodic)
+    serial = find_links(pos, nrm, box=box, kind=kind, expected_links=expected)
+    assert n < neighbors.PARALLEL_MIN_N
+    monkeypatch.setattr(neighbors, "PARALLEL_MIN_N", 1000)
+    calls = []
+    for name in ("_link_rows_par", "_cell_keys_par"):
+        real = getattr(neighbors, name)
+        monkeypatch.setattr(neighbors, name, lambda *a, _r=real, _n=name: calls.append(_n) or _r(*a))
+    parallel = find_links(pos, nrm, box=box, kind=kind, expected_links=expected)
+    assert {"_link_rows_par", "_cell_keys_par"} <= set(calls)  # the threaded, chunked pass ran
     old = numba.get_num_threads()
     try:
         numba.set_num_threads(1)
-        b = find_links(pos, nrm, box=box)
+        one_thread = find_links(pos, nrm, box=box, kind=kind, expected_links=expected)
     finally:
         numba.set_num_threads(old)
-    assert np.array_equal(a, b)
+    assert np.array_equal(parallel, serial) and np.array_equal(one_thread, serial)
+    brute = find_links_brute_force(pos, nrm, box=box, kind=kind)
+    assert len(serial) > 100 and np.array_equal(sort_edges(parallel), brute)
 
 
 def test_bad_input_messages(rng):
