@@ -28,7 +28,7 @@ import numba
 import numpy as np
 import pandas as pd
 
-from .clusters import find_root
+from .clusters import csr_by_later, find_root
 from .geometry import Box
 from .models import box_for, draw_configuration, excluded_volume, links_of
 from .shapes import get_shape
@@ -93,13 +93,9 @@ def first_spanning(n: int, edges, bits) -> dict:
     Returns ``{"any", "x", "y", "z", "all"}`` -> m (0 if it never happens).  Only the cluster of
     the object just added can change, so checking it after each addition is exact.
     """
-    e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
-    later = np.maximum(e[:, 0], e[:, 1]) if len(e) else np.zeros(0, np.int64)
-    other = np.minimum(e[:, 0], e[:, 1]) if len(e) else np.zeros(0, np.int64)
-    order = np.argsort(later, kind="stable")
-    start = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(later, minlength=n), out=start[1:])
-    res = _first_spanning(int(n), start, np.ascontiguousarray(other[order]), np.asarray(bits, dtype=np.int64))
+    e = np.ascontiguousarray(np.asarray(edges, dtype=np.int64).reshape(-1, 2))
+    start, earlier = csr_by_later(int(n), e)
+    res = _first_spanning(int(n), start, earlier, np.asarray(bits, dtype=np.int64))
     return dict(zip(SPAN_KINDS, (int(v) for v in res)))
 
 

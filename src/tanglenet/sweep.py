@@ -80,6 +80,9 @@ import numba
 import numpy as np
 from scipy import special
 
+from .clusters import (csr_by_later as _csr_by_later, find_offset as _find_offset, find_record as _find_record,
+                       find_sized as _find_sized, fits_packed as _fits_packed, pack_offset as _pack_offset,
+                       unpack_offset as _unpack_offset)  # noqa: F401 (the record layout, for tests)
 from .geometry import Box
 from .models import box_for, draw_configuration, excluded_volume, links_of
 from .shapes import get_shape, shape_names
@@ -97,128 +100,6 @@ _BINS_UNKNOWN = 1 << 9  # bin code of an object outside the box (its image shift
 # ---------------------------------------------------------------------------------------
 # Compiled kernels
 # ---------------------------------------------------------------------------------------
-
-@numba.njit(cache=True)
-def _csr_by_later(n, edges):
-    """Edges (i, j) regrouped by max(i, j): start (n+1,) and the earlier ends (M,), edges' dtype.
-
-    A counting sort: one pass counts links per later end, one writes the earlier ends in edge order.
-    """
-    m = edges.shape[0]
-    start = np.zeros(n + 1, dtype=np.int64)
-    for e in range(m):
-        a = edges[e, 0]
-        b = edges[e, 1]
-        hi = a if a > b else b
-        start[hi + 1] += 1
-    for v in range(n):
-        start[v + 1] += start[v]
-    fill = start[:-1].copy()
-    earlier = np.empty(m, dtype=edges.dtype)
-    for e in range(m):
-        a = edges[e, 0]
-        b = edges[e, 1]
-        hi = a if a > b else b
-        lo = b if a > b else a
-        k = fill[hi]
-        earlier[k] = lo
-        fill[hi] = k + 1
-    return start, earlier
-
-
-@numba.njit(cache=True, inline="always")
-def _find_offset(parent, off, a):
-    """Root of a and the image offset I(a) - I(root), with path halving (offsets kept exact)."""
-    ox = 0
-    oy = 0
-    oz = 0
-    x = a
-    while parent[x] != x:
-        p = parent[x]
-        g = parent[p]
-        if g != p:
-            # point x at its grandparent: its offset becomes relative to g
-            off[x, 0] += off[p, 0]
-            off[x, 1] += off[p, 1]
-            off[x, 2] += off[p, 2]
-            parent[x] = g
-        ox += off[x, 0]
-        oy += off[x, 1]
-        oz += off[x, 2]
-        x = parent[x]
-    return x, ox, oy, oz
-
-
-@numba.njit(cache=True, inline="always")
-def _fits_packed(ox, oy, oz, width):
-    """Whether all three offsets lie in -2^(width-1)..2^(width-1) - 1 (one field each)."""
-    half = 1 << (width - 1)
-    return ((ox + half) | (oy + half) | (oz + half)) >> width == 0
-
-
-@numba.njit(cache=True, inline="always")
-def _pack_offset(ox, oy, oz, width):
-    return ox + (oy << width) + (oz << (2 * width))
-
-
-@numba.njit(cache=True, inline="always")
-def _unpack_offset(v, width):
-    """The three fields of a packed offset (inverse of ``_pack_offset`` for offsets that fit)."""
-    half = 1 << (width - 1)
-    mask = (1 << width) - 1
-    ox = ((v + half) & mask) - half
-    r = (v - ox) >> width
-    oy = ((r + half) & mask) - half
-    return ox, oy, (r - oy) >> width
-
-
-@numba.njit(cache=True, inline="always")
-def _find_record(rec, a, width):
-    """Root of a and I(a) - I(root) in the node records of the periodic sweep, with path halving.
-
-    ``rec[x] = (parent, offset to the parent)`` for a non-root x, the offset packed ``width``
-    bits per axis; a root holds ``(-size, wrap bits)``.  Pointing x at its grandparent adds the
-    parent's offset to x's (skipped where the sum would not fit).
-    """
-    ox = 0
-    oy = 0
-    oz = 0
-    x = a
-    while True:
-        p = rec[x, 0]
-        if p < 0:
-            return x, ox, oy, oz
-        vx, vy, vz = _unpack_offset(np.int64(rec[x, 1]), width)
-        g = rec[p, 0]
-        if g >= 0:
-            ux, uy, uz = _unpack_offset(np.int64(rec[p, 1]), width)
-            if _fits_packed(vx + ux, vy + uy, vz + uz, width):
-                vx += ux
-                vy += uy
-                vz += uz
-                rec[x, 0] = g
-                rec[x, 1] = _pack_offset(vx, vy, vz, width)
-                p = g
-        ox += vx
-        oy += vy
-        oz += vz
-        x = p
-
-
-@numba.njit(cache=True, inline="always")
-def _find_sized(parent, a):
-    """Root of a with path halving; a root holds -size in ``parent``."""
-    x = a
-    while True:
-        p = parent[x]
-        if p < 0:
-            return x
-        g = parent[p]
-        if g < 0:
-            return p
-        parent[x] = g
-        x = g
-
 
 @numba.njit(cache=True, inline="always")
 def _count_add(c0, c1, c2, c3, s, delta):
