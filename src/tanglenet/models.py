@@ -41,12 +41,49 @@ MODELS = shape_names() + ("er",)
 
 
 def model_names() -> tuple[str, ...]:
-    """The model names as of now: registered shapes, then ``er``."""
+    """The model names as of now: registered shapes, then ``er``.
+
+    Returns
+    -------
+    tuple of str
+
+    Examples
+    --------
+    >>> model_names()[:4]
+    ('ring', 'sphere', 'disk', 'er')
+    """
     return shape_names() + ("er",)
 
 
 def excluded_volume(model: str | Shape, diameter: float = 1.0) -> float:
-    """Orientation-averaged excluded volume of two identical objects of diameter D (:mod:`tanglenet.shapes`)."""
+    r"""Orientation-averaged excluded volume of two identical objects of diameter D (:mod:`tanglenet.shapes`).
+
+    Parameters
+    ----------
+    model : str or Shape
+        A registered shape (``ring``, ``sphere``, ``disk``, ...).
+    diameter : float
+        The object diameter D.
+
+    Returns
+    -------
+    float
+        :math:`v_{\rm ex}`: ring :math:`\pi D^3/3`, sphere :math:`4\pi D^3/3`, disk :math:`\pi^2 D^3/8`.
+
+    Raises
+    ------
+    ValueError
+        For a name that is not a registered shape (``er`` included).
+
+    References
+    ----------
+    Kim, Wu & Han, Percolation of entangled granular networks, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods Eq. 9 (rings); L. Onsager, Ann. N. Y. Acad. Sci. 51, 627 (1949) (disks).
+
+    Examples
+    --------
+    >>> round(excluded_volume("ring"), 6), round(excluded_volume("sphere", 0.5), 6)
+    (1.047198, 0.523599)
+    """
     return get_shape(model).excluded_volume(diameter)
 
 
@@ -62,9 +99,40 @@ def _check(model: str, n, density) -> None:
 
 
 def box_for(model: str | Shape, n: int, density: float, *, periodic: bool = False, diameter: float = 1.0) -> Box:
-    """The cube holding ``n`` objects at reduced density ``density``: L^3 = N v_ex / eta.
+    r"""The cube holding ``n`` objects at reduced density ``density``: L^3 = N v_ex / eta.
 
-    The one box of the package: a sample at eta, and a sweep's fixed box at its largest density."""
+    The one box of the package: a sample at eta, and a sweep's fixed box at its largest density.
+
+    Parameters
+    ----------
+    model : str or Shape
+    n : int
+        Number of objects.
+    density : float
+        Reduced density :math:`\eta = n v_{\rm ex}` (> 0).
+    periodic : bool
+        Periodic cube (minimum image) instead of walls (the paper's).
+    diameter : float
+
+    Returns
+    -------
+    Box
+        The cube of side :math:`(N v_{\rm ex}/\eta)^{1/3}` at the origin.
+
+    Raises
+    ------
+    ValueError
+        For a density that is not finite and > 0, or an unknown model.
+
+    References
+    ----------
+    Kim, Wu & Han, Percolation of entangled granular networks, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods ("Monte Carlo simulation").
+
+    Examples
+    --------
+    >>> round(box_for("ring", 3000, 1.0).lengths[0], 6)
+    14.645919
+    """
     if not (np.isfinite(density) and density > 0):
         raise ValueError(f"a continuum model needs a finite density > 0 to set its box, got {density}")
     length = (n * excluded_volume(model, diameter) / density) ** (1.0 / 3.0)
@@ -75,7 +143,29 @@ def draw_configuration(model: str | Shape, n: int, box: Box, *, rng) -> tuple[np
     """``n`` centres uniform in ``box``, then (oriented shapes) ``n`` normals uniform on the sphere.
 
     The one random draw of a configuration: samples, single-pass sweeps, spanning sweeps and the
-    sweep store all call it, so a seed gives the same objects in each of them."""
+    sweep store all call it, so a seed gives the same objects in each of them.
+
+    Parameters
+    ----------
+    model : str or Shape
+    n : int
+    box : Box
+    rng : Generator, SeedSequence or int
+        Keyword-only; an integer is a root entropy (:func:`tanglenet.random.make_rng`).
+
+    Returns
+    -------
+    positions : (n, 3) float array
+    normals : (n, 3) float array or None
+        Unit normals for oriented shapes (rings, disks), None for spheres.
+
+    Examples
+    --------
+    >>> from tanglenet.geometry import Box
+    >>> pos, nrm = draw_configuration("ring", 4, Box.cube(2.0), rng=7)
+    >>> pos.shape, bool((pos < 2.0).all()), bool(abs((nrm**2).sum(axis=1) - 1).max() < 1e-12)
+    ((4, 3), True, True)
+    """
     rng = make_rng(rng)
     positions = rng.random((int(n), 3)) * np.asarray(box.lengths)
     return positions, get_shape(model).sample_orientations(int(n), rng=rng)
@@ -105,7 +195,34 @@ class Sample:
 
 def sample_configuration(model: str, n: int, density: float, *, periodic: bool = False, rng,
                          diameter: float = 1.0) -> tuple[Box, np.ndarray, np.ndarray | None]:
-    """The box at ``density`` and a configuration drawn in it (:func:`draw_configuration`)."""
+    """The box at ``density`` and a configuration drawn in it (:func:`draw_configuration`).
+
+    Parameters
+    ----------
+    model : str
+    n : int
+    density : float
+    periodic : bool
+    rng : Generator, SeedSequence or int
+    diameter : float
+
+    Returns
+    -------
+    box : Box
+    positions : (n, 3) array
+    normals : (n, 3) array or None
+
+    Raises
+    ------
+    ValueError
+        For an unknown model, N <= 0 or a density that is not finite and >= 0.
+
+    Examples
+    --------
+    >>> box, pos, nrm = sample_configuration("sphere", 10, 1.0, rng=1)
+    >>> pos.shape, nrm is None
+    ((10, 3), True)
+    """
     _check(model, n, density)
     box = box_for(model, n, density, periodic=periodic, diameter=diameter)
     positions, normals = draw_configuration(model, n, box, rng=rng)
@@ -113,7 +230,28 @@ def sample_configuration(model: str, n: int, density: float, *, periodic: bool =
 
 
 def links_of(model: str | Shape, positions, normals, *, box: Box, diameter: float = 1.0) -> np.ndarray:
-    """Edges of a continuum-model configuration (the shape's own pair test)."""
+    """Edges of a continuum-model configuration (the shape's own pair test).
+
+    Parameters
+    ----------
+    model : str or Shape
+    positions, normals : (n, 3) arrays (normals None for spheres)
+    box : Box
+    diameter : float
+
+    Returns
+    -------
+    edges : (m, 2) int array
+        Linked pairs i < j, in cell order (sort with :func:`tanglenet.neighbors.sort_edges`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tanglenet.geometry import Box
+    >>> pos = np.array([[1.0, 1.0, 1.0], [1.5, 1.0, 1.0], [3.0, 3.0, 3.0]])
+    >>> links_of("sphere", pos, None, box=Box.cube(4.0)).tolist()
+    [[0, 1]]
+    """
     shape = get_shape(model)
     n = len(positions)
     density = n * shape.excluded_volume(diameter) / box.volume
@@ -152,9 +290,46 @@ def _er_edges(n: int, mean_degree: float, rng: np.random.Generator) -> np.ndarra
 
 def sample(model: str, n: int, density: float, *, periodic: bool = False, rng=None,
            diameter: float = 1.0) -> Sample:
-    """Sample one network of ``model`` with ``n`` objects at ``density`` (eta; <k> for er).
+    r"""Sample one network of ``model`` with ``n`` objects at ``density`` (eta; <k> for er).
 
     ``rng`` is a Generator, a SeedSequence or an integer entropy (keyword-only).
+
+    Parameters
+    ----------
+    model : str
+        ``ring``, ``sphere``, ``disk`` (or another registered shape), or ``er``.
+    n : int
+        Number of objects (nodes).
+    density : float
+        :math:`\eta = n v_{\rm ex}` (continuum models, > 0) or the mean degree <k> (``er``).
+    periodic : bool
+        Periodic cube; the paper's samples have walls.
+    rng : Generator, SeedSequence or int
+    diameter : float
+
+    Returns
+    -------
+    Sample
+        Configuration, edges, cluster labels and sizes, and the summary S1, S2, chi, <k>.
+
+    Raises
+    ------
+    ValueError
+        For an unknown model, N <= 0, a density < 0 (or 0 for a continuum model), or an ER mean
+        degree above N - 1.
+
+    References
+    ----------
+    Kim, Wu & Han, Percolation of entangled granular networks, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Eqs. 5 (Hopf link), 6, 7 and Methods; P. Erdős & A. Rényi, Publ. Math. Inst. Hung. Acad.
+    Sci. 5, 17 (1960) (``er``).
+
+    Examples
+    --------
+    >>> s = sample("ring", 500, 2.0, rng=1)
+    >>> s.n, s.edges.shape[1], 0 < s.summary.S1 <= 1
+    (500, 2, True)
+    >>> sample("er", 1000, 3.0, rng=2).summary.num_links
+    1500
     """
     _check(model, n, density)
     t0 = time.perf_counter()

@@ -531,6 +531,16 @@ class NZSweep:
     ``num_links`` is the number of links among the first m objects.  ``first_wrap`` holds the
     number of objects at which a cluster first wraps (keys ``any``, ``x``, ``y``, ``z``, ``all``;
     ``-1``: never; all ``-1`` in a non-periodic box).
+
+    References
+    ----------
+    M. E. J. Newman & R. M. Ziff, Phys. Rev. E 64, 016706 (2001), doi:10.1103/PhysRevE.64.016706; S. Mertens & C. Moore, Phys. Rev. E 86, 061109 (2012), doi:10.1103/PhysRevE.86.061109; Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 4b (S2/S1).
+
+    Examples
+    --------
+    >>> sw = sample_sweep("sphere", 400, rng=3)
+    >>> len(sw.largest) == sw.n + 1, int(sw.largest[1]), bool((sw.largest[1:] >= sw.second[1:]).all())
+    (True, 1, True)
     """
 
     model: str
@@ -611,6 +621,31 @@ def wrapping_probability(first_wrap, lam, n: int, *, weights: str = "poisson") -
     ``first_wrap`` (scalar or array, broadcast against ``lam``): the number of objects
     :math:`m_w` at which the sample first wraps; ``-1`` (never within N) gives 0 for binomial
     weights and :math:`P(m > N)` lower bound 0 for Poisson (NaN-free; the caller masks the tail).
+
+    Parameters
+    ----------
+    first_wrap : int or array
+        Number of objects at the first wrapping event (-1 or 0: never).
+    lam : float or array
+        Mean number of objects :math:`\lambda = \eta V / v_{\rm ex}`.
+    n : int
+        Objects in the sweep (binomial weights).
+    weights : {"poisson", "binomial"}
+
+    Returns
+    -------
+    array
+        :math:`P(m \ge m_w)`: the regularised lower incomplete gamma :math:`P(m_w, \lambda)` (Poisson)
+        or :math:`I_p(m_w, N - m_w + 1)` (binomial, :math:`p = \lambda/N`).
+
+    References
+    ----------
+    M. E. J. Newman & R. M. Ziff, Phys. Rev. E 64, 016706 (2001), doi:10.1103/PhysRevE.64.016706, Eq. 2; S. Mertens & C. Moore, Phys. Rev. E 86, 061109 (2012), doi:10.1103/PhysRevE.86.061109, Eq. 3.
+
+    Examples
+    --------
+    >>> float(wrapping_probability(5, 5.0, 10).round(4)), float(wrapping_probability(-1, 5.0, 10))
+    (0.5595, 0.0)
     """
     mw = np.asarray(first_wrap, dtype=np.float64)
     lam = np.asarray(lam, dtype=np.float64)
@@ -630,6 +665,39 @@ def convolve_fixed_density(values, densities, *, n: int, volume: float, excluded
     r"""Newman–Ziff convolution of any per-m array(s) ``values`` ``(..., N + 1)`` to fixed densities.
 
     Returns ``(len(densities), ...)`` (NaN where the Poisson tail beyond N exceeds ``tail``).
+
+    Parameters
+    ----------
+    values : (..., N + 1) array
+        A per-m observable :math:`Q_m`, m = 0..N.
+    densities : array
+        Densities :math:`\eta` at which to evaluate :math:`Q(\eta)`.
+    n, volume, excluded_volume : int, float, float
+        N, the box volume V and :math:`v_{\rm ex}` (so :math:`\lambda = \eta V/v_{\rm ex}`).
+    weights : {"poisson", "binomial"}
+    tail : float
+        Largest Poisson mass beyond N accepted; NaN where it is exceeded.
+
+    Returns
+    -------
+    array
+        Shape ``(len(densities), ...)``.
+
+    Raises
+    ------
+    ValueError
+        When the last axis of ``values`` is not N + 1 long.
+
+    References
+    ----------
+    S. Mertens & C. Moore, Phys. Rev. E 86, 061109 (2012), doi:10.1103/PhysRevE.86.061109, Eq. 3; M. E. J. Newman & R. M. Ziff, Phys. Rev. E 64, 016706 (2001), doi:10.1103/PhysRevE.64.016706, Eq. 2.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> q = np.arange(11.0)  # Q_m = m: the binomial mean number of objects, lambda
+    >>> convolve_fixed_density(q, [2.0], n=10, volume=1.0, excluded_volume=1.0, weights="binomial").round(6).tolist()
+    [2.0]
     """
     v = np.asarray(values, dtype=np.float64)
     flat = v.reshape(-1, v.shape[-1])
@@ -641,7 +709,31 @@ def convolve_fixed_density(values, densities, *, n: int, volume: float, excluded
 
 
 def box_for_sweep(model: str, n: int, max_density: float, *, periodic: bool, diameter: float = 1.0) -> Box:
-    """The fixed box of a sweep: N objects reach ``max_density`` (:func:`tanglenet.models.box_for` there)."""
+    """The fixed box of a sweep: N objects reach ``max_density`` (:func:`tanglenet.models.box_for` there).
+
+    Parameters
+    ----------
+    model : str
+    n : int
+    max_density : float
+        The density the N objects reach (> 0).
+    periodic : bool
+    diameter : float
+
+    Returns
+    -------
+    Box
+
+    Raises
+    ------
+    ValueError
+        For a largest density that is not finite and > 0.
+
+    Examples
+    --------
+    >>> round(box_for_sweep("ring", 3000, 1.0, periodic=True).lengths[0], 6)
+    14.645919
+    """
     if not (np.isfinite(max_density) and max_density > 0):
         raise ValueError(f"the largest density of a sweep must be > 0, got {max_density}")
     return box_for(model, n, max_density, periodic=periodic, diameter=diameter)
@@ -653,6 +745,37 @@ def sweep_configuration(model: str, positions, normals, *, box: Box, diameter: f
 
     ``edges`` (optional) are the links of the full configuration; found with the model's
     own test when omitted.
+
+    Parameters
+    ----------
+    model : str
+    positions, normals : (N, 3) arrays (normals None for spheres)
+    box : Box
+        Keyword-only.  In a periodic box the first wrapping events are recorded too.
+    diameter : float
+    edges : (M, 2) int array, optional
+
+    Returns
+    -------
+    NZSweep
+
+    Raises
+    ------
+    ValueError
+        For more than 2**31 - 2 objects, or image offsets beyond 2**20 box lengths.
+
+    References
+    ----------
+    M. E. J. Newman & R. M. Ziff, Phys. Rev. E 64, 016706 (2001), doi:10.1103/PhysRevE.64.016706, Secs. II and IV (wrapping); J. Machta et al., Phys. Rev. E 54, 1332 (1996).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tanglenet.geometry import Box
+    >>> pos = np.array([[0.5, 0.5, 0.5], [1.0, 0.5, 0.5], [3.0, 3.0, 3.0]])
+    >>> sw = sweep_configuration("sphere", pos, None, box=Box.cube(4.0))
+    >>> sw.largest.tolist(), sw.num_links.tolist()
+    ([0, 1, 2, 2], [0, 0, 1, 1])
     """
     pos = np.ascontiguousarray(positions, dtype=np.float64)
     n = pos.shape[0]
@@ -691,6 +814,34 @@ def sample_sweep(model: str, n: int, *, max_density: float | None = None, period
     ``rng``: Generator, SeedSequence or integer entropy (keyword-only).  The objects are those of
     :func:`tanglenet.models.draw_configuration` (positions, then normals of oriented shapes).
     ``max_density`` defaults to the shape's (:attr:`tanglenet.shapes.Shape.max_density`).
+
+    Parameters
+    ----------
+    model : str
+    n : int
+    max_density : float, optional
+    periodic : bool
+    rng : Generator, SeedSequence or int
+    diameter : float
+
+    Returns
+    -------
+    NZSweep
+
+    Raises
+    ------
+    ValueError
+        For an unknown model or N <= 0.
+
+    References
+    ----------
+    M. E. J. Newman & R. M. Ziff, Phys. Rev. E 64, 016706 (2001), doi:10.1103/PhysRevE.64.016706; S. Mertens & C. Moore, Phys. Rev. E 86, 061109 (2012), doi:10.1103/PhysRevE.86.061109.
+
+    Examples
+    --------
+    >>> sw = sample_sweep("ring", 500, max_density=3.0, periodic=True, rng=1)
+    >>> sw.n, round(sw.max_density, 12), sorted(sw.first_wrap)
+    (500, 3.0, ['all', 'any', 'x', 'y', 'z'])
     """
     shape = get_shape(model)
     if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n <= 0:
@@ -707,6 +858,31 @@ def wrapping_of(positions, edges, *, box: Box) -> dict:
     Returns ``wrap_any`` (some cluster winds around the torus), ``wrap_x/y/z`` (some cluster
     wraps in that direction), ``wrap_all`` (one cluster wraps in all three), ``wrap_one``
     (mean of the three directions).  All False for a non-periodic box.
+
+    Parameters
+    ----------
+    positions : (n, 3) array
+    edges : (m, 2) int array
+    box : Box
+
+    Returns
+    -------
+    dict
+        ``wrap_any``, ``wrap_x``, ``wrap_y``, ``wrap_z``, ``wrap_all`` (bool) and ``wrap_one`` (float).
+
+    References
+    ----------
+    M. E. J. Newman & R. M. Ziff, Phys. Rev. E 64, 016706 (2001), doi:10.1103/PhysRevE.64.016706, Sec. IV; J. Machta et al., Phys. Rev. E 54, 1332 (1996).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tanglenet.geometry import Box
+    >>> pos = np.array([[0.25, 1.0, 1.0], [0.9, 1.0, 1.0], [1.55, 1.0, 1.0]])
+    >>> ring = np.array([[0, 1], [1, 2], [0, 2]])  # the link 0-2 goes through the boundary: a loop around x
+    >>> w = wrapping_of(pos, ring, box=Box.cube(2.0, periodic=True))
+    >>> w["wrap_x"], w["wrap_y"], w["wrap_all"]
+    (True, False, False)
     """
     if not box.periodic:
         return {"wrap_any": False, "wrap_x": False, "wrap_y": False, "wrap_z": False, "wrap_all": False,
