@@ -47,7 +47,25 @@ LITERATURE = reference.THRESHOLDS
 # ---------------------------------------------------------------------------------------
 
 def curve_crossings(x, ya, yb) -> np.ndarray:
-    """All x where the piecewise-linear curves ya(x), yb(x) cross (sign changes of ya - yb)."""
+    """All x where the piecewise-linear curves ya(x), yb(x) cross (sign changes of ya - yb).
+
+    Parameters
+    ----------
+    x : (k,) array
+        Common abscissae, increasing.
+    ya, yb : (k,) arrays
+        The two curves (NaN points are skipped).
+
+    Returns
+    -------
+    (c,) array
+        Crossing abscissae by linear interpolation, in increasing order.
+
+    Examples
+    --------
+    >>> curve_crossings([0.0, 1.0, 2.0], [0.0, 1.0, 2.0], [2.0, 1.5, 1.0]).round(6).tolist()
+    [1.333333]
+    """
     x = np.asarray(x, dtype=np.float64)
     d = np.asarray(ya, dtype=np.float64) - np.asarray(yb, dtype=np.float64)
     ok = np.isfinite(d)
@@ -174,6 +192,40 @@ def ratio_threshold(trials: pd.DataFrame, *, numerator: str = "S2", denominator:
     their extrapolation :math:`\eta_\times(N) = \eta_c + bN^{-x}` (``extrapolated``) with
     ``correction`` = x: default 1/3 in non-periodic boxes (the wall deficit of <k> falls like
     :math:`N^{-1/3}`) and :math:`(1/\nu + \omega)/3` in periodic ones.
+
+    Parameters
+    ----------
+    trials : DataFrame
+        Columns n, eta, trial and the two observables (one model and boundary).
+    numerator, denominator : str
+    n_boot, seed : int
+        Bootstrap resamplings and their seed.
+    window : (lo, hi), optional
+        Densities where crossings are searched.
+    correction : float, optional
+    halfwidth : float, optional
+
+    Returns
+    -------
+    dict
+        ``eta_c``, ``eta_c_err``, ``pairs``, ``mean_of_pairs``, ``extrapolated`` and the settings.
+
+    Raises
+    ------
+    ValueError
+        For a missing column, fewer than two N, or a table mixing models or boundaries.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 4b; J. Almeira et al., Phys. Rev. E 101, 012306 (2020).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> rows = [dict(n=n, eta=e / 10, trial=t, S1=1.0, S2=0.5 + (e / 10 - 2.0) * n / 100)
+    ...         for n in (100, 200) for e in range(18, 23) for t in range(3)]
+    >>> round(ratio_threshold(pd.DataFrame(rows), n_boot=5)["eta_c"], 6)
+    2.0
     """
     for col in ("n", "eta", "trial", numerator, denominator):
         if col not in trials.columns:
@@ -199,7 +251,36 @@ def _single_group(trials: pd.DataFrame) -> None:
 def nz_ratio_threshold(curves: pd.DataFrame, *, ensemble: str = "poisson", numerator: str = "S2",
                        denominator: str = "S1", n_boot: int = 400, seed: int = 0, window=None,
                        halfwidth: float | None = None) -> dict:
-    """S2/S1 crossings of single-pass curves (``load_nz(...)["curves"]``); bootstrap over whole sweeps."""
+    """S2/S1 crossings of single-pass curves (``load_nz(...)["curves"]``); bootstrap over whole sweeps.
+
+    Parameters
+    ----------
+    curves : DataFrame
+        ``load_nz(...)["curves"]``: size, sample, n, ensemble, eta and the observables.
+    ensemble : {"poisson", "fixed_m"}
+    numerator, denominator : str
+    n_boot, seed : int
+    window : (lo, hi), optional
+    halfwidth : float, optional
+
+    Returns
+    -------
+    dict
+        As :func:`ratio_threshold`.
+
+    Raises
+    ------
+    ValueError
+        When no curve has the ensemble.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> rows = [dict(size=n, sample=t, n=n, ensemble="poisson", eta=e / 10, S1=1.0, S2=0.5 + (e / 10 - 2.0) * n / 100)
+    ...         for n in (100, 200) for e in range(18, 23) for t in range(3)]
+    >>> round(nz_ratio_threshold(pd.DataFrame(rows), n_boot=5)["eta_c"], 6)
+    2.0
+    """
     c = curves[curves["ensemble"] == ensemble]
     if len(c) == 0:
         raise ValueError(f"no curves of ensemble {ensemble!r}")
@@ -224,6 +305,32 @@ def extrapolate(sizes, values, errors, *, exponent: float, free_exponent: bool =
     ``sizes`` are linear sizes L; errors are scaled by sqrt(chi2/dof) when that exceeds 1.
     With ``free_exponent`` x is fitted too (needs >= 4 sizes); where that fit does not converge
     the fixed-x fit is returned with the reason under ``free_exponent_error``.
+
+    Parameters
+    ----------
+    sizes, values, errors : (k,) arrays
+        Linear sizes L, estimates and their standard deviations (non-finite or zero errors dropped).
+    exponent : float
+        The correction exponent x.
+    free_exponent : bool
+        Fit x as well (needs >= 4 sizes).
+
+    Returns
+    -------
+    dict
+        ``eta_c`` (:math:`y_\infty`), ``eta_c_err``, ``amplitude``, ``exponent``, ``chi2``, ``dof``.
+
+    References
+    ----------
+    C. D. Lorenz & R. M. Ziff, J. Chem. Phys. 114, 3659 (2001).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> L = np.array([10.0, 20.0, 40.0])
+    >>> r = extrapolate(L, 2.0 + 3.0 * L ** -1.0, np.full(3, 0.01), exponent=1.0)
+    >>> round(r["eta_c"], 9), round(r["amplitude"], 9), r["dof"]
+    (2.0, 3.0, 1)
     """
     L = np.asarray(sizes, dtype=np.float64)
     y = np.asarray(values, dtype=np.float64)
@@ -284,6 +391,49 @@ def wrapping_threshold(samples: pd.DataFrame, *, kind: str = "any", n_boot: int 
     :math:`R_L(\eta)`, which is exact up to :math:`P(\mathrm{Poisson}(\lambda) > N)`, negligible
     well below the sweep's largest density (at 0.77 of it, 6 sigma for N = 500); the ``mean``
     estimate, biased by such sweeps, is then NaN with the reason under ``error``.
+
+    Parameters
+    ----------
+    samples : DataFrame
+        ``load_nz(...)["samples"]`` of periodic sweeps: size, n, volume, excluded_volume and
+        first_wrap_{any,x,y,z,all}.
+    kind : {"any", "all", "x", "y", "z", "one"}
+    n_boot, seed : int
+    nu, omega : float
+        Exponents of the extrapolations (3D percolation by default).
+    bracket : (lo, hi), optional
+    censored : {"raise", "beyond"}
+
+    Returns
+    -------
+    dict
+        ``crossing`` and ``mean`` estimates (each with ``eta_c``, ``eta_c_err`` and its fit), ``nu``,
+        ``omega``.
+
+    Raises
+    ------
+    ValueError
+        For a table without the wrapping columns, fewer than two sizes, or (``censored="raise"``)
+        sweeps that never wrapped.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3; M. E. J. Newman & R. M. Ziff, Phys. Rev. E 64, 016706 (2001); C. D. Lorenz & R. M. Ziff,
+    J. Chem. Phys. 114, 3659 (2001).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from tanglenet.sweep import sample_sweep
+    >>> rows = []
+    >>> for i, n in enumerate((400, 800)):
+    ...     for k in range(4):
+    ...         sw = sample_sweep("sphere", n, max_density=4.5, periodic=True, rng=100 * i + k)
+    ...         rows.append({"size": i, "n": n, "volume": sw.box.volume, "excluded_volume": sw.excluded_volume,
+    ...                      **{f"first_wrap_{d}": v for d, v in sw.first_wrap.items()}})
+    >>> w = wrapping_threshold(pd.DataFrame(rows), n_boot=5)
+    >>> 2.0 < w["mean"]["per_size"][1]["mean_eta_wrap"] < 4.5
+    True
     """
     if censored not in ("raise", "beyond"):
         raise ValueError(f"censored must be 'raise' or 'beyond', got {censored!r}")
@@ -388,6 +538,35 @@ def scaled(summary: pd.DataFrame, quantity: str, *, eta_c: float, nu_bar: float,
     ``summary``: one row per (n, eta) with columns ``quantity`` and ``quantity_sem``
     (:func:`tanglenet.ensembles.summarize`).  ``S1``/``S2``: :math:`y = S N^{\beta/\bar\nu}`;
     ``chi``: :math:`y = \chi N^{-\gamma/\bar\nu}`.  Returns n, x, y, dy.
+
+    Parameters
+    ----------
+    summary : DataFrame
+    quantity : {"S1", "S2", "chi"}
+    eta_c, nu_bar : float
+    beta, gamma : float, optional
+        The exponent of the quantity (beta for S1, S2; gamma for chi).
+
+    Returns
+    -------
+    DataFrame
+        Columns n, x, y, dy.
+
+    Raises
+    ------
+    ValueError
+        For another quantity, or its exponent missing.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Eqs. 6, 7.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> t = pd.DataFrame({"n": [1000], "eta": [2.2], "S1": [0.1], "S1_sem": [0.01]})
+    >>> scaled(t, "S1", eta_c=2.1, nu_bar=3.0, beta=0.3).round(4).to_dict("records")
+    [{'n': 1000, 'x': 1.0, 'y': 0.1995, 'dy': 0.02}]
     """
     if quantity in ("S1", "S2"):
         if beta is None:
@@ -417,6 +596,29 @@ def collapse_quality(points: pd.DataFrame, *, xrange=None) -> tuple[float, int]:
 
     :math:`\mathcal N` the number of terms.  :math:`S \approx 1` for a collapse within errors.
     ``xrange`` restricts the points compared.  Returns (S, number of terms).
+
+    Parameters
+    ----------
+    points : DataFrame
+        Columns n, x, y, dy (:func:`scaled`).
+    xrange : (lo, hi), optional
+
+    Returns
+    -------
+    (float, int)
+        S and the number of terms (NaN, 0 without overlapping sizes).
+
+    References
+    ----------
+    J. Houdayer & A. K. Hartmann, Phys. Rev. B 70, 014418 (2004).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> pts = pd.DataFrame({"n": [1, 1, 2, 2], "x": [0.0, 1.0, 0.0, 1.0], "y": [0.0, 1.0, 0.0, 1.0],
+    ...                     "dy": [0.1] * 4})
+    >>> collapse_quality(pts)
+    (0.0, 2)
     """
     return _quality(points["n"].to_numpy(), points["x"].to_numpy(np.float64), points["y"].to_numpy(np.float64),
                     points["dy"].to_numpy(np.float64), xrange)
@@ -453,7 +655,33 @@ def _quality(n, x, y, dy, xrange):
 
 def collapse(summary: pd.DataFrame, quantity: str, *, eta_c: float, nu_bar: float = EXPONENTS_3D["nu_bar"],
              beta: float = EXPONENTS_3D["beta"], gamma: float = EXPONENTS_3D["gamma"], xrange=(-2.0, 2.0)) -> dict:
-    """Scaled points and their collapse quality for given eta_c and exponents."""
+    """Scaled points and their collapse quality for given eta_c and exponents.
+
+    Parameters
+    ----------
+    summary : DataFrame
+    quantity : {"S1", "S2", "chi"}
+    eta_c, nu_bar, beta, gamma : float
+    xrange : (lo, hi) or None
+
+    Returns
+    -------
+    dict
+        ``quality``, ``terms``, the parameters and the scaled ``points``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Eqs. 6, 7, Figs. 4c, d.
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd
+    >>> rows = [dict(n=n, eta=e, S1=n ** -0.2 * (1 + (e - 2.0) * n ** 0.5), S1_sem=0.001)
+    ...         for n in (100.0, 400.0) for e in np.linspace(1.9, 2.1, 9)]
+    >>> c = collapse(pd.DataFrame(rows), "S1", eta_c=2.0, nu_bar=2.0, beta=0.4, xrange=None)
+    >>> c["quality"] < 1e-20, c["terms"] > 0
+    (True, True)
+    """
     pts = scaled(summary, quantity, eta_c=eta_c, nu_bar=nu_bar, beta=beta, gamma=gamma)
     s, k = collapse_quality(pts, xrange=xrange)
     return {"quantity": quantity, "eta_c": eta_c, "nu_bar": nu_bar, "beta": beta, "gamma": gamma,
@@ -473,6 +701,35 @@ def fit_collapse(summary: pd.DataFrame, quantity: str, *, eta_c: float, nu_bar: 
     (points enter and leave the window), so these are optimistic; with ``n_boot > 0`` the
     errors are instead the spread of fits to ``n_boot`` parametric resamplings
     (:math:`y \to y + \delta y\,\xi`, :math:`\xi \sim N(0, 1)`) and ``error_method`` says which.
+
+    Parameters
+    ----------
+    summary : DataFrame
+    quantity : {"S1", "S2", "chi"}
+    eta_c, nu_bar, beta, gamma : float
+        Starting values (and the fixed values of the parameters not fitted).
+    fit : tuple of {"eta_c", "nu_bar", "exponent"}
+    xrange : (lo, hi) or None
+    n_boot, seed : int
+    hessian : bool
+
+    Returns
+    -------
+    dict
+        The fitted parameters with ``<name>_err``, ``quality``, ``terms``, ``converged``, ``error_method``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Eqs. 6, 7; J. Houdayer & A. K. Hartmann, Phys. Rev. B 70, 014418 (2004).
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd
+    >>> rows = [dict(n=n, eta=e, S1=n ** -0.2 * np.tanh((e - 2.0) * n ** 0.5), S1_sem=0.001)
+    ...         for n in (100.0, 400.0, 1600.0) for e in np.linspace(1.9, 2.1, 21)]
+    >>> f = fit_collapse(pd.DataFrame(rows), "S1", eta_c=2.01, nu_bar=2.0, beta=0.4, fit=("eta_c",), xrange=None)
+    >>> round(f["eta_c"], 3)
+    2.0
     """
     expo = "beta" if quantity in ("S1", "S2") else "gamma"
     start = {"eta_c": eta_c, "nu_bar": nu_bar, "beta": beta, "gamma": gamma}
@@ -559,6 +816,34 @@ def fit_density_vs_degree(summary: pd.DataFrame) -> dict:
 
     ``summary``: rows (n, eta, mean_degree[, mean_degree_sem]).  Returns
     ``{N: {"p1", "p2", "p3", "p1_err", "p2_err", "p3_err", "rms"}}`` (least squares in eta).
+
+    Parameters
+    ----------
+    summary : DataFrame
+        Rows n, eta, mean_degree (at least 4 densities per N).
+
+    Returns
+    -------
+    dict
+        ``{N: {"p1", "p2", "p3", "p1_err", "p2_err", "p3_err", "rms", "k_range"}}``.
+
+    Raises
+    ------
+    ValueError
+        For fewer than 4 densities of an N, or a fit that does not converge.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 4a.
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd
+    >>> k = np.linspace(0.5, 4.0, 8)
+    >>> t = pd.DataFrame({"n": 500, "mean_degree": k, "eta": 1.0 * k + 0.1 * k ** 1.5})
+    >>> f = fit_density_vs_degree(t)[500]
+    >>> round(f["p1"], 4), round(f["p2"], 4), round(f["p3"], 4)
+    (1.0, 0.1, 1.5)
     """
     out = {}
     for n, g in summary.groupby("n"):
@@ -583,6 +868,32 @@ def effective_density(mean_degree, n: int, fits: dict) -> np.ndarray:
 
     Uses the fit of this N; for an N between fitted sizes, interpolates eta_eff linearly in
     log N between the two neighbours (outside the fitted range: the nearest size).
+
+    Parameters
+    ----------
+    mean_degree : float or array
+    n : int
+    fits : dict
+        :func:`fit_density_vs_degree` output.
+
+    Returns
+    -------
+    array
+
+    Raises
+    ------
+    ValueError
+        Without fits.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Figs. 4e, f.
+
+    Examples
+    --------
+    >>> fits = {500: {"p1": 1.0, "p2": 0.1, "p3": 1.5}, 2000: {"p1": 1.0, "p2": 0.0, "p3": 1.0}}
+    >>> float(effective_density(1.0, 500, fits)), round(float(effective_density(1.0, 1000, fits)), 6)
+    (1.1, 1.05)
     """
     k = np.asarray(mean_degree, dtype=np.float64)
     sizes = sorted(int(s) for s in fits)
@@ -605,7 +916,14 @@ def effective_density(mean_degree, n: int, fits: dict) -> np.ndarray:
 
 
 def mean_degree_at(density, n: int, fits: dict) -> np.ndarray:
-    """The inverse: <k> at which :func:`effective_density` equals ``density`` (root finding)."""
+    """The inverse: <k> at which :func:`effective_density` equals ``density`` (root finding).
+
+    Examples
+    --------
+    >>> fits = {500: {"p1": 1.0, "p2": 0.1, "p3": 1.5}}
+    >>> round(float(mean_degree_at(1.1, 500, fits)), 9)
+    1.0
+    """
     eta = np.atleast_1d(np.asarray(density, dtype=np.float64))
     out = np.empty_like(eta)
     for i, e in enumerate(eta):
@@ -629,6 +947,35 @@ def excluded_volume_mc(model: str, *, samples: int = 1_000_000, rng=None, diamet
     pairs have centre distance < D), both normals uniform on the sphere:
     :math:`v_{\rm ex} = 8D^3 \hat p`, standard error :math:`8D^3\sqrt{\hat p(1-\hat p)/M}`.
     Exact: ring :math:`\pi D^3/3`, sphere :math:`4\pi D^3/3`, disk :math:`\pi^2 D^3/8`.
+
+    Parameters
+    ----------
+    model : str or Shape
+    samples : int
+        Monte Carlo pairs (> 0).
+    rng : Generator, SeedSequence or int
+    diameter : float
+    batch : int
+
+    Returns
+    -------
+    dict
+        ``excluded_volume``, ``error``, ``exact`` and ``samples``.
+
+    Raises
+    ------
+    ValueError
+        For an unknown model or samples <= 0.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods, Eq. 9 ("Calculation of the excluded volume of rings").
+
+    Examples
+    --------
+    >>> r = excluded_volume_mc("sphere", samples=100_000, rng=1)
+    >>> bool(abs(r["excluded_volume"] - r["exact"]) < 4 * r["error"])
+    True
     """
     shape = get_shape(model)
     if int(samples) <= 0:
@@ -653,7 +1000,37 @@ def excluded_volume_mc(model: str, *, samples: int = 1_000_000, rng=None, diamet
 def spanning_threshold(samples: pd.DataFrame, *, kind: str = "x", **kwargs) -> dict:
     """eta_c from spanning probabilities of consecutive sizes (walls), as
     :func:`wrapping_threshold` does from wrapping: ``kind`` in any, x, y, z, all, one
-    (``censored="beyond"``: a sample that never spanned counts as spanning beyond its sweep)."""
+    (``censored="beyond"``: a sample that never spanned counts as spanning beyond its sweep).
+
+    Parameters
+    ----------
+    samples : DataFrame
+        ``load_nz(...)["samples"]`` of walled sweeps, or :func:`tanglenet.spanning.spanning_samples`.
+    kind : {"any", "x", "y", "z", "all", "one"}
+    **kwargs
+        Passed to :func:`wrapping_threshold` (n_boot, seed, censored, ...).
+
+    Returns
+    -------
+    dict
+        As :func:`wrapping_threshold`.
+
+    Raises
+    ------
+    ValueError
+        For a table without the spanning columns, an unknown kind, or samples that never spanned.
+
+    References
+    ----------
+    Y.-B. Yi & E. Tawerghi, Phys. Rev. E 79, 041134 (2009).
+
+    Examples
+    --------
+    >>> from tanglenet.spanning import spanning_samples
+    >>> t = spanning_samples("sphere", [300, 600], 4, max_density=4.5, seed=1)
+    >>> 1.5 < spanning_threshold(t, kind="any", n_boot=5)["mean"]["per_size"][0]["mean_eta_wrap"] < 4.5
+    True
+    """
     cols = {f"first_span_{k}": f"first_wrap_{k}" for k in SPAN_KINDS}
     missing = [c for c in cols if c not in samples.columns]
     if missing:

@@ -82,6 +82,32 @@ def cluster_summary(sizes, n: int, num_links: int) -> ClusterSummary:
     r"""S1, S2, chi and :math:`\langle k\rangle = 2M/N` from cluster sizes (any order).
 
     ``sizes`` must sum to ``n``; isolated nodes count as clusters of size 1.  Cost O(n_c log n_c).
+
+    Parameters
+    ----------
+    sizes : array of int
+        Cluster sizes (summing to n).
+    n : int
+    num_links : int
+
+    Returns
+    -------
+    ClusterSummary
+
+    Raises
+    ------
+    ValueError
+        When the sizes do not sum to n.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Figs. 1h, 3a, b, 4 (S1, chi).
+
+    Examples
+    --------
+    >>> s = cluster_summary([3, 2, 1], 6, 4)
+    >>> s.S1, s.S2, round(s.chi, 6), round(s.mean_degree, 6)
+    (0.5, 0.3333333333333333, 0.833333, 1.333333)
     """
     s = np.sort(np.asarray(sizes, dtype=np.int64))[::-1]
     if s.sum() != n:
@@ -309,6 +335,23 @@ def largest_cluster_fraction(graph, edges=None) -> float:
     graph given; as an estimate of the infinite-system order parameter it carries finite-size
     corrections, :math:`S_1 \sim N^{-\beta/\bar\nu}` at the threshold.  Cost O(M alpha(N)).
     Reference: paper, Fig. 1h, 3a, 4 and Extended Data Fig. 7a (Stauffer & Aharony 1994).
+
+    Parameters
+    ----------
+    graph : Graph or int
+        A :class:`Graph`, or the number of nodes N with ``edges``.
+    edges : (M, 2) int array, optional
+
+    Returns
+    -------
+    float
+        :math:`S_1 = s_1/N`.
+
+    Examples
+    --------
+    >>> edges = [(0, 1), (1, 2), (0, 2), (3, 4)]  # a triangle, a pair and a lone node (N = 6)
+    >>> largest_cluster_fraction(6, edges)
+    0.5
     """
     g = _as_graph(graph, edges)
     return float(g.sorted_sizes[0]) / g.n
@@ -321,6 +364,27 @@ def second_cluster_fraction(graph, edges=None) -> float:
     nodes; ties with the largest count (two clusters of size :math:`s_1` give :math:`S_2 = S_1`).
     It peaks near the threshold of a finite system (paper, Fig. 4b, Extended Data Fig. 7b).
     Exact; cost O(M alpha(N)).
+
+    Parameters
+    ----------
+    graph : Graph or int
+        A :class:`Graph`, or the number of nodes N with ``edges``.
+    edges : (M, 2) int array, optional
+
+    Returns
+    -------
+    float
+        :math:`S_2 = s_2/N` (0 with one cluster).
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 4b.
+
+    Examples
+    --------
+    >>> edges = [(0, 1), (1, 2), (0, 2), (3, 4)]  # a triangle, a pair and a lone node (N = 6)
+    >>> round(second_cluster_fraction(6, edges), 6)
+    0.333333
     """
     g = _as_graph(graph, edges)
     s = g.sorted_sizes
@@ -333,6 +397,27 @@ def susceptibility(graph, edges=None) -> float:
     :math:`s_i` is the size of the i-th largest cluster and :math:`N` the number of nodes; ties for
     the largest cluster remove one of them only.  Exact; cost O(M alpha(N)).  Reference: paper,
     Fig. 1i, 3b and Extended Data Fig. 7c (:math:`\chi \propto |\eta-\eta_c|^{-\gamma}`).
+
+    Parameters
+    ----------
+    graph : Graph or int
+        A :class:`Graph`, or the number of nodes N with ``edges``.
+    edges : (M, 2) int array, optional
+
+    Returns
+    -------
+    float
+        :math:`\chi = N^{-1}\sum_{i \ne 1} s_i^2` (the largest cluster excluded).
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Figs. 3b, 4d.
+
+    Examples
+    --------
+    >>> edges = [(0, 1), (1, 2), (0, 2), (3, 4)]  # a triangle, a pair and a lone node (N = 6)
+    >>> round(susceptibility(6, edges), 6)
+    0.833333
     """
     g = _as_graph(graph, edges)
     s = g.sorted_sizes[1:].astype(np.float64)
@@ -340,7 +425,25 @@ def susceptibility(graph, edges=None) -> float:
 
 
 def num_clusters(graph, edges=None) -> int:
-    """Number of clusters :math:`N_c` (connected components, isolated nodes included); exact, O(M alpha(N))."""
+    """Number of clusters :math:`N_c` (connected components, isolated nodes included); exact, O(M alpha(N)).
+
+    Parameters
+    ----------
+    graph : Graph or int
+        A :class:`Graph`, or the number of nodes N with ``edges``.
+    edges : (M, 2) int array, optional
+
+    Returns
+    -------
+    int
+        Number of connected components, isolated nodes included.
+
+    Examples
+    --------
+    >>> edges = [(0, 1), (1, 2), (0, 2), (3, 4)]  # a triangle, a pair and a lone node (N = 6)
+    >>> num_clusters(6, edges)
+    3
+    """
     return int(_as_graph(graph, edges).sizes.size)
 
 
@@ -401,6 +504,23 @@ def mean_degree(graph, edges=None) -> float:
 
     For the continuum models :math:`\langle k\rangle \to \eta` in a periodic box; walls lower it
     (paper, Methods "Calculation of the excluded volume of rings").
+
+    Parameters
+    ----------
+    graph : Graph or int
+        A :class:`Graph`, or the number of nodes N with ``edges``.
+    edges : (M, 2) int array, optional
+
+    Returns
+    -------
+    float
+        :math:`\langle k\rangle = 2M/N`.
+
+    Examples
+    --------
+    >>> edges = [(0, 1), (1, 2), (0, 2), (3, 4)]  # a triangle, a pair and a lone node (N = 6)
+    >>> round(mean_degree(6, edges), 6)
+    1.333333
     """
     g = _as_graph(graph, edges)
     return 2.0 * g.num_edges / g.n
@@ -411,6 +531,27 @@ def degree_distribution(graph, edges=None) -> np.ndarray:
 
     :math:`N_k` is the number of nodes with degree :math:`k`; the array sums to 1.  Cost O(N).
     Reference: paper, Fig. 2b, c.
+
+    Parameters
+    ----------
+    graph : Graph or int
+        A :class:`Graph`, or the number of nodes N with ``edges``.
+    edges : (M, 2) int array, optional
+
+    Returns
+    -------
+    (k_max + 1,) float array
+        :math:`P(k) = N_k/N`, summing to 1.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 2b, c.
+
+    Examples
+    --------
+    >>> edges = [(0, 1), (1, 2), (0, 2), (3, 4)]  # a triangle, a pair and a lone node (N = 6)
+    >>> degree_distribution(6, edges).round(4).tolist()
+    [0.1667, 0.3333, 0.5]
     """
     g = _as_graph(graph, edges)
     return np.bincount(g.degrees, minlength=1) / g.n
@@ -560,6 +701,26 @@ def mean_clustering(graph, edges=None) -> float:
     (:math:`k_i < 2`), averaged over **all** :math:`N` nodes (paper, Methods, Fig. 3e).  For an ER
     graph :math:`C \to (1 - e^{-\langle k\rangle}(1+\langle k\rangle))\,\langle k\rangle/(N-1)`.
     Exact; cost as :func:`triangles`.
+
+    Parameters
+    ----------
+    graph : Graph or int
+        A :class:`Graph`, or the number of nodes N with ``edges``.
+    edges : (M, 2) int array, optional
+
+    Returns
+    -------
+    float
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods ("Mean clustering coefficient"), Fig. 3e.
+
+    Examples
+    --------
+    >>> edges = [(0, 1), (1, 2), (0, 2), (3, 4)]  # a triangle, a pair and a lone node (N = 6)
+    >>> mean_clustering(6, edges)
+    0.5
     """
     return float(np.mean(local_clustering(graph, edges)))
 
@@ -570,6 +731,26 @@ def mean_clustering_k2(graph, edges=None) -> float:
     The convention of most of the literature (e.g. Dall & Christensen 2002,
     doi:10.1103/PhysRevE.66.016121, whose 3D random-geometric-graph value is
     :math:`C = 15/32` at high density).  :math:`C = C_{k\ge2}\, P(k \ge 2)`.
+
+    Parameters
+    ----------
+    graph : Graph or int
+        A :class:`Graph`, or the number of nodes N with ``edges``.
+    edges : (M, 2) int array, optional
+
+    Returns
+    -------
+    float
+
+    References
+    ----------
+    J. Dall & M. Christensen, Phys. Rev. E 66, 016121 (2002).
+
+    Examples
+    --------
+    >>> edges = [(0, 1), (1, 2), (0, 2), (3, 4)]  # a triangle, a pair and a lone node (N = 6)
+    >>> mean_clustering_k2(6, edges)
+    1.0
     """
     g = _as_graph(graph, edges)
     ok = g.degrees >= 2
