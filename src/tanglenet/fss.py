@@ -960,12 +960,8 @@ def excluded_volume_mc(model: str, *, samples: int = 1_000_000, rng=None, diamet
     Returns
     -------
     dict
-        ``excluded_volume``, ``error``, ``exact`` and ``samples``.
-
-    Raises
-    ------
-    ValueError
-        For an unknown model or samples <= 0.
+        ``excluded_volume``, ``error``, ``exact`` and ``samples``; ``ValueError`` for an unknown
+        model or samples <= 0.
 
     References
     ----------

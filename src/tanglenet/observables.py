@@ -86,7 +86,7 @@ def cluster_summary(sizes, n: int, num_links: int) -> ClusterSummary:
     Parameters
     ----------
     sizes : array of int
-        Cluster sizes (summing to n).
+        Cluster sizes, summing to ``n``.
     n : int
     num_links : int
 
@@ -101,13 +101,13 @@ def cluster_summary(sizes, n: int, num_links: int) -> ClusterSummary:
 
     References
     ----------
-    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Figs. 1h, 3a, b, 4 (S1, chi).
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Figs. 1h, 3a, b and 4.
 
     Examples
     --------
     >>> s = cluster_summary([3, 2, 1], 6, 4)
-    >>> s.S1, s.S2, round(s.chi, 6), round(s.mean_degree, 6)
-    (0.5, 0.3333333333333333, 0.833333, 1.333333)
+    >>> s.S1, s.num_clusters, round(s.chi, 6)
+    (0.5, 3, 0.833333)
     """
     s = np.sort(np.asarray(sizes, dtype=np.int64))[::-1]
     if s.sum() != n:
@@ -336,21 +336,13 @@ def largest_cluster_fraction(graph, edges=None) -> float:
     corrections, :math:`S_1 \sim N^{-\beta/\bar\nu}` at the threshold.  Cost O(M alpha(N)).
     Reference: paper, Fig. 1h, 3a, 4 and Extended Data Fig. 7a (Stauffer & Aharony 1994).
 
-    Parameters
-    ----------
-    graph : Graph or int
-        A :class:`Graph`, or the number of nodes N with ``edges``.
-    edges : (M, 2) int array, optional
-
     Returns
     -------
-    float
-        :math:`S_1 = s_1/N`.
+    float in [0, 1]
 
     Examples
     --------
-    >>> edges = [(0, 1), (1, 2), (0, 2), (3, 4)]  # a triangle, a pair and a lone node (N = 6)
-    >>> largest_cluster_fraction(6, edges)
+    >>> largest_cluster_fraction(6, [(0, 1), (1, 2), (3, 4)])
     0.5
     """
     g = _as_graph(graph, edges)
@@ -365,26 +357,14 @@ def second_cluster_fraction(graph, edges=None) -> float:
     It peaks near the threshold of a finite system (paper, Fig. 4b, Extended Data Fig. 7b).
     Exact; cost O(M alpha(N)).
 
-    Parameters
-    ----------
-    graph : Graph or int
-        A :class:`Graph`, or the number of nodes N with ``edges``.
-    edges : (M, 2) int array, optional
-
-    Returns
-    -------
-    float
-        :math:`S_2 = s_2/N` (0 with one cluster).
-
     References
     ----------
-    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 4b.
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 4b (S2/S1 crossings).
 
     Examples
     --------
-    >>> edges = [(0, 1), (1, 2), (0, 2), (3, 4)]  # a triangle, a pair and a lone node (N = 6)
-    >>> round(second_cluster_fraction(6, edges), 6)
-    0.333333
+    >>> round(second_cluster_fraction(5, [(0, 1), (2, 3), (3, 4)]), 6)
+    0.4
     """
     g = _as_graph(graph, edges)
     s = g.sorted_sizes
@@ -398,26 +378,10 @@ def susceptibility(graph, edges=None) -> float:
     the largest cluster remove one of them only.  Exact; cost O(M alpha(N)).  Reference: paper,
     Fig. 1i, 3b and Extended Data Fig. 7c (:math:`\chi \propto |\eta-\eta_c|^{-\gamma}`).
 
-    Parameters
-    ----------
-    graph : Graph or int
-        A :class:`Graph`, or the number of nodes N with ``edges``.
-    edges : (M, 2) int array, optional
-
-    Returns
-    -------
-    float
-        :math:`\chi = N^{-1}\sum_{i \ne 1} s_i^2` (the largest cluster excluded).
-
-    References
-    ----------
-    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Figs. 3b, 4d.
-
     Examples
     --------
-    >>> edges = [(0, 1), (1, 2), (0, 2), (3, 4)]  # a triangle, a pair and a lone node (N = 6)
-    >>> round(susceptibility(6, edges), 6)
-    0.833333
+    >>> susceptibility(4, [(0, 1), (1, 2)])  # the lone node is all that is left: 1/4
+    0.25
     """
     g = _as_graph(graph, edges)
     s = g.sorted_sizes[1:].astype(np.float64)
@@ -427,22 +391,10 @@ def susceptibility(graph, edges=None) -> float:
 def num_clusters(graph, edges=None) -> int:
     """Number of clusters :math:`N_c` (connected components, isolated nodes included); exact, O(M alpha(N)).
 
-    Parameters
-    ----------
-    graph : Graph or int
-        A :class:`Graph`, or the number of nodes N with ``edges``.
-    edges : (M, 2) int array, optional
-
-    Returns
-    -------
-    int
-        Number of connected components, isolated nodes included.
-
     Examples
     --------
-    >>> edges = [(0, 1), (1, 2), (0, 2), (3, 4)]  # a triangle, a pair and a lone node (N = 6)
-    >>> num_clusters(6, edges)
-    3
+    >>> num_clusters(7, [(0, 6), (2, 3)])
+    5
     """
     return int(_as_graph(graph, edges).sizes.size)
 
@@ -505,22 +457,10 @@ def mean_degree(graph, edges=None) -> float:
     For the continuum models :math:`\langle k\rangle \to \eta` in a periodic box; walls lower it
     (paper, Methods "Calculation of the excluded volume of rings").
 
-    Parameters
-    ----------
-    graph : Graph or int
-        A :class:`Graph`, or the number of nodes N with ``edges``.
-    edges : (M, 2) int array, optional
-
-    Returns
-    -------
-    float
-        :math:`\langle k\rangle = 2M/N`.
-
     Examples
     --------
-    >>> edges = [(0, 1), (1, 2), (0, 2), (3, 4)]  # a triangle, a pair and a lone node (N = 6)
-    >>> round(mean_degree(6, edges), 6)
-    1.333333
+    >>> mean_degree(3, [(0, 1), (1, 2), (2, 0)])
+    2.0
     """
     g = _as_graph(graph, edges)
     return 2.0 * g.num_edges / g.n
@@ -532,26 +472,18 @@ def degree_distribution(graph, edges=None) -> np.ndarray:
     :math:`N_k` is the number of nodes with degree :math:`k`; the array sums to 1.  Cost O(N).
     Reference: paper, Fig. 2b, c.
 
-    Parameters
-    ----------
-    graph : Graph or int
-        A :class:`Graph`, or the number of nodes N with ``edges``.
-    edges : (M, 2) int array, optional
-
     Returns
     -------
-    (k_max + 1,) float array
-        :math:`P(k) = N_k/N`, summing to 1.
+    (k_max + 1,) float array, summing to 1
 
     References
     ----------
-    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 2b, c.
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 2b, c and Eq. 1.
 
     Examples
     --------
-    >>> edges = [(0, 1), (1, 2), (0, 2), (3, 4)]  # a triangle, a pair and a lone node (N = 6)
-    >>> degree_distribution(6, edges).round(4).tolist()
-    [0.1667, 0.3333, 0.5]
+    >>> degree_distribution(4, [(0, 1), (0, 2)]).tolist()
+    [0.25, 0.5, 0.25]
     """
     g = _as_graph(graph, edges)
     return np.bincount(g.degrees, minlength=1) / g.n
@@ -702,25 +634,14 @@ def mean_clustering(graph, edges=None) -> float:
     graph :math:`C \to (1 - e^{-\langle k\rangle}(1+\langle k\rangle))\,\langle k\rangle/(N-1)`.
     Exact; cost as :func:`triangles`.
 
-    Parameters
-    ----------
-    graph : Graph or int
-        A :class:`Graph`, or the number of nodes N with ``edges``.
-    edges : (M, 2) int array, optional
-
-    Returns
-    -------
-    float
-
     References
     ----------
-    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods ("Mean clustering coefficient"), Fig. 3e.
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods, Fig. 3e; R. Albert & A.-L. Barabási, Rev. Mod. Phys. 74, 47 (2002).
 
     Examples
     --------
-    >>> edges = [(0, 1), (1, 2), (0, 2), (3, 4)]  # a triangle, a pair and a lone node (N = 6)
-    >>> mean_clustering(6, edges)
-    0.5
+    >>> round(mean_clustering(4, [(0, 1), (1, 2), (0, 2), (2, 3)]), 6)  # C_i = 1, 1, 1/3, 0
+    0.583333
     """
     return float(np.mean(local_clustering(graph, edges)))
 
@@ -732,25 +653,14 @@ def mean_clustering_k2(graph, edges=None) -> float:
     doi:10.1103/PhysRevE.66.016121, whose 3D random-geometric-graph value is
     :math:`C = 15/32` at high density).  :math:`C = C_{k\ge2}\, P(k \ge 2)`.
 
-    Parameters
-    ----------
-    graph : Graph or int
-        A :class:`Graph`, or the number of nodes N with ``edges``.
-    edges : (M, 2) int array, optional
-
-    Returns
-    -------
-    float
-
     References
     ----------
-    J. Dall & M. Christensen, Phys. Rev. E 66, 016121 (2002).
+    J. Dall & M. Christensen, Phys. Rev. E 66, 016121 (2002) (15/32 for 3D random geometric graphs).
 
     Examples
     --------
-    >>> edges = [(0, 1), (1, 2), (0, 2), (3, 4)]  # a triangle, a pair and a lone node (N = 6)
-    >>> mean_clustering_k2(6, edges)
-    1.0
+    >>> round(mean_clustering_k2(4, [(0, 1), (1, 2), (0, 2), (2, 3)]), 6)  # node 3 has k = 1
+    0.777778
     """
     g = _as_graph(graph, edges)
     ok = g.degrees >= 2

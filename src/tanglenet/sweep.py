@@ -827,11 +827,8 @@ def sample_sweep(model: str, n: int, *, max_density: float | None = None, period
     Returns
     -------
     NZSweep
-
-    Raises
-    ------
-    ValueError
-        For an unknown model or N <= 0.
+        The per-m arrays of the N objects (and their first wrapping events in a periodic box);
+        ``ValueError`` for an unknown model or N <= 0.
 
     References
     ----------

@@ -383,6 +383,18 @@ def write_report(out, results: dict, *, scale, root: int) -> dict:
     return {"report_md": "report.md", "report_html": "report.html", "rows": rows}
 
 
+def _figure_html(out: Path, stem: str, text: str, ref) -> list[str]:
+    """A figure's heading, caption and PNG embedded as base64 (or why it is not available)."""
+    e = html.escape
+    p = out / str(ref)
+    if str(ref).endswith(".png") and p.exists():
+        b64 = base64.b64encode(p.read_bytes()).decode("ascii")
+        body = f"<img alt='{e(stem)}' src='data:image/png;base64,{b64}'>"
+    else:
+        body = f"<p><i>not available: {e(str(ref))}</i></p>"
+    return [f"<h3>{e(stem)}</h3><p>{e(text)}</p>", body]
+
+
 def _html(head, rows, findings, missing, figs, out: Path, dem: dict | None = None) -> str:
     e = html.escape
     parts = ["<!doctype html><html><head><meta charset='utf-8'><title>tanglenet reproduce — report</title>",
@@ -413,13 +425,7 @@ def _html(head, rows, findings, missing, figs, out: Path, dem: dict | None = Non
     parts.append("</ul><h2>Figures</h2>")
     for stem, text in FIGURE_TEXT.items():
         ref = figs.get(stem, "not built")
-        parts.append(f"<h3>{e(stem)}</h3><p>{e(text)}</p>")
-        p = out / str(ref)
-        if str(ref).endswith(".png") and p.exists():
-            b64 = base64.b64encode(p.read_bytes()).decode("ascii")
-            parts.append(f"<img alt='{e(stem)}' src='data:image/png;base64,{b64}'>")
-        else:
-            parts.append(f"<p><i>not available: {e(str(ref))}</i></p>")
+        parts += _figure_html(out, stem, text, ref)
     if dem is not None:
         table = _dem_table(dem)
         parts.append(f"<h2>DEM (LAMMPS)</h2><p>{e(table[0])}</p><table>")
@@ -431,13 +437,7 @@ def _html(head, rows, findings, missing, figs, out: Path, dem: dict | None = Non
             parts.append("<tr>" + "".join(f"<{tag}>{e(c)}</{tag}>" for c in cells) + "</tr>")
         parts.append("</table>")
         for stem, ref in dem.get("figures", {}).items():
-            parts.append(f"<h3>{e(stem)}</h3><p>{e(DEM_FIGURE_TEXT.get(stem, stem))}</p>")
-            p = out / str(ref)
-            if str(ref).endswith(".png") and p.exists():
-                b64 = base64.b64encode(p.read_bytes()).decode("ascii")
-                parts.append(f"<img alt='{e(stem)}' src='data:image/png;base64,{b64}'>")
-            else:
-                parts.append(f"<p><i>not available: {e(str(ref))}</i></p>")
+            parts += _figure_html(out, stem, DEM_FIGURE_TEXT.get(stem, stem), ref)
         skipped = dem.get("figures_skipped") or {}
         if skipped:
             parts.append("<h3>DEM figures not drawn</h3><ul>")
