@@ -9,12 +9,14 @@ import pytest
 
 from tanglenet.ensembles import NZSpec, SweepSpec, parse_range, run_nz, run_sweep, summarize
 from tanglenet.fss import EXPONENTS_3D, LITERATURE, collapse, fit_collapse, ratio_threshold, wrapping_threshold
+from tanglenet.reference import DISK_ETA_C_MEASURED, RING_ETA_C_MEASURED
 
 pytestmark = pytest.mark.slow
 
-#: Periodic ring threshold measured for issue 4 (single-pass sweeps up to N = 1e7, wrapping).
-RING_PERIODIC_ETA_C = 2.1072
-RING_PERIODIC_ETA_C_ERR = 0.0010
+#: Periodic ring threshold measured with this package (single-pass sweeps up to N = 1e7, wrapping).
+RING_PERIODIC_ETA_C = RING_ETA_C_MEASURED.value
+RING_PERIODIC_ETA_C_ERR = RING_ETA_C_MEASURED.error
+PAPER_ETA_C = LITERATURE["ring"]["eta_c"]
 
 
 @pytest.fixture(scope="module")
@@ -44,10 +46,10 @@ def test_ring_walls_collapse_with_3d_exponents(ring_walls):
     """
     summ = summarize(ring_walls)
     for q in ("S1", "S2", "chi"):
-        good = collapse(summ, q, eta_c=2.11, xrange=(-1.5, 1.5))
-        off = min(collapse(summ, q, eta_c=2.11 + d, xrange=(-1.5, 1.5))["quality"] for d in (-0.1, 0.1))
+        good = collapse(summ, q, eta_c=PAPER_ETA_C, xrange=(-1.5, 1.5))
+        off = min(collapse(summ, q, eta_c=PAPER_ETA_C + d, xrange=(-1.5, 1.5))["quality"] for d in (-0.1, 0.1))
         assert good["quality"] < 5 and off > good["quality"], (q, good["quality"], off)
-    fit = fit_collapse(summ, "S1", eta_c=2.11, xrange=(-1.5, 1.5))
+    fit = fit_collapse(summ, "S1", eta_c=PAPER_ETA_C, xrange=(-1.5, 1.5))
     assert abs(fit["nu_bar"] - EXPONENTS_3D["nu_bar"]) < 0.25 * EXPONENTS_3D["nu_bar"], fit
 
 
@@ -71,12 +73,6 @@ def test_ring_periodic_threshold_single_pass(tmp_path_factory):
         assert abs(e["eta_c"] - RING_PERIODIC_ETA_C) < tol, (est, e)
 
 
-DISK_XFAIL = pytest.mark.xfail(
-    strict=False, reason="issue 4 measured <k>_c = 2.301(4) for thin disks (periodic wrapping, N <= 1e6) and "
-                         "2.304(3) (walled spanning, N <= 1e6), 1.5 % above the quoted 2.2653; spheres "
-                         "agree with Lorenz & Ziff through the same code")
-
-
 def test_walls_and_periodic_boxes_give_one_disk_threshold(tmp_path_factory):
     """A threshold does not depend on the boundary conditions: thin disks in walled cubes
     (spanning in x, one-pass sweeps N = 1e4..1e6, extrapolated mean spanning density,
@@ -84,7 +80,8 @@ def test_walls_and_periodic_boxes_give_one_disk_threshold(tmp_path_factory):
     combined standard deviations.  Measured for issue 4: 2.3044(31) walls, 2.3014(36) periodic.
     The same spanning code on spheres must give Lorenz & Ziff's 2.7351 (within 3 s.d. + 0.0002).
     """
-    from tanglenet.spanning import spanning_samples, spanning_threshold
+    from tanglenet.fss import spanning_threshold
+    from tanglenet.spanning import spanning_samples
 
     walls = spanning_samples("disk", [10_000, 30_000, 100_000, 300_000, 1_000_000], [400, 200, 100, 50, 20],
                              max_density=3.0, seed=17)
@@ -99,18 +96,32 @@ def test_walls_and_periodic_boxes_give_one_disk_threshold(tmp_path_factory):
     assert abs(s["eta_c"] - ref["eta_c"]) < 3 * s["eta_c_err"] + ref["eta_c_err"], s
 
 
-@pytest.mark.parametrize("model,emax,lo", [("sphere", 3.3, 2.3), pytest.param("disk", 2.8, 1.9, marks=DISK_XFAIL)])
-def test_sphere_and_disk_thresholds(tmp_path_factory, model, emax, lo):
-    """Spheres: <k>_c = 2.7351 (Lorenz & Ziff, J. Chem. Phys. 114, 3659 (2001));
-    thin disks: <k>_c = 2.2653 (Yi & Tawerghi, PRE 79, 041134 (2009), pi n_c D^3/6 = 0.9614).
+def test_sphere_threshold_is_lorenz_and_ziffs(tmp_path_factory):
+    """Spheres: <k>_c = 2.7351 (Lorenz & Ziff, J. Chem. Phys. 114, 3659 (2001)).
 
     Periodic single-pass sweeps N = 1e5..1e6; the extrapolated mean wrapping density must agree
     within 3 standard deviations plus the literature error.
     """
-    d = _nz(tmp_path_factory, model, (100_000, 300_000, 1_000_000), (100, 60, 30), emax, lo)
+    d = _nz(tmp_path_factory, "sphere", (100_000, 300_000, 1_000_000), (100, 60, 30), 3.3, 2.3)
     w = wrapping_threshold(d["samples"], kind="any", n_boot=100)
-    ref = LITERATURE[model]
+    ref = LITERATURE["sphere"]
     assert abs(w["mean"]["eta_c"] - ref["eta_c"]) < 3 * w["mean"]["eta_c_err"] + ref["eta_c_err"], w["mean"]
+
+
+def test_disk_threshold_is_the_measured_2_302(tmp_path_factory):
+    """Thin disks: <k>_c = 2.302 +- 0.003, measured with this package in periodic and walled boxes
+    (docs/ensembles.md; an independent open-source code gets 2.3018 +- 0.0014 with periodic windings).
+    The literature's 2.2653 (Yi & Tawerghi, PRE 79, 041134 (2009)) is 1.6 % lower, about 12 of these
+    standard deviations; docs/ensembles.md discusses it.
+
+    Periodic single-pass sweeps N = 1e5..1e6; the extrapolated mean wrapping density must agree with
+    2.302 within 3 combined standard deviations, and lie clearly above 2.2653.
+    """
+    d = _nz(tmp_path_factory, "disk", (100_000, 300_000, 1_000_000), (100, 60, 30), 2.8, 1.9)
+    w = wrapping_threshold(d["samples"], kind="any", n_boot=100)["mean"]
+    ref = DISK_ETA_C_MEASURED
+    assert abs(w["eta_c"] - ref.value) < 3 * np.hypot(w["eta_c_err"], ref.error), w
+    assert w["eta_c"] - LITERATURE["disk"]["eta_c"] > 3 * w["eta_c_err"], w
 
 
 def test_cluster_size_exponent_at_threshold():

@@ -27,32 +27,69 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .clusters import label_clusters
-from .geometry import Box, random_unit_vectors
-from .neighbors import find_links
+from .geometry import Box
 from .observables import ClusterSummary, cluster_summary
 from .random import make_rng
+from .shapes import Shape, get_shape, shape_names
 
-__all__ = ["MODELS", "excluded_volume", "box_for", "Sample", "sample", "sample_ring", "sample_sphere",
-           "sample_disk", "sample_er", "sample_configuration", "links_of"]
+__all__ = ["MODELS", "model_names", "excluded_volume", "box_for", "Sample", "sample", "draw_configuration", "sample_configuration",
+           "links_of"]
 
-MODELS = ("ring", "sphere", "disk", "er")
+#: Every model name: the registered shapes (:mod:`tanglenet.shapes`) and ``er``.  Read it through
+#: :func:`model_names` where shapes may be registered later (a tuple taken at import is fixed).
+MODELS = shape_names() + ("er",)
 
 
-def excluded_volume(model: str, diameter: float = 1.0) -> float:
-    """Orientation-averaged excluded volume of two identical objects of diameter D."""
-    d3 = float(diameter) ** 3
-    if model == "ring":
-        return np.pi * d3 / 3.0
-    if model == "sphere":
-        return 4.0 * np.pi * d3 / 3.0
-    if model == "disk":
-        return np.pi**2 * d3 / 8.0
-    raise ValueError(f"unknown continuum model {model!r}; choose one of ring, sphere, disk")
+def model_names() -> tuple[str, ...]:
+    """The model names as of now: registered shapes, then ``er``.
+
+    Returns
+    -------
+    tuple of str
+
+    Examples
+    --------
+    >>> model_names()[:4]
+    ('ring', 'sphere', 'disk', 'er')
+    """
+    return shape_names() + ("er",)
+
+
+def excluded_volume(model: str | Shape, diameter: float = 1.0) -> float:
+    r"""Orientation-averaged excluded volume of two identical objects of diameter D (:mod:`tanglenet.shapes`).
+
+    Parameters
+    ----------
+    model : str or Shape
+        A registered shape (``ring``, ``sphere``, ``disk``, ...).
+    diameter : float
+        The object diameter D.
+
+    Returns
+    -------
+    float
+        :math:`v_{\rm ex}`: ring :math:`\pi D^3/3`, sphere :math:`4\pi D^3/3`, disk :math:`\pi^2 D^3/8`.
+
+    Raises
+    ------
+    ValueError
+        For a name that is not a registered shape (``er`` included).
+
+    References
+    ----------
+    Kim, Wu & Han, Percolation of entangled granular networks, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods Eq. 9 (rings); L. Onsager, Ann. N. Y. Acad. Sci. 51, 627 (1949) (disks).
+
+    Examples
+    --------
+    >>> round(excluded_volume("ring"), 6), round(excluded_volume("sphere", 0.5), 6)
+    (1.047198, 0.523599)
+    """
+    return get_shape(model).excluded_volume(diameter)
 
 
 def _check(model: str, n, density) -> None:
-    if model not in MODELS:
-        raise ValueError(f"unknown model {model!r}; choose one of {', '.join(MODELS)}")
+    if model not in model_names():
+        raise ValueError(f"unknown model {model!r}; choose one of {', '.join(model_names())}")
     if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n <= 0:
         raise ValueError(f"N must be a positive integer, got {n!r}")
     if not np.isfinite(density) or density < 0:
@@ -61,12 +98,77 @@ def _check(model: str, n, density) -> None:
         raise ValueError(f"mean degree {density} is impossible for N = {n} (at most N - 1)")
 
 
-def box_for(model: str, n: int, density: float, *, periodic: bool = False, diameter: float = 1.0) -> Box:
-    """The cube holding ``n`` objects at reduced density ``density``: L^3 = N v_ex / eta."""
-    if density <= 0:
-        raise ValueError(f"a continuum model needs a density > 0 to set its box, got {density}")
+def box_for(model: str | Shape, n: int, density: float, *, periodic: bool = False, diameter: float = 1.0) -> Box:
+    r"""The cube holding ``n`` objects at reduced density ``density``: L^3 = N v_ex / eta.
+
+    The one box of the package: a sample at eta, and a sweep's fixed box at its largest density.
+
+    Parameters
+    ----------
+    model : str or Shape
+    n : int
+        Number of objects.
+    density : float
+        Reduced density :math:`\eta = n v_{\rm ex}` (> 0).
+    periodic : bool
+        Periodic cube (minimum image) instead of walls (the paper's).
+    diameter : float
+
+    Returns
+    -------
+    Box
+        The cube of side :math:`(N v_{\rm ex}/\eta)^{1/3}` at the origin.
+
+    Raises
+    ------
+    ValueError
+        For a density that is not finite and > 0, or an unknown model.
+
+    References
+    ----------
+    Kim, Wu & Han, Percolation of entangled granular networks, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods ("Monte Carlo simulation").
+
+    Examples
+    --------
+    >>> round(box_for("ring", 3000, 1.0).lengths[0], 6)
+    14.645919
+    """
+    if not (np.isfinite(density) and density > 0):
+        raise ValueError(f"a continuum model needs a finite density > 0 to set its box, got {density}")
     length = (n * excluded_volume(model, diameter) / density) ** (1.0 / 3.0)
     return Box.cube(length, periodic=periodic)
+
+
+def draw_configuration(model: str | Shape, n: int, box: Box, *, rng) -> tuple[np.ndarray, np.ndarray | None]:
+    """``n`` centres uniform in ``box``, then (oriented shapes) ``n`` normals uniform on the sphere.
+
+    The one random draw of a configuration: samples, single-pass sweeps, spanning sweeps and the
+    sweep store all call it, so a seed gives the same objects in each of them.
+
+    Parameters
+    ----------
+    model : str or Shape
+    n : int
+    box : Box
+    rng : Generator, SeedSequence or int
+        Keyword-only; an integer is a root entropy (:func:`tanglenet.random.make_rng`).
+
+    Returns
+    -------
+    positions : (n, 3) float array
+    normals : (n, 3) float array or None
+        Unit normals for oriented shapes (rings, disks), None for spheres.
+
+    Examples
+    --------
+    >>> from tanglenet.geometry import Box
+    >>> pos, nrm = draw_configuration("ring", 4, Box.cube(2.0), rng=7)
+    >>> pos.shape, bool((pos < 2.0).all()), bool(abs((nrm**2).sum(axis=1) - 1).max() < 1e-12)
+    ((4, 3), True, True)
+    """
+    rng = make_rng(rng)
+    positions = rng.random((int(n), 3)) * np.asarray(box.lengths)
+    return positions, get_shape(model).sample_orientations(int(n), rng=rng)
 
 
 @dataclass(frozen=True)
@@ -93,21 +195,67 @@ class Sample:
 
 def sample_configuration(model: str, n: int, density: float, *, periodic: bool = False, rng,
                          diameter: float = 1.0) -> tuple[Box, np.ndarray, np.ndarray | None]:
-    """Centres uniform in the box and (rings, disks) normals uniform on the sphere."""
+    """The box at ``density`` and a configuration drawn in it (:func:`draw_configuration`).
+
+    Parameters
+    ----------
+    model : str
+    n : int
+    density : float
+    periodic : bool
+    rng : Generator, SeedSequence or int
+    diameter : float
+
+    Returns
+    -------
+    box : Box
+    positions : (n, 3) array
+    normals : (n, 3) array or None
+
+    Raises
+    ------
+    ValueError
+        For an unknown model, N <= 0 or a density that is not finite and >= 0.
+
+    Examples
+    --------
+    >>> box, pos, nrm = sample_configuration("sphere", 10, 1.0, rng=1)
+    >>> pos.shape, nrm is None
+    ((10, 3), True)
+    """
     _check(model, n, density)
-    rng = make_rng(rng)
     box = box_for(model, n, density, periodic=periodic, diameter=diameter)
-    positions = rng.random((n, 3)) * np.asarray(box.lengths)
-    normals = random_unit_vectors(n, rng=rng) if model in ("ring", "disk") else None
+    positions, normals = draw_configuration(model, n, box, rng=rng)
     return box, positions, normals
 
 
-def links_of(model: str, positions, normals, *, box: Box, diameter: float = 1.0) -> np.ndarray:
-    """Edges of a continuum-model configuration (the model's own pair test)."""
+def links_of(model: str | Shape, positions, normals, *, box: Box, diameter: float = 1.0) -> np.ndarray:
+    """Edges of a continuum-model configuration (the shape's own pair test).
+
+    Parameters
+    ----------
+    model : str or Shape
+    positions, normals : (n, 3) arrays (normals None for spheres)
+    box : Box
+    diameter : float
+
+    Returns
+    -------
+    edges : (m, 2) int array
+        Linked pairs i < j, in cell order (sort with :func:`tanglenet.neighbors.sort_edges`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tanglenet.geometry import Box
+    >>> pos = np.array([[1.0, 1.0, 1.0], [1.5, 1.0, 1.0], [3.0, 3.0, 3.0]])
+    >>> links_of("sphere", pos, None, box=Box.cube(4.0)).tolist()
+    [[0, 1]]
+    """
+    shape = get_shape(model)
     n = len(positions)
-    density = n * excluded_volume(model, diameter) / box.volume
-    return find_links(positions, normals, box=box, kind=model, radius=diameter / 2.0, validate=False,
-                      expected_links=int(n * density / 2) + 16)
+    density = n * shape.excluded_volume(diameter) / box.volume
+    return shape.links(positions, normals, box=box, diameter=diameter, expected_links=int(n * density / 2) + 16)
 
 
 def _er_edges(n: int, mean_degree: float, rng: np.random.Generator) -> np.ndarray:
@@ -142,9 +290,46 @@ def _er_edges(n: int, mean_degree: float, rng: np.random.Generator) -> np.ndarra
 
 def sample(model: str, n: int, density: float, *, periodic: bool = False, rng=None,
            diameter: float = 1.0) -> Sample:
-    """Sample one network of ``model`` with ``n`` objects at ``density`` (eta; <k> for er).
+    r"""Sample one network of ``model`` with ``n`` objects at ``density`` (eta; <k> for er).
 
     ``rng`` is a Generator, a SeedSequence or an integer entropy (keyword-only).
+
+    Parameters
+    ----------
+    model : str
+        ``ring``, ``sphere``, ``disk`` (or another registered shape), or ``er``.
+    n : int
+        Number of objects (nodes).
+    density : float
+        :math:`\eta = n v_{\rm ex}` (continuum models, > 0) or the mean degree <k> (``er``).
+    periodic : bool
+        Periodic cube; the paper's samples have walls.
+    rng : Generator, SeedSequence or int
+    diameter : float
+
+    Returns
+    -------
+    Sample
+        Configuration, edges, cluster labels and sizes, and the summary S1, S2, chi, <k>.
+
+    Raises
+    ------
+    ValueError
+        For an unknown model, N <= 0, a density < 0 (or 0 for a continuum model), or an ER mean
+        degree above N - 1.
+
+    References
+    ----------
+    Kim, Wu & Han, Percolation of entangled granular networks, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Eqs. 5 (Hopf link), 6, 7 and Methods; P. Erdős & A. Rényi, Publ. Math. Inst. Hung. Acad.
+    Sci. 5, 17 (1960) (``er``).
+
+    Examples
+    --------
+    >>> s = sample("ring", 500, 2.0, rng=1)
+    >>> s.n, s.edges.shape[1], 0 < s.summary.S1 <= 1
+    (500, 2, True)
+    >>> sample("er", 1000, 3.0, rng=2).summary.num_links
+    1500
     """
     _check(model, n, density)
     t0 = time.perf_counter()
@@ -163,23 +348,3 @@ def sample(model: str, n: int, density: float, *, periodic: bool = False, rng=No
     return Sample(model=model, n=n, density=float(density), box=box, positions=positions, normals=normals,
                   edges=edges, labels=labels, sizes=sizes, summary=summary,
                   seconds=time.perf_counter() - t0)
-
-
-def sample_ring(n: int, density: float, *, periodic: bool = False, rng=None, diameter: float = 1.0) -> Sample:
-    """Ring CP model (thin circles, Hopf links)."""
-    return sample("ring", n, density, periodic=periodic, rng=rng, diameter=diameter)
-
-
-def sample_sphere(n: int, density: float, *, periodic: bool = False, rng=None, diameter: float = 1.0) -> Sample:
-    """Sphere CP model (overlapping spheres of diameter D)."""
-    return sample("sphere", n, density, periodic=periodic, rng=rng, diameter=diameter)
-
-
-def sample_disk(n: int, density: float, *, periodic: bool = False, rng=None, diameter: float = 1.0) -> Sample:
-    """Thin-disk CP model in 3D."""
-    return sample("disk", n, density, periodic=periodic, rng=rng, diameter=diameter)
-
-
-def sample_er(n: int, mean_degree: float, *, rng=None) -> Sample:
-    """Erdős–Rényi G(N, M) graph with M = round(N <k> / 2)."""
-    return sample("er", n, mean_degree, rng=rng)

@@ -80,15 +80,19 @@ import numba
 import numpy as np
 from scipy import special
 
+from .clusters import (csr_by_later as _csr_by_later, find_offset as _find_offset, find_record as _find_record,
+                       find_sized as _find_sized, fits_packed as _fits_packed, pack_offset as _pack_offset,
+                       unpack_offset as _unpack_offset)  # noqa: F401 (the record layout, for tests)
 from .geometry import Box
-from .models import excluded_volume, links_of
-from .random import make_rng
+from .models import box_for, draw_configuration, excluded_volume, links_of
+from .shapes import get_shape, shape_names
 
 __all__ = ["NZSweep", "sweep_configuration", "sample_sweep", "wrapping_of", "box_for_sweep",
            "convolve_fixed_density", "wrapping_probability", "DEFAULT_MAX_DENSITY"]
 
-#: Default largest density of a sweep, per model (eta = n v_ex; ~1.4 eta_c).
-DEFAULT_MAX_DENSITY = {"ring": 3.0, "sphere": 3.8, "disk": 3.2}
+#: Default largest density of a sweep, per shape as registered at import (eta = n v_ex; ~1.4 eta_c):
+#: :attr:`tanglenet.shapes.Shape.max_density`.
+DEFAULT_MAX_DENSITY = {name: get_shape(name).max_density for name in shape_names()}
 
 _BINS_UNKNOWN = 1 << 9  # bin code of an object outside the box (its image shifts come from the formula)
 
@@ -96,128 +100,6 @@ _BINS_UNKNOWN = 1 << 9  # bin code of an object outside the box (its image shift
 # ---------------------------------------------------------------------------------------
 # Compiled kernels
 # ---------------------------------------------------------------------------------------
-
-@numba.njit(cache=True)
-def _csr_by_later(n, edges):
-    """Edges (i, j) regrouped by max(i, j): start (n+1,) and the earlier ends (M,), edges' dtype.
-
-    A counting sort: one pass counts links per later end, one writes the earlier ends in edge order.
-    """
-    m = edges.shape[0]
-    start = np.zeros(n + 1, dtype=np.int64)
-    for e in range(m):
-        a = edges[e, 0]
-        b = edges[e, 1]
-        hi = a if a > b else b
-        start[hi + 1] += 1
-    for v in range(n):
-        start[v + 1] += start[v]
-    fill = start[:-1].copy()
-    earlier = np.empty(m, dtype=edges.dtype)
-    for e in range(m):
-        a = edges[e, 0]
-        b = edges[e, 1]
-        hi = a if a > b else b
-        lo = b if a > b else a
-        k = fill[hi]
-        earlier[k] = lo
-        fill[hi] = k + 1
-    return start, earlier
-
-
-@numba.njit(cache=True, inline="always")
-def _find_offset(parent, off, a):
-    """Root of a and the image offset I(a) - I(root), with path halving (offsets kept exact)."""
-    ox = 0
-    oy = 0
-    oz = 0
-    x = a
-    while parent[x] != x:
-        p = parent[x]
-        g = parent[p]
-        if g != p:
-            # point x at its grandparent: its offset becomes relative to g
-            off[x, 0] += off[p, 0]
-            off[x, 1] += off[p, 1]
-            off[x, 2] += off[p, 2]
-            parent[x] = g
-        ox += off[x, 0]
-        oy += off[x, 1]
-        oz += off[x, 2]
-        x = parent[x]
-    return x, ox, oy, oz
-
-
-@numba.njit(cache=True, inline="always")
-def _fits_packed(ox, oy, oz, width):
-    """Whether all three offsets lie in -2^(width-1)..2^(width-1) - 1 (one field each)."""
-    half = 1 << (width - 1)
-    return ((ox + half) | (oy + half) | (oz + half)) >> width == 0
-
-
-@numba.njit(cache=True, inline="always")
-def _pack_offset(ox, oy, oz, width):
-    return ox + (oy << width) + (oz << (2 * width))
-
-
-@numba.njit(cache=True, inline="always")
-def _unpack_offset(v, width):
-    """The three fields of a packed offset (inverse of ``_pack_offset`` for offsets that fit)."""
-    half = 1 << (width - 1)
-    mask = (1 << width) - 1
-    ox = ((v + half) & mask) - half
-    r = (v - ox) >> width
-    oy = ((r + half) & mask) - half
-    return ox, oy, (r - oy) >> width
-
-
-@numba.njit(cache=True, inline="always")
-def _find_record(rec, a, width):
-    """Root of a and I(a) - I(root) in the node records of the periodic sweep, with path halving.
-
-    ``rec[x] = (parent, offset to the parent)`` for a non-root x, the offset packed ``width``
-    bits per axis; a root holds ``(-size, wrap bits)``.  Pointing x at its grandparent adds the
-    parent's offset to x's (skipped where the sum would not fit).
-    """
-    ox = 0
-    oy = 0
-    oz = 0
-    x = a
-    while True:
-        p = rec[x, 0]
-        if p < 0:
-            return x, ox, oy, oz
-        vx, vy, vz = _unpack_offset(np.int64(rec[x, 1]), width)
-        g = rec[p, 0]
-        if g >= 0:
-            ux, uy, uz = _unpack_offset(np.int64(rec[p, 1]), width)
-            if _fits_packed(vx + ux, vy + uy, vz + uz, width):
-                vx += ux
-                vy += uy
-                vz += uz
-                rec[x, 0] = g
-                rec[x, 1] = _pack_offset(vx, vy, vz, width)
-                p = g
-        ox += vx
-        oy += vy
-        oz += vz
-        x = p
-
-
-@numba.njit(cache=True, inline="always")
-def _find_sized(parent, a):
-    """Root of a with path halving; a root holds -size in ``parent``."""
-    x = a
-    while True:
-        p = parent[x]
-        if p < 0:
-            return x
-        g = parent[p]
-        if g < 0:
-            return p
-        parent[x] = g
-        x = g
-
 
 @numba.njit(cache=True, inline="always")
 def _count_add(c0, c1, c2, c3, s, delta):
@@ -649,6 +531,16 @@ class NZSweep:
     ``num_links`` is the number of links among the first m objects.  ``first_wrap`` holds the
     number of objects at which a cluster first wraps (keys ``any``, ``x``, ``y``, ``z``, ``all``;
     ``-1``: never; all ``-1`` in a non-periodic box).
+
+    References
+    ----------
+    M. E. J. Newman & R. M. Ziff, Phys. Rev. E 64, 016706 (2001), doi:10.1103/PhysRevE.64.016706; S. Mertens & C. Moore, Phys. Rev. E 86, 061109 (2012), doi:10.1103/PhysRevE.86.061109; Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 4b (S2/S1).
+
+    Examples
+    --------
+    >>> sw = sample_sweep("sphere", 400, rng=3)
+    >>> len(sw.largest) == sw.n + 1, int(sw.largest[1]), bool((sw.largest[1:] >= sw.second[1:]).all())
+    (True, 1, True)
     """
 
     model: str
@@ -673,14 +565,6 @@ class NZSweep:
     def densities(self) -> np.ndarray:
         r""":math:`\eta_m = m v_{\rm ex}/V`, shape (N + 1,)."""
         return np.arange(self.n + 1) * self.excluded_volume / self.box.volume
-
-    def fixed_number(self) -> dict[str, np.ndarray]:
-        r"""The fixed-m ("canonical") curve: ``density``, ``S1``, ``S2``, ``chi``, ``mean_degree`` (m >= 1)."""
-        m = np.arange(1, self.n + 1, dtype=np.float64)
-        s1 = self.largest[1:].astype(np.float64)
-        return {"m": np.arange(1, self.n + 1), "density": self.densities[1:], "S1": s1 / m,
-                "S2": self.second[1:] / m, "chi": (self.sum_squares[1:] - s1 * s1) / m,
-                "mean_degree": 2.0 * self.num_links[1:] / m}
 
     def at_numbers(self, m) -> dict[str, np.ndarray]:
         """The fixed-m curve at given numbers of objects m (1 <= m <= N)."""
@@ -737,6 +621,31 @@ def wrapping_probability(first_wrap, lam, n: int, *, weights: str = "poisson") -
     ``first_wrap`` (scalar or array, broadcast against ``lam``): the number of objects
     :math:`m_w` at which the sample first wraps; ``-1`` (never within N) gives 0 for binomial
     weights and :math:`P(m > N)` lower bound 0 for Poisson (NaN-free; the caller masks the tail).
+
+    Parameters
+    ----------
+    first_wrap : int or array
+        Number of objects at the first wrapping event (-1 or 0: never).
+    lam : float or array
+        Mean number of objects :math:`\lambda = \eta V / v_{\rm ex}`.
+    n : int
+        Objects in the sweep (binomial weights).
+    weights : {"poisson", "binomial"}
+
+    Returns
+    -------
+    array
+        :math:`P(m \ge m_w)`: the regularised lower incomplete gamma :math:`P(m_w, \lambda)` (Poisson)
+        or :math:`I_p(m_w, N - m_w + 1)` (binomial, :math:`p = \lambda/N`).
+
+    References
+    ----------
+    M. E. J. Newman & R. M. Ziff, Phys. Rev. E 64, 016706 (2001), doi:10.1103/PhysRevE.64.016706, Eq. 2; S. Mertens & C. Moore, Phys. Rev. E 86, 061109 (2012), doi:10.1103/PhysRevE.86.061109, Eq. 3.
+
+    Examples
+    --------
+    >>> float(wrapping_probability(5, 5.0, 10).round(4)), float(wrapping_probability(-1, 5.0, 10))
+    (0.5595, 0.0)
     """
     mw = np.asarray(first_wrap, dtype=np.float64)
     lam = np.asarray(lam, dtype=np.float64)
@@ -756,6 +665,39 @@ def convolve_fixed_density(values, densities, *, n: int, volume: float, excluded
     r"""Newman–Ziff convolution of any per-m array(s) ``values`` ``(..., N + 1)`` to fixed densities.
 
     Returns ``(len(densities), ...)`` (NaN where the Poisson tail beyond N exceeds ``tail``).
+
+    Parameters
+    ----------
+    values : (..., N + 1) array
+        A per-m observable :math:`Q_m`, m = 0..N.
+    densities : array
+        Densities :math:`\eta` at which to evaluate :math:`Q(\eta)`.
+    n, volume, excluded_volume : int, float, float
+        N, the box volume V and :math:`v_{\rm ex}` (so :math:`\lambda = \eta V/v_{\rm ex}`).
+    weights : {"poisson", "binomial"}
+    tail : float
+        Largest Poisson mass beyond N accepted; NaN where it is exceeded.
+
+    Returns
+    -------
+    array
+        Shape ``(len(densities), ...)``.
+
+    Raises
+    ------
+    ValueError
+        When the last axis of ``values`` is not N + 1 long.
+
+    References
+    ----------
+    S. Mertens & C. Moore, Phys. Rev. E 86, 061109 (2012), doi:10.1103/PhysRevE.86.061109, Eq. 3; M. E. J. Newman & R. M. Ziff, Phys. Rev. E 64, 016706 (2001), doi:10.1103/PhysRevE.64.016706, Eq. 2.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> q = np.arange(11.0)  # Q_m = m: the binomial mean number of objects, lambda
+    >>> convolve_fixed_density(q, [2.0], n=10, volume=1.0, excluded_volume=1.0, weights="binomial").round(6).tolist()
+    [2.0]
     """
     v = np.asarray(values, dtype=np.float64)
     flat = v.reshape(-1, v.shape[-1])
@@ -767,11 +709,34 @@ def convolve_fixed_density(values, densities, *, n: int, volume: float, excluded
 
 
 def box_for_sweep(model: str, n: int, max_density: float, *, periodic: bool, diameter: float = 1.0) -> Box:
-    """The fixed box of a sweep: N objects reach ``max_density`` (V = N v_ex / eta_max)."""
+    """The fixed box of a sweep: N objects reach ``max_density`` (:func:`tanglenet.models.box_for` there).
+
+    Parameters
+    ----------
+    model : str
+    n : int
+    max_density : float
+        The density the N objects reach (> 0).
+    periodic : bool
+    diameter : float
+
+    Returns
+    -------
+    Box
+
+    Raises
+    ------
+    ValueError
+        For a largest density that is not finite and > 0.
+
+    Examples
+    --------
+    >>> round(box_for_sweep("ring", 3000, 1.0, periodic=True).lengths[0], 6)
+    14.645919
+    """
     if not (np.isfinite(max_density) and max_density > 0):
         raise ValueError(f"the largest density of a sweep must be > 0, got {max_density}")
-    length = (n * excluded_volume(model, diameter) / max_density) ** (1.0 / 3.0)
-    return Box.cube(length, periodic=periodic)
+    return box_for(model, n, max_density, periodic=periodic, diameter=diameter)
 
 
 def sweep_configuration(model: str, positions, normals, *, box: Box, diameter: float = 1.0,
@@ -780,6 +745,37 @@ def sweep_configuration(model: str, positions, normals, *, box: Box, diameter: f
 
     ``edges`` (optional) are the links of the full configuration; found with the model's
     own test when omitted.
+
+    Parameters
+    ----------
+    model : str
+    positions, normals : (N, 3) arrays (normals None for spheres)
+    box : Box
+        Keyword-only.  In a periodic box the first wrapping events are recorded too.
+    diameter : float
+    edges : (M, 2) int array, optional
+
+    Returns
+    -------
+    NZSweep
+
+    Raises
+    ------
+    ValueError
+        For more than 2**31 - 2 objects, or image offsets beyond 2**20 box lengths.
+
+    References
+    ----------
+    M. E. J. Newman & R. M. Ziff, Phys. Rev. E 64, 016706 (2001), doi:10.1103/PhysRevE.64.016706, Secs. II and IV (wrapping); J. Machta et al., Phys. Rev. E 54, 1332 (1996).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tanglenet.geometry import Box
+    >>> pos = np.array([[0.5, 0.5, 0.5], [1.0, 0.5, 0.5], [3.0, 3.0, 3.0]])
+    >>> sw = sweep_configuration("sphere", pos, None, box=Box.cube(4.0))
+    >>> sw.largest.tolist(), sw.num_links.tolist()
+    ([0, 1, 2, 2], [0, 0, 1, 1])
     """
     pos = np.ascontiguousarray(positions, dtype=np.float64)
     n = pos.shape[0]
@@ -815,21 +811,42 @@ def sample_sweep(model: str, n: int, *, max_density: float | None = None, period
                  diameter: float = 1.0) -> NZSweep:
     r"""Sample N objects in the box where they reach ``max_density`` and sweep them one at a time.
 
-    ``rng``: Generator, SeedSequence or integer entropy (keyword-only).  Positions are drawn
-    first, then normals (rings, disks), exactly as :func:`tanglenet.models.sample_configuration`.
-    """
-    from .geometry import random_unit_vectors
+    ``rng``: Generator, SeedSequence or integer entropy (keyword-only).  The objects are those of
+    :func:`tanglenet.models.draw_configuration` (positions, then normals of oriented shapes).
+    ``max_density`` defaults to the shape's (:attr:`tanglenet.shapes.Shape.max_density`).
 
-    if model not in DEFAULT_MAX_DENSITY:
-        raise ValueError(f"unknown continuum model {model!r}; a sweep needs one of ring, sphere, disk")
+    Parameters
+    ----------
+    model : str
+    n : int
+    max_density : float, optional
+    periodic : bool
+    rng : Generator, SeedSequence or int
+    diameter : float
+
+    Returns
+    -------
+    NZSweep
+        The per-m arrays of the N objects (and their first wrapping events in a periodic box);
+        ``ValueError`` for an unknown model or N <= 0.
+
+    References
+    ----------
+    M. E. J. Newman & R. M. Ziff, Phys. Rev. E 64, 016706 (2001), doi:10.1103/PhysRevE.64.016706; S. Mertens & C. Moore, Phys. Rev. E 86, 061109 (2012), doi:10.1103/PhysRevE.86.061109.
+
+    Examples
+    --------
+    >>> sw = sample_sweep("ring", 500, max_density=3.0, periodic=True, rng=1)
+    >>> sw.n, round(sw.max_density, 12), sorted(sw.first_wrap)
+    (500, 3.0, ['all', 'any', 'x', 'y', 'z'])
+    """
+    shape = get_shape(model)
     if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n <= 0:
         raise ValueError(f"N must be a positive integer, got {n!r}")
-    eta_max = DEFAULT_MAX_DENSITY[model] if max_density is None else float(max_density)
-    box = box_for_sweep(model, int(n), eta_max, periodic=periodic, diameter=diameter)
-    g = make_rng(rng)
-    positions = g.random((int(n), 3)) * np.asarray(box.lengths)
-    normals = random_unit_vectors(int(n), rng=g) if model in ("ring", "disk") else None
-    return sweep_configuration(model, positions, normals, box=box, diameter=diameter)
+    eta_max = shape.max_density if max_density is None else float(max_density)
+    box = box_for_sweep(shape.name, int(n), eta_max, periodic=periodic, diameter=diameter)
+    positions, normals = draw_configuration(shape, int(n), box, rng=rng)
+    return sweep_configuration(shape.name, positions, normals, box=box, diameter=diameter)
 
 
 def wrapping_of(positions, edges, *, box: Box) -> dict:
@@ -838,6 +855,31 @@ def wrapping_of(positions, edges, *, box: Box) -> dict:
     Returns ``wrap_any`` (some cluster winds around the torus), ``wrap_x/y/z`` (some cluster
     wraps in that direction), ``wrap_all`` (one cluster wraps in all three), ``wrap_one``
     (mean of the three directions).  All False for a non-periodic box.
+
+    Parameters
+    ----------
+    positions : (n, 3) array
+    edges : (m, 2) int array
+    box : Box
+
+    Returns
+    -------
+    dict
+        ``wrap_any``, ``wrap_x``, ``wrap_y``, ``wrap_z``, ``wrap_all`` (bool) and ``wrap_one`` (float).
+
+    References
+    ----------
+    M. E. J. Newman & R. M. Ziff, Phys. Rev. E 64, 016706 (2001), doi:10.1103/PhysRevE.64.016706, Sec. IV; J. Machta et al., Phys. Rev. E 54, 1332 (1996).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tanglenet.geometry import Box
+    >>> pos = np.array([[0.25, 1.0, 1.0], [0.9, 1.0, 1.0], [1.55, 1.0, 1.0]])
+    >>> ring = np.array([[0, 1], [1, 2], [0, 2]])  # the link 0-2 goes through the boundary: a loop around x
+    >>> w = wrapping_of(pos, ring, box=Box.cube(2.0, periodic=True))
+    >>> w["wrap_x"], w["wrap_y"], w["wrap_all"]
+    (True, False, False)
     """
     if not box.periodic:
         return {"wrap_any": False, "wrap_x": False, "wrap_y": False, "wrap_z": False, "wrap_all": False,

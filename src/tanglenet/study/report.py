@@ -18,9 +18,18 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .. import __version__
+from ..io import atomic_write_text, git_revision, write_table
+from ..reference import PAPER_ETA_C_EFF, PAPER_EXPONENTS, PAPER_TAU, report_references
+from ..stats import weighted_least_squares
+
+#: Reference values of the comparison table: (paper, literature, literature source).
+PAPER = report_references()
+
 __all__ = ["report_rows", "write_report"]
 
 C_DEGREES = (2.1, 5.7)
+_PAPER_EXPONENTS_TEXT = "({beta:.2f}, {gamma:.2f}, {nu_bar:.2f})".format(**PAPER_EXPONENTS)
 
 
 def _f(x):
@@ -54,9 +63,7 @@ def _interp_with_err(x, xs, ys, es):
 
 
 def report_rows(out, results: dict) -> list[dict]:
-    """The comparison table as a list of dicts (one per quantity; see :data:`tanglenet.reproduce.REPORT_ROWS`)."""
-    from ..reproduce import PAPER
-
+    """The comparison table as a list of dicts (one per quantity; see :data:`tanglenet.study.reproduce.REPORT_ROWS`)."""
     out = Path(out)
     rows = []
     r = results
@@ -139,7 +146,7 @@ def report_rows(out, results: dict) -> list[dict]:
         qq = col.get(f"quality_{q}", {})
         rows.append(_row(f"collapse quality S({q})", qq.get("quality"), math.nan, paper=None, literature=1.0,
                          source="Houdayer & Hartmann, PRB 70, 014418 (2004): S ~ 1 for a collapse within errors",
-                         method=f"paper's exponents (0.41, 1.80, 2.64), eta_c = {_f(col.get('eta_c_used')):.4f} "
+                         method=f"paper's exponents {_PAPER_EXPONENTS_TEXT}, eta_c = {_f(col.get('eta_c_used')):.4f} "
                                 f"({col.get('eta_c_source')}), x in {qq.get('xrange')}, {qq.get('terms')} terms"))
     for model, name in (("ring", "C ring"), ("sphere", "C sphere")):
         path = out / "data" / f"{model}_broad_summary.csv"
@@ -175,14 +182,9 @@ def report_rows(out, results: dict) -> list[dict]:
         e = np.array([_f(d.get("ratio_err")) for _, d in ke])
         ok = np.isfinite(y) & np.isfinite(e) & (e > 0)
         if ok.sum() >= 3:
-            A = np.column_stack([np.ones(ok.sum()), x[ok]])
-            W = 1 / e[ok] ** 2
-            cov = np.linalg.inv(A.T @ (A * W[:, None]))
-            p_ = cov @ (A.T @ (W * y[ok]))
-            chi2 = float((((y[ok] - A @ p_) / e[ok]) ** 2).sum())
-            dof = int(ok.sum()) - 2
-            scale = max(1.0, chi2 / dof) if dof > 0 else 1.0
-            rows.append(_row("<k>/eta extrapolated to N -> inf", p_[0], math.sqrt(cov[0, 0] * scale), literature=1.0,
+            fit = weighted_least_squares(np.column_stack([np.ones(ok.sum()), x[ok]]), y[ok], e[ok])
+            p_, cov, chi2, dof = fit
+            rows.append(_row("<k>/eta extrapolated to N -> inf", p_[0], math.sqrt(cov[0, 0] * fit.scale), literature=1.0,
                              source="N -> inf limit (paper Fig. 4a, Dall & Christensen 2002)",
                              method=f"weighted fit r_inf + a N^(-1/3) to the rows above (a = {p_[1]:.3f}, "
                                     f"chi2/dof = {chi2:.1f}/{dof}; error scaled by sqrt(chi2/dof) when > 1)"))
@@ -254,16 +256,16 @@ FIGURE_TEXT = {
                            "<k> (Eq. 1). The paper shows DEM networks here; the DEM stage adds them when available.",
     "fig3_cp_comparison": "Fig. 3 — ring CP model (N = 4000, non-periodic): (a) S1(<k>) with k_1/2, (b) chi(<k>), "
                           "(d) mean eccentricity of the largest cluster, (e) C(<k>) ring vs sphere vs ER, (f) adjacency "
-                          "spectra at the same <k>, (g) n_s near the threshold with the s^-2.19 line.",
+                          f"spectra at the same <k>, (g) n_s near the threshold with the s^-{PAPER_TAU:g} line.",
     "fig4_finite_size_scaling": "Fig. 4 — ring CP FSS: (a) <k> vs eta per N with fits eta = p1<k> + p2<k>^p3, "
                                 "(b) S2/S1 crossing of fixed-eta samples (inset: zoom), (b, single pass) the same from "
                                 "single-pass sweeps, (c) collapse of S1 (empty) and S2 (filled), (d) collapse of chi, "
-                                "with the paper's exponents (0.41, 1.80, 2.64) and the measured eta_c; wrapping "
+                                f"with the paper's exponents {_PAPER_EXPONENTS_TEXT} and the measured eta_c; wrapping "
                                 "probabilities in periodic boxes.",
     "ed_fig6_cluster_sizes": "Extended Data Fig. 6 — n_s of the ring CP model at several <k> and the total "
                              "cluster number sum_s n_s against <k> (ring, sphere, ER).",
     "ed_fig7_finite_size": "Extended Data Fig. 7 — S1, S2, chi against eta for each N (red line: eta_c) and chi "
-                           "against |eta - eta_c^eff| with eta_c^eff = 2.15 and the slope -gamma = -1.8.",
+                           f"against |eta - eta_c^eff| with eta_c^eff = {PAPER_ETA_C_EFF:g} and the slope -gamma = -{PAPER_EXPONENTS['gamma']:g}.",
     "ed_fig9_spectra": "Extended Data Fig. 9d-l — adjacency spectra P(lambda) (unit area, bin width 0.2) of the "
                        "ring CP, sphere CP and ER models at <k> = 0.33, 0.70, 5.7; blue: all clusters, orange: the "
                        "largest cluster.",
@@ -327,9 +329,6 @@ def _dem_table(dem: dict) -> list[str]:
 
 def write_report(out, results: dict, *, scale, root: int) -> dict:
     """Write ``report.md``, ``report.html`` and ``report_table.csv`` into ``out``; returns their names and the rows."""
-    from .. import __version__
-    from ..io import atomic_write_text, git_revision, write_table
-
     out = Path(out)
     rows = report_rows(out, results)
     write_table(out / "report_table.csv", pd.DataFrame(rows))
@@ -384,6 +383,18 @@ def write_report(out, results: dict, *, scale, root: int) -> dict:
     return {"report_md": "report.md", "report_html": "report.html", "rows": rows}
 
 
+def _figure_html(out: Path, stem: str, text: str, ref) -> list[str]:
+    """A figure's heading, caption and PNG embedded as base64 (or why it is not available)."""
+    e = html.escape
+    p = out / str(ref)
+    if str(ref).endswith(".png") and p.exists():
+        b64 = base64.b64encode(p.read_bytes()).decode("ascii")
+        body = f"<img alt='{e(stem)}' src='data:image/png;base64,{b64}'>"
+    else:
+        body = f"<p><i>not available: {e(str(ref))}</i></p>"
+    return [f"<h3>{e(stem)}</h3><p>{e(text)}</p>", body]
+
+
 def _html(head, rows, findings, missing, figs, out: Path, dem: dict | None = None) -> str:
     e = html.escape
     parts = ["<!doctype html><html><head><meta charset='utf-8'><title>tanglenet reproduce — report</title>",
@@ -414,13 +425,7 @@ def _html(head, rows, findings, missing, figs, out: Path, dem: dict | None = Non
     parts.append("</ul><h2>Figures</h2>")
     for stem, text in FIGURE_TEXT.items():
         ref = figs.get(stem, "not built")
-        parts.append(f"<h3>{e(stem)}</h3><p>{e(text)}</p>")
-        p = out / str(ref)
-        if str(ref).endswith(".png") and p.exists():
-            b64 = base64.b64encode(p.read_bytes()).decode("ascii")
-            parts.append(f"<img alt='{e(stem)}' src='data:image/png;base64,{b64}'>")
-        else:
-            parts.append(f"<p><i>not available: {e(str(ref))}</i></p>")
+        parts += _figure_html(out, stem, text, ref)
     if dem is not None:
         table = _dem_table(dem)
         parts.append(f"<h2>DEM (LAMMPS)</h2><p>{e(table[0])}</p><table>")
@@ -432,13 +437,7 @@ def _html(head, rows, findings, missing, figs, out: Path, dem: dict | None = Non
             parts.append("<tr>" + "".join(f"<{tag}>{e(c)}</{tag}>" for c in cells) + "</tr>")
         parts.append("</table>")
         for stem, ref in dem.get("figures", {}).items():
-            parts.append(f"<h3>{e(stem)}</h3><p>{e(DEM_FIGURE_TEXT.get(stem, stem))}</p>")
-            p = out / str(ref)
-            if str(ref).endswith(".png") and p.exists():
-                b64 = base64.b64encode(p.read_bytes()).decode("ascii")
-                parts.append(f"<img alt='{e(stem)}' src='data:image/png;base64,{b64}'>")
-            else:
-                parts.append(f"<p><i>not available: {e(str(ref))}</i></p>")
+            parts += _figure_html(out, stem, DEM_FIGURE_TEXT.get(stem, stem), ref)
         skipped = dem.get("figures_skipped") or {}
         if skipped:
             parts.append("<h3>DEM figures not drawn</h3><ul>")

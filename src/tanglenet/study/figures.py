@@ -1,7 +1,7 @@
 r"""The paper's multi-panel figures, assembled from a ``tanglenet reproduce`` output folder.
 
 Each ``figure_*`` function takes the output folder and the stage results (``{stage: dict}``, as
-:func:`tanglenet.reproduce.run_reproduce` returns) and returns a :class:`matplotlib.figure.Figure`
+:func:`tanglenet.study.reproduce.run_reproduce` returns) and returns a :class:`matplotlib.figure.Figure`
 whose panels come from the single-kind functions of :mod:`.networks`, :mod:`.percolation` and
 :mod:`.spectra`.  :func:`write_all_figures` writes them all (PNG and PDF) under ``figures/``.
 The Monte Carlo stand-ins: the paper's Figs. 2 and 3 compare DEM networks with the ring CP model;
@@ -15,8 +15,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import networks, percolation, spectra
-from .style import new_figure, save_figure
+from ..reference import PAPER_ETA_C_EFF, PAPER_ETA_C_RING, PAPER_EXPONENTS, PAPER_TAU
+
+from ..ensembles import load_arrays, load_trials, summarize_arrays
+from ..plotting import networks, percolation, spectra
+from ..plotting.style import new_figure, save_figure
 
 __all__ = ["FIGURES", "write_all_figures", "figure_2", "figure_3", "figure_4", "extended_data_6",
            "extended_data_7", "extended_data_9", "pooled_cluster_sizes", "mean_degree_distributions"]
@@ -31,16 +34,12 @@ def _csv(out: Path, name: str) -> pd.DataFrame:
 
 
 def _arrays(out: Path, sweep: str):
-    from ..ensembles import load_arrays, load_trials
-
     folder = Path(out) / "sweeps" / sweep
     return load_trials(folder), load_arrays(folder)
 
 
 def mean_degree_distributions(out, targets=(1.0, 2.1, 3.0, 5.0)) -> list[dict]:
     """Mean P(k) of the ring N = 4000 sweep at the grid points whose <k> is closest to ``targets``."""
-    from ..ensembles import summarize_arrays
-
     trials, arrays = _arrays(out, "ring_broad")
     summ = _csv(out, "ring_broad_summary.csv")
     avg = summarize_arrays(trials, arrays[arrays["name"] == "P_k"])
@@ -62,8 +61,6 @@ def pooled_cluster_sizes(out, targets=(1.0, 2.1, 3.0, 5.0)) -> dict:
     The sweep store keeps n_s per trial as a dense histogram ``n_s[s - 1]``
     (:mod:`tanglenet.ensembles`), so the average is :func:`~tanglenet.ensembles.summarize_arrays`.
     """
-    from ..ensembles import summarize_arrays
-
     trials, arrays = _arrays(out, "ring_broad")
     summ = _csv(out, "ring_broad_summary.csv")
     avg = summarize_arrays(trials, arrays[arrays["name"] == "n_s"])
@@ -125,7 +122,7 @@ def figure_3(out, results) -> "Figure":
             d = cs[key]
             curves[lab.format(n=d["n"]) + rf", $\langle k\rangle$={d['mean_degree']:.2f}"] = d
     if curves:
-        percolation.cluster_size_distribution(curves, ax[5], tau=2.19)
+        percolation.cluster_size_distribution(curves, ax[5], tau=PAPER_TAU)
     for a, t in zip(ax, "abdefg"):
         _tag(a, t)
     ax[0].set_title("ring CP, N = %d" % int(ring["n"].iloc[0]), fontsize="small")
@@ -142,8 +139,8 @@ def figure_4(out, results) -> "Figure":
     fits = {int(n): (f["p1"], f["p2"], f["p3"]) for n, f in fits.items()}
     percolation.mean_degree_vs_density(fss, ax[0], fits=fits)
     thr = results.get("ring_fss", {}).get("threshold", {})
-    ec = thr.get("eta_c", 2.11)
-    ec = ec if ec is not None and np.isfinite(ec) else 2.11
+    ec = thr.get("eta_c", PAPER_ETA_C_RING)
+    ec = ec if ec is not None and np.isfinite(ec) else PAPER_ETA_C_RING
     percolation.ratio_crossing(fss, ax[1], eta_c=thr.get("eta_c"), eta_c_err=thr.get("eta_c_err"),
                                zoom=(ec - 0.16, ec + 0.16))
     ax[1].set_title(rf"fixed $\eta$: $\eta_c$ = {thr.get('eta_c', np.nan):.3f} ± {thr.get('eta_c_err', np.nan):.3f}",
@@ -158,12 +155,13 @@ def figure_4(out, results) -> "Figure":
     ax[2].set_title(rf"single pass: $\eta_c$ = {nthr.get('eta_c', np.nan):.4f} ± {nthr.get('eta_c_err', np.nan):.4f}",
                     fontsize="small")
     col = results.get("collapse", {})
-    eta_c = col.get("eta_c_used", 2.11)
-    win = fss[np.abs(fss["eta"] - eta_c) * fss["n"] ** (1 / 2.64) <= 8]
+    eta_c = col.get("eta_c_used", PAPER_ETA_C_RING)
+    win = fss[np.abs(fss["eta"] - eta_c) * fss["n"] ** (1 / PAPER_EXPONENTS["nu_bar"]) <= 8]
     percolation.collapse(win, ax[3], eta_c=eta_c, observable="S1")
     percolation.collapse(win, ax[3], eta_c=eta_c, observable="S2")
     ax[3].set_ylabel(r"$S_i\,N^{\beta/\bar\nu}$")
-    ax[3].set_title(rf"$\eta_c$ = {eta_c:.4f}, $(\beta, \gamma, \bar\nu)$ = (0.41, 1.80, 2.64)", fontsize="small")
+    exps = "({beta:.2f}, {gamma:.2f}, {nu_bar:.2f})".format(**PAPER_EXPONENTS)
+    ax[3].set_title(rf"$\eta_c$ = {eta_c:.4f}, $(\beta, \gamma, \bar\nu)$ = {exps}", fontsize="small")
     percolation.collapse(win, ax[4], eta_c=eta_c, observable="chi")
     for a in (ax[3], ax[4]):
         a.set_xlim(-8, 8)
@@ -188,7 +186,7 @@ def extended_data_6(out, results) -> "Figure":
     fig, axes = new_figure(13, 3.6, ncols=3)
     pooled = pooled_cluster_sizes(out)
     items = list(pooled.items())
-    percolation.cluster_size_distribution(dict(items[:2][::-1]), axes[0], tau=2.19)  # line anchored at <k> ~ 2.1
+    percolation.cluster_size_distribution(dict(items[:2][::-1]), axes[0], tau=PAPER_TAU)  # line anchored at <k> ~ 2.1
     percolation.cluster_size_distribution(dict(items[2:]), axes[1], tau=None)
     ring = _csv(out, "ring_broad_summary.csv")
     sph = _csv(out, "sphere_broad_summary.csv")
@@ -206,10 +204,10 @@ def extended_data_7(out, results) -> "Figure":
     fig, axes = new_figure(9.5, 7.4, nrows=2, ncols=2)
     ax = axes.ravel()
     fss = _csv(out, "ring_fss_summary.csv")
-    eta_c = results.get("collapse", {}).get("eta_c_used", 2.11)
+    eta_c = results.get("collapse", {}).get("eta_c_used", PAPER_ETA_C_RING)
     for a, q in zip(ax[:3], ("S1", "S2", "chi")):
         percolation.finite_size_curves(fss, q, a, eta_c=eta_c)
-    percolation.susceptibility_distance(fss, ax[3], eta_c_eff=2.15, gamma=1.80)
+    percolation.susceptibility_distance(fss, ax[3], eta_c_eff=PAPER_ETA_C_EFF, gamma=PAPER_EXPONENTS["gamma"])
     for a, t in zip(ax, "abcd"):
         _tag(a, t)
     return fig
