@@ -708,7 +708,8 @@ class EccentricityResult:
 
 
 def eccentricities(graph, edges=None, *, exact_max: int = 100_000, num_sources: int = 1000,
-                   rng=None) -> EccentricityResult:
+                   rng=None, time_budget: float | None = None, max_bfs: int | None = None,
+                   progress: bool = False) -> EccentricityResult:
     r"""Eccentricities :math:`e_i = \max_j d(i, j)` of the nodes of the largest cluster.
 
     :math:`d(i,j)` is the shortest-path distance (number of edges) within the cluster
@@ -721,10 +722,21 @@ def eccentricities(graph, edges=None, *, exact_max: int = 100_000, num_sources: 
     (``rng``, keyword-only) and the mean is estimated from their exact eccentricities, unbiased,
     with standard error :math:`\sigma_e\sqrt{(1 - m/s_1)/m}` (finite-population correction);
     ``method`` says which was done.  Reference: paper Fig. 3c, d (Hage & Harary 1995).
+
+    With ``time_budget`` (seconds) or ``max_bfs`` set, ``exact_max`` is not used: the bounding runs
+    on a cluster of any size until it closes or the budget is spent, then ``num_sources`` of the
+    unresolved nodes are sampled (:func:`tanglenet.eccentricity.budgeted_eccentricities`;
+    ``method`` ``"exact"`` or ``"bounding+sampled"``, with a certain bracket ``mean_lower``,
+    ``mean_upper``).  ``progress`` shows a progress bar on stderr for the long searches.
     """
     g = _as_graph(graph, edges)
     sub, nodes = largest_cluster(g)
     s = sub.n
+    if time_budget is not None or max_bfs is not None:
+        from .eccentricity import budgeted_eccentricities  # the budgeted path lives in its own module
+
+        return budgeted_eccentricities(sub, nodes, time_budget=time_budget, max_bfs=max_bfs,
+                                       num_sources=num_sources, rng=rng, progress=progress)
     if s == 1:
         return EccentricityResult(0.0, 0.0, "exact", 1, 1, 0, np.zeros(1, dtype=np.int64), nodes)
     if s <= exact_max:
@@ -766,15 +778,19 @@ def node_eccentricity(graph, edges=None, *, node: int) -> int:
 # adjacency spectrum
 # ----------------------------------------------------------------------------------------------
 
-def adjacency_eigenvalues(graph, edges=None, *, part: str = "all", max_cluster_size: int = 20_000) -> np.ndarray:
+def adjacency_eigenvalues(graph, edges=None, *, part: str = "all",
+                          max_cluster_size: int | None = 20_000) -> np.ndarray:
     r"""All eigenvalues :math:`\lambda` of the adjacency matrix :math:`A` (``part="all"``, N of them)
     or of the largest cluster's (``part="largest"``, :math:`s_1` of them), ascending.
 
     :math:`A` is block-diagonal over clusters, so its spectrum is the union of the clusters'
     spectra: isolated nodes give :math:`\lambda = 0`, clusters of equal size are diagonalised as
     one stacked dense ``eigvalsh`` call.  Exact to LAPACK precision (~1e-12); cost
-    :math:`O(\sum_c s_c^3)` time and :math:`O(s_1^2)` memory, so a cluster larger than
-    ``max_cluster_size`` raises ``ValueError``.  Reference: paper, Extended Data Fig. 9.
+    :math:`O(\sum_c s_c^3)` time and :math:`16 s_1^2` bytes, so a cluster larger than
+    ``max_cluster_size`` (None: no limit) raises ``ValueError``, and so does (before allocating,
+    :class:`tanglenet.resources.InsufficientMemoryError`) one whose matrix would not fit in the
+    available memory.  For large clusters use :func:`tanglenet.spectral.kpm_spectral_density`.
+    Reference: paper, Extended Data Fig. 9.
     """
     if part not in ("all", "largest"):
         raise ValueError(f"part must be 'all' or 'largest', got {part!r}")
@@ -782,10 +798,15 @@ def adjacency_eigenvalues(graph, edges=None, *, part: str = "all", max_cluster_s
     if part == "largest":
         g, _ = largest_cluster(g)
     smax = int(g.sizes.max())
-    if smax > max_cluster_size:
+    if max_cluster_size is not None and smax > max_cluster_size:
         raise ValueError(f"a cluster of {smax} nodes is larger than max_cluster_size = {max_cluster_size}: its "
-                         f"dense diagonalisation needs {8 * smax**2 / 2**30:.1f} GiB and O(s^3) time; raise "
+                         f"dense diagonalisation needs {16 * smax**2 / 2**30:.1f} GiB and O(s^3) time; use the "
+                         "kernel polynomial method (method='kpm', CLI --spectrum-method kpm), raise "
                          "max_cluster_size or leave out the spectrum")
+    from .resources import require_memory
+
+    require_memory(16 * smax**2 + 64 * smax, f"the exact dense spectrum of a cluster of {smax} nodes",
+                   "use the kernel polynomial method (method='kpm', CLI --spectrum-method kpm)")
     labels, sizes = g.labels, g.sizes
     out = [np.zeros(int(np.sum(sizes == 1)))]
     order = np.argsort(labels, kind="stable")          # nodes grouped by cluster, ascending inside
@@ -881,9 +902,34 @@ def average_spectral_density(samples, *, bin_width: float = 0.2, bins=None) -> S
                            num_eigenvalues=int(sum(s.size for s in samples)), num_samples=len(samples))
 
 
+SPECTRUM_EXACT_MAX = 4096
+"""Largest cluster size for which ``method="auto"`` diagonalises exactly (the paper's N = 4000 stays exact)."""
+
+
 def adjacency_spectrum(graph, edges=None, *, part: str = "all", bin_width: float = 0.2,
-                       max_cluster_size: int = 20_000) -> SpectralDensity:
-    r""":math:`P(\lambda)` of one graph: :func:`adjacency_eigenvalues` then :func:`spectral_density`."""
+                       max_cluster_size: int | None = 20_000, method: str = "auto",
+                       exact_max: int = SPECTRUM_EXACT_MAX, rng=None, progress: bool = False,
+                       **kpm_options) -> SpectralDensity:
+    r""":math:`P(\lambda)` of one graph, exact or by the kernel polynomial method.
+
+    ``method="exact"``: :func:`adjacency_eigenvalues` then :func:`spectral_density`;
+    ``"kpm"``: :func:`tanglenet.spectral.kpm_spectral_density` (small clusters and the motif peaks
+    at 0 and -1 exact, the rest estimated; ``rng``, ``progress`` and ``kpm_options`` go to it);
+    ``"auto"`` (default): exact when the largest cluster (of ``part``) has at most ``exact_max``
+    nodes, else KPM.  The result's ``method`` attribute (a :class:`~tanglenet.spectral.KPMSpectralDensity`)
+    tells an estimate from the exact histogram.
+    """
+    if method not in ("auto", "exact", "kpm"):
+        raise ValueError(f"method must be 'auto', 'exact' or 'kpm', got {method!r}")
+    if method == "auto":
+        g = _as_graph(graph, edges)
+        graph, edges = g, None
+        method = "exact" if int(g.sizes.max()) <= exact_max else "kpm"
+    if method == "kpm":
+        from .spectral import kpm_spectral_density  # imports this module: kept out of the top level
+
+        return kpm_spectral_density(graph, edges, part=part, bin_width=bin_width, rng=rng, progress=progress,
+                                    **kpm_options)
     ev = adjacency_eigenvalues(graph, edges, part=part, max_cluster_size=max_cluster_size)
     return spectral_density(ev, bin_width=bin_width)
 
@@ -1089,7 +1135,10 @@ def _finite_or_none(x: float):
 
 def compute_observables(graph, edges=None, observables="all", *, details: bool = False, bin_width: float = 0.2,
                         exact_max: int = 100_000, num_sources: int = 1000, rng=None, node: int | None = None,
-                        s_min: int = 1, s_max: int | None = None, max_cluster_size: int = 20_000) -> dict:
+                        s_min: int = 1, s_max: int | None = None, max_cluster_size: int | None = 20_000,
+                        spectrum_method: str = "auto", spectrum_exact_max: int = SPECTRUM_EXACT_MAX,
+                        eccentricity_budget: float | None = None, eccentricity_max_bfs: int | None = None,
+                        methods: bool = False, progress: bool = False) -> dict:
     r"""Compute a chosen set of observables of one graph; JSON-ready dict keyed by name.
 
     ``observables`` is ``"all"`` (the 12 names of :data:`OBSERVABLES`), a comma string or a list,
@@ -1119,10 +1168,21 @@ def compute_observables(graph, edges=None, observables="all", *, details: bool =
     ``details=True`` adds ``num_nodes``, ``num_edges``, ``num_duplicate_edges``,
     ``total_cluster_number``, ``poisson_distance_expected``, ``eccentricity_method``,
     ``eccentricity_stderr``, ``eccentricity_num_bfs`` and ``largest_cluster_size`` where relevant.
+
+    Large networks.  ``spectrum_method`` (``"auto"``, ``"exact"``, ``"kpm"``; see
+    :func:`adjacency_spectrum`, ``spectrum_exact_max``) chooses the spectrum's method; a KPM
+    spectrum's dict adds ``method``, ``stderr``, ``peak_weights`` (counted exactly), ``num_moments``,
+    ``num_vectors``, ``num_exact`` and the seed of its random vectors.  ``eccentricity_budget``
+    (seconds) / ``eccentricity_max_bfs`` bound the exact eccentricity search, then sample
+    (:func:`eccentricities`; adds ``eccentricity_bounds``, a certain bracket of the mean).
+    ``methods=True`` (also implied by ``details``) adds ``methods``: the method each observable
+    used (``"exact"``, ``"sampled"``, ``"bounding+sampled"``, ``"kpm"``, ``"maximum likelihood"``).
+    ``progress`` shows progress bars on stderr for the long parts.
     """
     names = _parse_names(observables)
     g = _as_graph(graph, edges)
     out: dict = {}
+    used: dict = {}
     if details:
         out.update(num_nodes=g.n, num_edges=g.num_edges, num_duplicate_edges=g.num_duplicates)
     for nm in names:
@@ -1139,12 +1199,16 @@ def compute_observables(graph, edges=None, observables="all", *, details: bool =
         elif nm == "clustering_k2":
             out["clustering_k2"] = _finite_or_none(mean_clustering_k2(g))
         elif nm == "eccentricity_mean":
-            r = eccentricities(g, exact_max=exact_max, num_sources=num_sources, rng=rng)
+            r = eccentricities(g, exact_max=exact_max, num_sources=num_sources, rng=rng,
+                               time_budget=eccentricity_budget, max_bfs=eccentricity_max_bfs, progress=progress)
             out["eccentricity_mean"] = r.mean
+            used[nm] = r.method
             if details or r.method != "exact":
                 out.update(eccentricity_method=r.method, eccentricity_stderr=r.stderr)
             if r.method != "exact" and r.entropy is not None:
                 out["eccentricity_entropy"] = r.entropy
+            if r.method == "bounding+sampled":
+                out["eccentricity_bounds"] = [r.mean_lower, r.mean_upper]
             if details:
                 out.update(eccentricity_num_bfs=r.num_bfs, largest_cluster_size=r.cluster_size)
         elif nm == "num_clusters":
@@ -1162,9 +1226,22 @@ def compute_observables(graph, edges=None, observables="all", *, details: bool =
             s, ns = cluster_size_distribution(g)
             out["n_s"] = {"s": s.tolist(), "n_s": ns.tolist()}
         elif nm in ("spectrum", "spectrum_largest"):
+            spec_rng, seed_info = rng, {}
+            if isinstance(rng, (int, np.integer)):   # its own stream, apart from the eccentricity sources
+                from .random import seed_sequence
+
+                spec_rng, seed_info = seed_sequence(int(rng), (1,)), {"entropy": int(rng), "spawn_key": [1]}
             sd = adjacency_spectrum(g, part="all" if nm == "spectrum" else "largest", bin_width=bin_width,
-                                    max_cluster_size=max_cluster_size)
+                                    max_cluster_size=max_cluster_size, method=spectrum_method,
+                                    exact_max=spectrum_exact_max, rng=spec_rng, progress=progress)
             out[nm] = {"bins": sd.bins.tolist(), "density": sd.density.tolist()}
+            used[nm] = getattr(sd, "method", "exact")
+            if used[nm] != "exact":
+                out[nm].update(method=sd.method, stderr=sd.stderr.tolist(), peak_weights=dict(sd.peak_weights),
+                               num_moments=sd.num_moments, num_vectors=sd.num_vectors, num_exact=sd.num_exact,
+                               entropy=sd.entropy if sd.entropy is not None else seed_info.get("entropy"))
+                if seed_info:
+                    out[nm]["spawn_key"] = seed_info["spawn_key"]
         elif nm == "motifs":
             mo = symmetric_motifs(g)
             out["motifs"] = {k: getattr(mo, k) for k in ("num_open_pairs", "num_closed_pairs", "num_isolated",
@@ -1177,4 +1254,6 @@ def compute_observables(graph, edges=None, observables="all", *, details: bool =
             if node is None:
                 raise ValueError("eccentricity_node needs a node (option node=...)")
             out["eccentricity_node"] = node_eccentricity(g, node=node)
+    if methods or details:
+        out["methods"] = {nm: used.get(nm, "maximum likelihood" if nm == "tau" else "exact") for nm in names}
     return out

@@ -21,7 +21,11 @@ def analyze(
     node: Optional[int] = typer.Option(None, help="Node whose eccentricity is reported (observable eccentricity_node)."),
     s_min: int = typer.Option(1, help="Smallest cluster size in the tau fit."),
     s_max: Optional[int] = typer.Option(None, help="Largest cluster size in the tau fit (default: the largest present, the largest cluster excluded)."),
-    seed: Optional[int] = typer.Option(None, help="Entropy for the sampled eccentricity estimate (used only when the largest cluster exceeds 1e5 nodes); fresh (reported) if omitted."),
+    seed: Optional[int] = typer.Option(None, help="Entropy for the estimators' random draws (sampled eccentricity sources; KPM vectors with spawn key 1); fresh (reported) if omitted."),
+    spectrum_method: str = typer.Option("auto", help="Spectrum: 'exact' (dense, refused if it would not fit in memory), 'kpm' (kernel polynomial method; small clusters and the 0/-1 motif peaks exact) or 'auto' (exact up to a largest cluster of 4096 nodes)."),
+    ecc_budget: Optional[float] = typer.Option(60.0, help="Seconds for the exact (bounding) eccentricity search before the rest is sampled; -1: no limit below 1e5 nodes, sampling above."),
+    ecc_sources: int = typer.Option(1000, help="Sampled sources for the eccentricity estimate when the exact search does not finish."),
+    show_progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars (stderr) on the long parts."),
     details: bool = typer.Option(False, "--details", help="Add ancillary keys (expected Poisson distance, eccentricity method and BFS count, total cluster number)."),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ):
@@ -38,8 +42,14 @@ def analyze(
     entropy = resolve_entropy(seed)
     out = {"edges": str(edges), "n": g.n, "num_links": g.num_edges, "num_duplicate_edges": g.num_duplicates,
            "seed": entropy}
+    if spectrum_method not in ("auto", "exact", "kpm"):
+        raise ValueError(f"--spectrum-method must be auto, exact or kpm, got {spectrum_method!r}")
     out.update(compute_observables(g, observables=names, details=details, bin_width=bin_width, node=node,
-                                   s_min=s_min, s_max=s_max, rng=entropy))
+                                   s_min=s_min, s_max=s_max, rng=entropy, num_sources=ecc_sources,
+                                   spectrum_method=spectrum_method,
+                                   max_cluster_size=None if spectrum_method == "exact" else 20_000,
+                                   eccentricity_budget=None if ecc_budget is None or ecc_budget < 0 else ecc_budget,
+                                   methods=True, progress=show_progress))
     for dup in ("num_nodes", "num_edges"):  # with --details: the same as n and num_links
         out.pop(dup, None)
     if json_out:

@@ -25,11 +25,15 @@ def sample(
     periodic: bool = typer.Option(False, "--periodic/--walls", help="Periodic cube (minimum image) instead of the paper's non-periodic cube."),
     seed: Optional[int] = typer.Option(None, help="Root SeedSequence entropy; fresh entropy (reported) if omitted."),
     observables: Optional[str] = typer.Option(None, help="Comma list of extra network observables, or 'all'."),
+    spectrum_method: str = typer.Option("auto", help="Spectrum: 'exact' (dense, refused if it would not fit in memory), 'kpm' (kernel polynomial method; small clusters and the 0/-1 motif peaks exact) or 'auto' (exact up to a largest cluster of 4096 nodes)."),
+    ecc_budget: Optional[float] = typer.Option(60.0, help="Seconds for the exact (bounding) eccentricity search before the rest is sampled; -1: no limit below 1e5 nodes, sampling above."),
+    ecc_sources: int = typer.Option(1000, help="Sampled sources for the eccentricity estimate when the exact search does not finish."),
+    show_progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bars (stderr) on the long parts."),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ):
     """Sample one network of a continuum-percolation model (or ER graph) and print S1, S2, chi, <k>."""
     from ..models import sample as sample_model
-    from ..random import resolve_entropy
+    from ..random import resolve_entropy, seed_sequence
 
     entropy = resolve_entropy(seed)
     s = sample_model(model, n, eta, periodic=periodic, rng=entropy)
@@ -38,9 +42,18 @@ def sample(
            "chi": s.summary.chi, "num_links": s.summary.num_links, "num_clusters": s.summary.num_clusters,
            "seconds": s.seconds}
     if observables:
-        from ..observables import compute_observables
+        from ..observables import compute_observables, _parse_names
 
-        out.update(compute_observables(n, s.edges, observables=observables))
+        if spectrum_method not in ("auto", "exact", "kpm"):
+            raise ValueError(f"--spectrum-method must be auto, exact or kpm, got {spectrum_method!r}")
+        names = _parse_names(observables)
+        # the estimators' random draws: their own stream, spawned from the sample's entropy
+        out["observables_seed"] = {"entropy": entropy, "spawn_key": [2]}
+        out.update(compute_observables(
+            n, s.edges, observables=names, rng=seed_sequence(entropy, (2,)), num_sources=ecc_sources,
+            spectrum_method=spectrum_method, max_cluster_size=None if spectrum_method == "exact" else 20_000,
+            eccentricity_budget=None if ecc_budget is None or ecc_budget < 0 else ecc_budget,
+            methods=True, progress=show_progress))
     if json_out:
         echo_json(out)
     else:
