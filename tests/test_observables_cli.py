@@ -109,3 +109,44 @@ def test_sample_with_observables(capsys):
     s = sample("er", 500, 2.0, rng=9)
     assert d["clustering"] == pytest.approx(ob.mean_clustering(500, s.edges))
     assert d["eccentricity_mean"] == pytest.approx(ob.mean_eccentricity(500, s.edges))
+
+
+def test_sample_all_reports_the_method_of_each_observable(capsys):
+    code, out, err = run(["sample", "--model", "ring", "--n", "3000", "--eta", "4", "--seed", "3",
+                          "--observables", "all", "--spectrum-method", "kpm", "--json"], capsys)
+    assert code == 0, err
+    d = json.loads(out)
+    assert set(d["methods"]) == set(ob.OBSERVABLES)
+    assert d["methods"]["spectrum"] == "kpm" and d["spectrum"]["method"] == "kpm"
+    assert d["methods"]["eccentricity_mean"] == "exact" and d["methods"]["clustering"] == "exact"
+    assert d["observables_seed"] == {"entropy": 3, "spawn_key": [2]}
+
+
+def test_dense_spectrum_that_would_not_fit_is_refused_with_exit_2(tmp_path, capsys, monkeypatch):
+    import tanglenet.resources as res
+
+    monkeypatch.setattr(res, "available_memory", lambda: 8 * 2**30)
+    n = 100_000
+    f = write_edges(tmp_path / "path.csv", np.column_stack([np.arange(n - 1), np.arange(1, n)]))
+    code, out, err = run(["analyze", f, "--n", str(n), "--observables", "spectrum", "--spectrum-method", "exact",
+                          "--json"], capsys)
+    assert code == 2 and out == ""
+    assert err.startswith("tanglenet: error:") and err.count("\n") == 1
+    assert "100000 nodes needs about 149.0 GiB" in err and "--spectrum-method kpm" in err
+
+
+def test_progress_lines_when_not_a_terminal():
+    import io
+
+    from tanglenet.progress import progress
+
+    buf = io.StringIO()
+    with progress(10, "work", stream=buf, delay=0.0, interval=0.0) as bar:
+        for _ in range(10):
+            bar.update(1)
+    text = buf.getvalue()
+    assert "\r" not in text and text.endswith("\n") and "work: 100% 10/10" in text.splitlines()[-1]
+    quiet = io.StringIO()
+    with progress(10, "work", stream=quiet, delay=60.0) as bar:   # a part faster than the delay: silent
+        bar.update(10)
+    assert quiet.getvalue() == ""
