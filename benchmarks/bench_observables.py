@@ -9,6 +9,14 @@ construction and validation are included.  Results: ``benchmarks/results/observa
 
 Usage: ``python benchmarks/bench_observables.py [--repeats 3] [--skip-large] [--smoke --out F]``
 (``--smoke``: N = 300 and 20000, to check the script in seconds; do not record those numbers).
+
+Scale (issue 21): ``--scale`` times every observable of ``"all"`` one by one on ring CP networks
+(eta = 2.11 and 4) of N = 4000 / 1e5 / 1e6 and sphere CP (<k> = 16, periodic) of N = 4000 / 2e5,
+with the method each used, the peak memory each added (VmHWM after resetting it), and the same
+observables by networkx (N <= 1e5) and igraph where they finish; writes
+``benchmarks/results/observables_scale.json``.  ``--kpm-table`` measures the KPM spectrum's error
+against the exact one at N = 4000 (``benchmarks/results/kpm_error.json``, the table in
+docs/observables.md).  Both record ``os.getloadavg()`` beside every timing.
 """
 
 from __future__ import annotations
@@ -179,13 +187,223 @@ def case_large(model, density, seed, repeats):
             "values": {k: ours[k] for k in ("S1", "chi", "clustering", "clustering_k2", "mean_degree")}}
 
 
+# ------------------------------------------------------------------ scale (issue 21)
+
+SCALE_RESULTS = RESULTS.parent / "observables_scale.json"
+KPM_RESULTS = RESULTS.parent / "kpm_error.json"
+SCALE_CASES = [("ring", 2.11, False, 4000), ("ring", 2.11, False, 100_000), ("ring", 2.11, False, 1_000_000),
+               ("ring", 4.0, False, 4000), ("ring", 4.0, False, 100_000), ("ring", 4.0, False, 1_000_000),
+               ("sphere", 16.0, True, 4000), ("sphere", 16.0, True, 200_000)]
+ECC_BUDGET_S = 60.0
+
+
+def _status_kb(field):
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith(field + ":"):
+                return int(line.split()[1])
+    return None
+
+
+class PeakMemory:
+    """Peak resident memory added inside the block: VmHWM (reset on entry via /proc/self/clear_refs)
+    minus VmRSS on entry, in MiB; ``None`` where the kernel does not allow the reset."""
+
+    def __enter__(self):
+        try:
+            with open("/proc/self/clear_refs", "w") as fh:
+                fh.write("5")
+            self.ok = True
+        except OSError:
+            self.ok = False
+        self.base = _status_kb("VmRSS")
+        return self
+
+    def __exit__(self, *exc):
+        hwm = _status_kb("VmHWM")
+        self.peak_mib = (hwm - self.base) / 1024 if self.ok and hwm is not None else None
+        self.peak_total_mib = hwm / 1024 if hwm is not None else None
+
+
+def measure(fn):
+    """(result, {"seconds", "peak_extra_mib", "peak_rss_mib", "load_average"}) of one call."""
+    load = list(os.getloadavg())
+    with PeakMemory() as pm:
+        t0 = time.perf_counter()
+        out = fn()
+        dt = time.perf_counter() - t0
+    return out, {"seconds": dt, "peak_extra_mib": pm.peak_mib, "peak_rss_mib": pm.peak_total_mib,
+                 "load_average_before": load, "load_average_after": list(os.getloadavg())}
+
+
+def _igraph_baseline(n, edges, s1, ecc_exact_max, seed):
+    import igraph as ig
+
+    rows = {}
+    g, rows["build"] = measure(lambda: ig.Graph(n=n, edges=edges.tolist()))
+    comps, rows["clusters"] = measure(lambda: g.connected_components())
+    sizes = np.sort(np.array(comps.sizes()))[::-1]
+    cl, rows["clustering"] = measure(lambda: np.array(g.transitivity_local_undirected(mode="zero")))
+    _, rows["P_k"] = measure(lambda: np.bincount(np.array(g.degree())) / n)
+    giant = comps.giant()
+    vals = {"S1": sizes[0] / n, "chi": float(np.sum(sizes[1:].astype(float) ** 2) / n), "clustering": float(cl.mean())}
+    if s1 <= ecc_exact_max:
+        ecc, rows["eccentricity_mean"] = measure(lambda: np.array(giant.eccentricity()))
+        vals["eccentricity_mean"] = float(ecc.mean())
+    else:  # all s1 BFS would take hours: time 100 of them, extrapolate, compare the sampled mean
+        pick = np.random.default_rng(seed).choice(giant.vcount(), size=100, replace=False).tolist()
+        ecc, t = measure(lambda: np.array(giant.eccentricity(vertices=pick)))
+        t["estimated_full_s"] = t["seconds"] * giant.vcount() / 100
+        t["note"] = "100 random sources timed; estimated_full_s extrapolates to all s1 sources (not run)"
+        rows["eccentricity_mean_100_sources"] = t
+        vals["eccentricity_mean_100_sources"] = float(ecc.mean())
+    return {"what": f"igraph {ig.__version__}", "timings": rows, "values": vals}
+
+
+def _networkx_baseline(n, edges, ecc):
+    import networkx as nx
+
+    rows = {}
+
+    def build():
+        g = nx.Graph()
+        g.add_nodes_from(range(n))
+        g.add_edges_from(edges.tolist())
+        return g
+
+    g, rows["build"] = measure(build)
+    comps, rows["clusters"] = measure(lambda: sorted(nx.connected_components(g), key=len, reverse=True))
+    cl, rows["clustering"] = measure(lambda: nx.clustering(g))
+    vals = {"S1": len(comps[0]) / n, "clustering": sum(cl.values()) / n}
+    if ecc:
+        e, rows["eccentricity_mean"] = measure(lambda: nx.eccentricity(g.subgraph(comps[0])))
+        vals["eccentricity_mean"] = float(np.mean(list(e.values())))
+    return {"what": f"networkx {nx.__version__}", "timings": rows, "values": vals}
+
+
+def case_scale(model, density, periodic, n, seed):
+    s, t_sample = measure(lambda: sample(model, n, density, periodic=periodic, rng=seed))
+    e = s.edges
+    g, t_build = measure(lambda: ob.build_graph(n, e))
+    rows, values, methods = {}, {}, {}
+    for name in ob.OBSERVABLES:
+        d, t = measure(lambda: ob.compute_observables(g, observables=[name], eccentricity_budget=ECC_BUDGET_S,
+                                                      rng=seed, methods=True))
+        methods[name] = d["methods"][name]
+        rows[name] = t
+        if name == "spectrum":
+            values["spectrum"] = {k: v for k, v in d["spectrum"].items() if k not in ("bins", "density", "stderr")}
+        elif name not in ("P_k", "n_s"):
+            values[name] = d[name]
+        for k in ("eccentricity_stderr", "eccentricity_bounds", "eccentricity_method"):
+            if k in d:
+                values[k] = d[k]
+        print(f"  {name}: {t['seconds']:.2f} s ({methods[name]}), +{t['peak_extra_mib']} MiB", flush=True)
+    s1 = int(g.sorted_sizes[0])
+    total = t_build["seconds"] + sum(r["seconds"] for r in rows.values())
+    case = {"case": f"{model} density {density} N={n}", "model": model, "density": density, "periodic": periodic,
+            "n": n, "seed": seed, "num_edges": int(g.num_edges), "largest_cluster_size": s1,
+            "sample": t_sample, "build_graph": t_build, "observables": rows, "methods": methods, "values": values,
+            "all_s": total, "all_note": "build_graph + the 12 observables one after another on the same Graph "
+                                        "(cluster labels and triangles computed by the first that needs them)",
+            "eccentricity_budget_s": ECC_BUDGET_S}
+    dense_bytes = 16 * s1 * s1
+    if n <= 4000:
+        ev, t = measure(lambda: dense_spectrum(n, e))
+        case["dense_numpy_spectrum"] = {"what": "numpy.linalg.eigvalsh of the dense N x N adjacency", **t}
+    else:
+        case["dense_numpy_spectrum"] = {"not_run": f"the dense N x N matrix needs {16 * n * n / 2**30:.0f} GiB",
+                                        "largest_cluster_dense_gib": dense_bytes / 2**30}
+    baselines = {}
+    try:
+        baselines["igraph"] = _igraph_baseline(n, e, s1, ecc_exact_max=4000, seed=seed)
+    except ImportError:  # pragma: no cover
+        baselines["igraph"] = {"not_run": "igraph not installed"}
+    if n <= 100_000:
+        baselines["networkx"] = _networkx_baseline(n, e, ecc=n <= 4000)
+    else:
+        baselines["networkx"] = {"not_run": "a networkx graph of 1e6 nodes needs several GB and clustering takes minutes"}
+    case["baselines"] = baselines
+    return case
+
+
+def kpm_table(seeds=(1, 2, 3)):
+    """KPM vs exact at N = 4000: per-bin errors and the 0 / -1 peak weights, for several KPM seeds."""
+    from tanglenet import spectral
+
+    rows = []
+    for model, density, cseed in (("ring", 2.11, 1), ("ring", 4.0, 1), ("sphere", 3.0, 1)):
+        s = sample(model, 4000, density, rng=cseed)
+        g = ob.build_graph(4000, s.edges)
+        ev, t_exact = measure(lambda: ob.adjacency_eigenvalues(g))
+        ex = ob.spectral_density(ev)
+        for seed in seeds:
+            k, t_kpm = measure(lambda: spectral.kpm_spectral_density(g, bins=ex.bins, rng=seed))
+            err = k.density - ex.density
+            b0 = int(np.searchsorted(ex.bins, 0.0) - 1)
+            b1 = int(np.searchsorted(ex.bins, -1.0) - 1)
+            rows.append({
+                "model": model, "density": density, "n": 4000, "config_seed": cseed, "kpm_seed": seed,
+                "largest_cluster_size": int(g.sorted_sizes[0]), "num_kpm_nodes": k.num_kpm_nodes,
+                "num_moments": k.num_moments, "num_vectors": k.num_vectors, "num_bins": int(err.size),
+                "max_abs_error": float(np.max(np.abs(err))), "rms_error": float(np.sqrt(np.mean(err**2))),
+                "max_density": float(ex.density.max()), "rms_stderr": float(np.sqrt(np.mean(k.stderr**2))),
+                "bin0_exact": float(ex.density[b0]), "bin0_kpm": float(k.density[b0]),
+                "bin_m1_exact": float(ex.density[b1]), "bin_m1_kpm": float(k.density[b1]),
+                "peak0_exact": float(np.mean(np.abs(ev) < 1e-8)), "peak0_counted": k.peak_weights["0"],
+                "peak_m1_exact": float(np.mean(np.abs(ev + 1) < 1e-8)), "peak_m1_counted": k.peak_weights["-1"],
+                "exact": t_exact, "kpm": t_kpm})
+            r = rows[-1]
+            print(f"{model} {density} seed {seed}: max {r['max_abs_error']:.4f} rms {r['rms_error']:.4f} "
+                  f"peak0 {r['peak0_counted']:.4f}/{r['peak0_exact']:.4f} kpm {t_kpm['seconds']:.2f} s", flush=True)
+    return rows
+
+
+def _header(kind):
+    import numba
+
+    return {"benchmark": kind, "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            "tanglenet_version": __version__, "git_revision": git_revision(), "python": platform.python_version(),
+            "numpy": np.__version__, "numba": numba.__version__, "numba_threads": numba.get_num_threads(),
+            "openblas_num_threads": os.environ.get("OPENBLAS_NUM_THREADS"), "cpu_count": os.cpu_count(),
+            "platform": platform.platform(), "load_average_start": list(os.getloadavg()),
+            "note": ("one run per case on a shared 2-core machine (long DEM simulations alongside; see the load "
+                     "averages beside every timing): compare within a case only")}
+
+
+def main_scale(args):
+    result = {**_header("observables_scale"), "cases": []}
+    cases = SCALE_CASES if not args.smoke else [("ring", 2.11, False, 300), ("sphere", 16.0, True, 2000)]
+    for i, (model, density, periodic, n) in enumerate(cases):
+        if args.max_n and n > args.max_n:
+            continue
+        print(f"{model} density {density} N={n}", flush=True)
+        result["cases"].append(case_scale(model, density, periodic, n, seed=100 + i))
+        result["load_average_end"] = list(os.getloadavg())
+        write_json(args.out or SCALE_RESULTS, plain(result))
+    print(f"wrote {args.out or SCALE_RESULTS}")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--skip-large", action="store_true")
-    ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--smoke", action="store_true", help="tiny sizes, to test the script")
+    ap.add_argument("--scale", action="store_true", help="issue 21: every observable at N = 4000 / 1e5 / 1e6")
+    ap.add_argument("--max-n", type=int, default=None, help="with --scale: skip larger cases")
+    ap.add_argument("--kpm-table", action="store_true", help="issue 21: KPM error against exact at N = 4000")
     args = ap.parse_args(argv)
+    if args.scale:
+        return main_scale(args)
+    if args.kpm_table:
+        out = args.out or KPM_RESULTS
+        result = {**_header("kpm_error"), "rows": kpm_table()}
+        result["load_average_end"] = list(os.getloadavg())
+        write_json(out, plain(result))
+        print(f"wrote {out}")
+        return
+    args.out = args.out or RESULTS
     if args.smoke:
         global N_SMALL, N_LARGE
         N_SMALL, N_LARGE = 300, 20_000

@@ -16,8 +16,8 @@ def ring_graph():
 def test_unlimited_budget_is_the_exact_bounding(ring_graph):
     ex = ob.eccentricities(ring_graph)
     b = ob.eccentricities(ring_graph, time_budget=1e6)
-    assert b.method == "exact" and b.mean == ex.mean and b.num_bfs == ex.num_bfs
-    assert np.array_equal(b.values, ex.values) and b.stopped_by is None
+    assert b.method == "exact" and b.mean == ex.mean and b.stopped_by is None
+    assert np.array_equal(b.values, ex.values) and np.array_equal(b.nodes, ex.nodes)
 
 
 def test_path_exact_and_bracket():
@@ -59,3 +59,12 @@ def test_bad_budget():
         ob.eccentricities(g, time_budget=-1)
     with pytest.raises(ValueError, match="num_sources"):
         ob.eccentricities(g, max_bfs=0, num_sources=1)
+
+
+def test_sampling_budget_keeps_at_least_min_sources(ring_graph):
+    sub, nodes = ob.largest_cluster(ring_graph)
+    r = budgeted_eccentricities(sub, nodes, max_bfs=3, num_sources=500, sample_budget=0.0, min_sources=40, rng=2)
+    assert r.method == "bounding+sampled" and r.stopped_by == "time"
+    assert 40 <= r.num_sources < 500 and r.num_bfs == 3 + r.num_sources
+    exact = ob.eccentricities(ring_graph).mean
+    assert r.mean_lower <= exact <= r.mean_upper and abs(r.mean - exact) < 4 * r.stderr

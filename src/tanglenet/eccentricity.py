@@ -6,8 +6,11 @@ cluster of :math:`10^5-10^6` nodes.  :func:`budgeted_eccentricities` runs it for
 ``time_budget`` seconds (or ``max_bfs`` searches, which is reproducible); if every node's bounds
 have met, the result is exact.  Otherwise the cluster splits into the nodes already *resolved*
 (:math:`\mathcal R`, exact :math:`e_i`) and the rest :math:`\mathcal U`, with bounds
-:math:`\ell_i \le e_i \le u_i`.  From :math:`\mathcal U`, :math:`m` = ``num_sources`` nodes are
-drawn uniformly without replacement and their :math:`e_i` computed (one BFS each, in parallel).
+:math:`\ell_i \le e_i \le u_i`.  From :math:`\mathcal U`, up to :math:`m` = ``num_sources`` nodes are
+drawn uniformly without replacement and their :math:`e_i` computed (one BFS each, in parallel;
+a second budget, ``sample_budget``, may stop this after at least ``min_sources`` searches, and
+:math:`m` is then the number searched).  Both stages search a copy of the cluster renumbered by
+reverse Cuthill-McKee, which keeps a BFS's memory reads local.
 The stratified estimate
 
 .. math:: \hat{\bar e} = \frac{1}{s}\Big(\sum_{i\in\mathcal R} e_i + |\mathcal U|\,\bar e_m\Big),
@@ -119,7 +122,8 @@ class BudgetedEccentricityResult(EccentricityResult):
 
 
 def budgeted_eccentricities(cluster: Graph, nodes=None, *, time_budget: float | None = 60.0,
-                            max_bfs: int | None = None, num_sources: int = 1000, rng=None,
+                            max_bfs: int | None = None, num_sources: int = 1000,
+                            sample_budget: float | None = None, min_sources: int = 32, rng=None,
                             progress: bool = False) -> BudgetedEccentricityResult:
     r"""Mean eccentricity of one connected graph: bounding BFS within a budget, then sampled sources.
 
@@ -127,8 +131,11 @@ def budgeted_eccentricities(cluster: Graph, nodes=None, *, time_budget: float | 
     :func:`tanglenet.observables.largest_cluster`); ``nodes`` are its nodes' original indices
     (default ``0..s-1``).  The bounding stops after ``time_budget`` seconds or ``max_bfs``
     searches, whichever comes first (None: no limit of that kind); then ``num_sources`` unresolved
-    nodes are drawn with ``rng`` (keyword-only) and searched, which costs ``num_sources`` more
-    BFS of :math:`O(s + M)` each.  See the module docstring for the estimator and its error.
+    nodes are drawn with ``rng`` (keyword-only) and searched in random order, one BFS of
+    :math:`O(s + M)` each, until all are done or ``sample_budget`` seconds (default: ``time_budget``;
+    None: no limit) have passed - but at least ``min_sources``.  Stopping on time keeps a uniform
+    sample without replacement (a prefix of a random order); ``num_sources`` of the result says how
+    many were searched.  See the module docstring for the estimator and its error.
     """
     t0 = time.perf_counter()
     s = cluster.n
@@ -142,14 +149,27 @@ def budgeted_eccentricities(cluster: Graph, nodes=None, *, time_budget: float | 
     if s == 1:
         return BudgetedEccentricityResult(0.0, 0.0, "exact", 1, 1, 0, np.zeros(1, dtype=np.int64), nodes,
                                           None, 0.0, 0.0, 1, 0, None, time.perf_counter() - t0)
-    indptr = cluster.indptr.astype(np.int64)
-    indices = cluster.indices
+    # renumber by reverse Cuthill-McKee: neighbours get nearby indices, so a BFS reads memory in
+    # order (a cluster of 1e6 CP nodes in random order is bound by memory latency); work in the new
+    # numbering, report in the old one
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    a = sp.csr_matrix((np.ones(cluster.indices.size, dtype=np.int8), cluster.indices, cluster.indptr), shape=(s, s))
+    perm = reverse_cuthill_mckee(a, symmetric_mode=True).astype(np.int64)   # new -> old
+    a = a[perm][:, perm].tocsr()
+    a.sort_indices()
+    indptr = a.indptr.astype(np.int64)
+    indices = a.indices
+    del a
+    old_to_new = np.empty(s, dtype=np.int64)
+    old_to_new[perm] = np.arange(s)
     lower = np.zeros(s, dtype=np.int64)
     upper = np.full(s, s, dtype=np.int64)
     cand = np.arange(s, dtype=np.int64)
     dist = np.full(s, -1, dtype=np.int64)
     queue = np.empty(s, dtype=np.int64)
-    state = np.array([s, int(np.argmax(cluster.degrees)), 1, 0], dtype=np.int64)
+    state = np.array([s, int(old_to_new[np.argmax(cluster.degrees)]), 1, 0], dtype=np.int64)
     chunk = 1
     stopped = None
     with _progress(s, "eccentricity (bounding BFS)", enabled=progress) as bar:
@@ -171,6 +191,10 @@ def budgeted_eccentricities(cluster: Graph, nodes=None, *, time_budget: float | 
             chunk = int(max(1, min(4 * chunk, 0.5 * k / max(dt, 1e-6))))
     nbfs = int(state[3])
     left = int(state[0])
+    # back to the cluster's own numbering
+    lower = lower[old_to_new]
+    upper = upper[old_to_new]
+    cand[:left] = perm[cand[:left]]
     if left == 0:
         ecc = lower
         return BudgetedEccentricityResult(float(ecc.mean()), 0.0, "exact", s, s, nbfs, ecc, nodes, None,
@@ -184,15 +208,27 @@ def budgeted_eccentricities(cluster: Graph, nodes=None, *, time_budget: float | 
         entropy = resolve_entropy(None if rng is None else int(rng))
         rng = entropy
     m = int(min(int(num_sources), left))
-    pick = np.sort(make_rng(rng).choice(unresolved, size=m, replace=False)) if m < left else unresolved
+    pick = make_rng(rng).choice(unresolved, size=m, replace=False) if m < left else unresolved
     ecc_pick = np.empty(m, dtype=np.int64)
-    nblocks = 4 * numba.get_num_threads()
-    step = max(nblocks, 64)
+    nthreads = numba.get_num_threads()
+    step = 2 * nthreads
+    budget = time_budget if sample_budget is None else sample_budget
+    t_sample = time.perf_counter()
+    done = 0
     with _progress(m, "eccentricity (sampled BFS)", enabled=progress) as bar:
-        for a in range(0, m, step):
-            b = min(m, a + step)
-            ecc_pick[a:b] = _ecc_of_sources(indptr, indices, pick[a:b].astype(np.int64), nblocks)
-            bar.update(b - a)
+        while done < m:
+            if (budget is not None and done >= min(m, max(2, int(min_sources)))
+                    and time.perf_counter() - t_sample >= budget):
+                break
+            b = min(m, done + step)
+            ecc_pick[done:b] = _ecc_of_sources(indptr, indices, old_to_new[pick[done:b]], nthreads)
+            bar.update(b - done)
+            done = b
+    if done < m:           # stopped by the sampling budget: the searched prefix is the sample
+        stopped = stopped or "time"
+        m, pick, ecc_pick = done, pick[:done], ecc_pick[:done]
+    order = np.argsort(pick)
+    pick, ecc_pick = pick[order], ecc_pick[order]
     exact_vals = lower.copy()
     exact_vals[pick] = ecc_pick
     known = resolved_mask.copy()

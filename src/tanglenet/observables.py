@@ -1231,6 +1231,10 @@ def compute_observables(graph, edges=None, observables="all", *, details: bool =
                 from .random import seed_sequence
 
                 spec_rng, seed_info = seed_sequence(int(rng), (1,)), {"entropy": int(rng), "spawn_key": [1]}
+            elif isinstance(rng, np.random.SeedSequence):
+                key = [int(k) for k in rng.spawn_key] + [1]
+                spec_rng = np.random.SeedSequence(rng.entropy, spawn_key=tuple(key))
+                seed_info = {"entropy": int(rng.entropy), "spawn_key": key}
             sd = adjacency_spectrum(g, part="all" if nm == "spectrum" else "largest", bin_width=bin_width,
                                     max_cluster_size=max_cluster_size, method=spectrum_method,
                                     exact_max=spectrum_exact_max, rng=spec_rng, progress=progress)
