@@ -64,7 +64,7 @@ def test_bad_budget():
 def test_sampling_budget_keeps_at_least_min_sources(ring_graph):
     sub, nodes = ob.largest_cluster(ring_graph)
     r = budgeted_eccentricities(sub, nodes, max_bfs=3, num_sources=500, sample_budget=0.0, min_sources=40, rng=2)
-    assert r.method == "bounding+sampled" and r.stopped_by == "time"
+    assert r.method == "bounding+sampled" and r.stopped_by == "max_bfs"   # the first stage's stop
     assert 40 <= r.num_sources < 500 and r.num_bfs == 3 + r.num_sources
     exact = ob.eccentricities(ring_graph).mean
     assert r.mean_lower <= exact <= r.mean_upper and abs(r.mean - exact) < 4 * r.stderr
