@@ -32,6 +32,7 @@ def test_stopped_bounding_then_sampling(ring_graph, max_bfs):
     assert r.method == "bounding+sampled" and r.stopped_by == "max_bfs" and r.num_bounding_bfs == max_bfs
     assert r.num_bfs == max_bfs + 200
     assert r.mean_lower <= exact <= r.mean_upper                  # certain
+    assert r.mean >= r.mean_lower                                  # the difference estimator: by construction
     assert abs(r.mean - exact) < 4 * r.stderr                     # 4 standard errors
     again = ob.eccentricities(ring_graph, max_bfs=max_bfs, num_sources=200, rng=3)
     assert again.mean == r.mean                                   # reproducible from the seed

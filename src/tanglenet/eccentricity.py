@@ -11,13 +11,15 @@ drawn uniformly without replacement and their :math:`e_i` computed (one BFS each
 a second budget, ``sample_budget``, may stop this after at least ``min_sources`` searches, and
 :math:`m` is then the number searched).  Both stages search a copy of the cluster renumbered by
 reverse Cuthill-McKee, which keeps a BFS's memory reads local.
-The stratified estimate
+The stratified difference estimator (the lower bounds as a control variate)
 
-.. math:: \hat{\bar e} = \frac{1}{s}\Big(\sum_{i\in\mathcal R} e_i + |\mathcal U|\,\bar e_m\Big),
+.. math:: \hat{\bar e} = \frac{1}{s}\Big(\sum_{i\in\mathcal R} e_i + \sum_{i\in\mathcal U} \ell_i
+          + |\mathcal U|\,\bar x_m\Big),
           \qquad \mathrm{se} = \frac{|\mathcal U|}{s}\,\hat\sigma_m\sqrt{\frac{1 - m/|\mathcal U|}{m}}
 
-is unbiased (:math:`\bar e_m`, :math:`\hat\sigma_m`: mean and standard deviation of the sample,
-:math:`s` the cluster size), and the bounds give a bracket that holds with certainty,
+is unbiased (:math:`x_i = e_i - \ell_i \ge 0` the excess over the lower bound, :math:`\bar x_m`,
+:math:`\hat\sigma_m` its mean and standard deviation over the sample, :math:`s` the cluster
+size) and never below the lower bracket; the bounds give a bracket that holds with certainty,
 :math:`s^{-1}\sum_i \ell_i \le \bar e \le s^{-1}\sum_i u_i` (sampled nodes counted exactly).
 """
 
@@ -242,8 +244,12 @@ def budgeted_eccentricities(cluster: Graph, nodes=None, *, time_budget: float | 
         return BudgetedEccentricityResult(float(ecc.mean()), 0.0, "exact", s, s, nbfs + m, ecc, nodes, None,
                                           float(ecc.mean()), float(ecc.mean()), s - left, nbfs, stopped,
                                           time.perf_counter() - t0)
-    mean = (sum_resolved + left * float(ecc_pick.mean())) / s
-    stderr = left / s * float(ecc_pick.std(ddof=1)) * math.sqrt((1.0 - m / left) / m)
+    # difference estimator: e_i = l_i + (e_i - l_i), the lower bounds known for every node and the
+    # excess sampled; unbiased, never below the certain lower bracket, and its variance is that of
+    # the excess (at N = 1e6, about a fifth of the plain sample mean's standard error)
+    excess = (ecc_pick - lower[pick]).astype(np.float64)
+    mean = (sum_resolved + float(lower[unresolved].sum()) + left * float(excess.mean())) / s
+    stderr = left / s * float(excess.std(ddof=1)) * math.sqrt((1.0 - m / left) / m)
     idx = np.flatnonzero(known)
     return BudgetedEccentricityResult(mean, stderr, "bounding+sampled", s, m, nbfs + m, exact_vals[idx], nodes[idx],
                                       entropy, float(lo_all.mean()), float(hi_all.mean()), s - left, nbfs, stopped,

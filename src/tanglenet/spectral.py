@@ -427,11 +427,11 @@ def kpm_spectral_density(graph, edges=None, *, part: str = "all", bin_width: flo
         damped = mu * jackson_kernel(m_used)[None, :]
         x_edges = (bins_arr - b_mid) / a_half
         per_vec = chebyshev_bin_counts(damped, x_edges)          # (R, B)
-        # mass beyond the grid (Jackson tails past the outermost edges) goes to the end bins
-        below = chebyshev_bin_counts(damped, np.array([-1.0, x_edges[0]]))[:, 0]
-        above = chebyshev_bin_counts(damped, np.array([x_edges[-1], 1.0]))[:, 0]
-        per_vec[:, 0] += below
-        per_vec[:, -1] += above
+        # when the grid covers the spectrum, the Jackson tails past its outermost edges belong to the
+        # end bins (a narrower grid of the caller's leaves out what lies beyond, as np.histogram does)
+        if bins_arr[0] <= lam_lo and bins_arr[-1] >= lam_hi:
+            per_vec[:, 0] += chebyshev_bin_counts(damped, np.array([-1.0, x_edges[0]]))[:, 0]
+            per_vec[:, -1] += chebyshev_bin_counts(damped, np.array([x_edges[-1], 1.0]))[:, 0]
         per_vec *= (trace_q / mu[:, 0])[:, None]                 # each vector normalised to tr Q exactly
         kpm_counts = per_vec.mean(axis=0)
         kpm_var = per_vec.var(axis=0, ddof=1) / r_used if r_used > 1 else np.zeros(per_vec.shape[1])
