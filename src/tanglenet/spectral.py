@@ -127,6 +127,13 @@ def _chebyshev_steps(indptr, indices, inv_a, shift, prev, cur, steps, first, eve
     return prev, cur
 
 
+# small work runs on one thread: on the oversubscribed 2-core machine a parallel region waits for
+# a descheduled thread (measured: 62 ms per sparse product of a 1218-node graph, 7.6 s of the
+# 8.4 s KPM spectrum at N = 4000, load 10)
+PARALLEL_MIN_WORK = 2_000_000
+"""Vector entries times neighbours per step above which the moments use threads."""
+
+
 @numba.njit(cache=True)
 def _deflate(z, class_ptr, class_nodes):
     """Replace ``z`` on each twin class by its class mean (projection on the complement of the twin eigenspaces)."""
@@ -190,7 +197,27 @@ def _matvec(indptr, indices, x, out):
         out[i] = acc
 
 
+class _threads:
+    """Run numba's parallel regions on one thread when the work per region is small."""
+
+    def __init__(self, work: int):
+        self.n = numba.get_num_threads() if work >= PARALLEL_MIN_WORK else 1
+
+    def __enter__(self):
+        self.before = numba.get_num_threads()
+        numba.set_num_threads(self.n)
+        return self.n
+
+    def __exit__(self, *exc):
+        numba.set_num_threads(self.before)
+
+
 def _bounds_csr(indptr, indices, gen, *, power_steps: int = 60, lanczos_steps: int = 60) -> tuple[float, float]:
+    with _threads(indices.size + indptr.size):
+        return _bounds_csr_impl(indptr, indices, gen, power_steps, lanczos_steps)
+
+
+def _bounds_csr_impl(indptr, indices, gen, power_steps, lanczos_steps):
     from scipy.linalg import eigvalsh_tridiagonal
 
     n = indptr.shape[0] - 1
@@ -398,21 +425,23 @@ def kpm_spectral_density(graph, edges=None, *, part: str = "all", bin_width: flo
             cur = z
             even = np.empty((nsteps, r_used))
             odd = np.empty((nsteps, r_used))
-            nblocks = 8 * numba.get_num_threads()
-            chunk = max(1, min(nsteps, int(2e8 // max(1, r_used * (indices.size + nb)))))
+            work = r_used * (indices.size + nb)
+            chunk = max(1, min(nsteps, int(2e8 // max(1, work))))
             blown = False
-            with _progress(nsteps, "spectrum (KPM moments)", enabled=progress) as bar:
-                done = 0
-                while done < nsteps:
-                    k = min(chunk, nsteps - done)
-                    prev, cur = _chebyshev_steps(indptr, indices, 1.0 / a_half, b_mid, prev, cur, k, done == 0,
-                                                 even[done:done + k], odd[done:done + k], nblocks)
-                    done += k
-                    bar.update(k)
-                    # |T_n(H) z| <= |z| while the spectrum is inside [-1, 1]; growth means the bounds are wrong
-                    if np.any(even[done - 1] > mu[:, 0] * (1.0 + 1e-6) + 1e-9):
-                        blown = True
-                        break
+            with _threads(work) as threads:
+                nblocks = 8 * threads
+                with _progress(nsteps, "spectrum (KPM moments)", enabled=progress) as bar:
+                    done = 0
+                    while done < nsteps:
+                        k = min(chunk, nsteps - done)
+                        prev, cur = _chebyshev_steps(indptr, indices, 1.0 / a_half, b_mid, prev, cur, k,
+                                                     done == 0, even[done:done + k], odd[done:done + k], nblocks)
+                        done += k
+                        bar.update(k)
+                        # |T_n(H) z| <= |z| while the spectrum is inside [-1, 1]; growth: the bounds are wrong
+                        if np.any(even[done - 1] > mu[:, 0] * (1.0 + 1e-6) + 1e-9):
+                            blown = True
+                            break
             if not blown:
                 break
             # the Lanczos estimate of lambda_min was too high: use -lambda_max (Perron) and start again
