@@ -55,6 +55,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from .particles import default_num_spheres
+
 __all__ = ["DemConfig", "TIME_UNIT_S", "G_SI", "D_SI", "load_config", "CONTACT_STYLES", "ACCELERATORS",
            "SPEED_ONLY", "LEGACY_PARAMS", "stored_config"]
 
@@ -286,8 +288,6 @@ LEGACY_PARAMS = {"contact_style": "granular", "max_overlap": 0.01, "pour_method"
 
 
 def _default_spheres(theta: float, ring_diameter: float) -> int:
-    from .particles import default_num_spheres
-
     return default_num_spheres(theta, ring_diameter=ring_diameter)
 
 

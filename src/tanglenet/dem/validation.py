@@ -36,6 +36,7 @@ import pandas as pd
 
 from ..io import write_json
 from .config import DemConfig
+from .worker import run_workers
 
 __all__ = ["QUANTITIES", "compare_inputs", "comparison_table", "run_pairs", "markdown_table"]
 
@@ -110,8 +111,6 @@ def run_pairs(cfg_a: DemConfig, cfg_b: DemConfig, thetas, seeds: int, out, *, jo
     """Run (or resume) ``seeds`` replicas per angle of both inputs under ``out/<names[0]>`` and
     ``out/<names[1]>`` (side by side, :func:`tanglenet.dem.worker.run_workers`); returns their
     observables rows."""
-    from .worker import run_workers
-
     out = Path(out)
     specs, where = [], []
     for name, cfg in zip(names, (cfg_a, cfg_b)):
