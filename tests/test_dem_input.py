@@ -119,6 +119,30 @@ def test_cli_refuses_a_bad_config_value(tmp_path, capsys):
         assert not (tmp_path / "r").exists()
 
 
+def _killed_at_checkpoint(monkeypatch, cfg, out, which: str, count: int):
+    """Run ``cfg`` into ``out`` and kill it (raise Interrupted) right after its ``count``-th
+    checkpoint of kind ``which`` ("checkpoint" while shaking, "settling" while settling); returns
+    (state.json then, the steps of those checkpoints)."""
+    from tanglenet.dem import run_dem
+    from tanglenet.dem.run import DemRun, Interrupted
+
+    real, calls = DemRun._checkpoint, []
+
+    def killed(self, state, step, name="checkpoint"):
+        result = real(self, state, step, name)
+        if name == which:
+            calls.append(step)
+            if len(calls) == count:
+                raise Interrupted(f"killed after checkpoint {count} of kind {which} (test)")
+        return result
+
+    monkeypatch.setattr(DemRun, "_checkpoint", killed)
+    with pytest.raises(Interrupted):
+        run_dem(cfg, out, progress=False)
+    monkeypatch.setattr(DemRun, "_checkpoint", real)
+    return json.loads((out / "state.json").read_text()), calls
+
+
 @pytest.mark.dem
 def test_a_run_killed_between_snapshots_resumes_from_its_checkpoint(tmp_path, monkeypatch):
     """Checkpoint restarts while shaking (here after every 100-step chunk): a run killed after its
@@ -133,28 +157,11 @@ def test_a_run_killed_between_snapshots_resumes_from_its_checkpoint(tmp_path, mo
     from test_dem import SMALL
 
     from tanglenet.dem import run_dem
-    from tanglenet.dem.run import DemRun, Interrupted
 
     cfg = DemConfig(**dict(SMALL, times=(0.0, 0.03), chunk=100, checkpoint_s=1e-9, dump=False))
     whole = run_dem(cfg, tmp_path / "whole", progress=False)
-    real = DemRun._checkpoint
-    calls = []
-
-    def killed_after_two(self, state, step, name="checkpoint"):
-        out = real(self, state, step, name)
-        if name != "checkpoint":   # (the settle's checkpoints)
-            return out
-        calls.append(step)
-        if len(calls) == 2:
-            raise Interrupted("killed after the second checkpoint (test)")
-        return out
-
-    monkeypatch.setattr(DemRun, "_checkpoint", killed_after_two)
-    with pytest.raises(Interrupted):
-        run_dem(cfg, tmp_path / "cut", progress=False)
-    state = json.loads((tmp_path / "cut" / "state.json").read_text())
+    state, calls = _killed_at_checkpoint(monkeypatch, cfg, tmp_path / "cut", "checkpoint", 2)
     assert state["restart"] == "restart/checkpoint.restart" and state["checkpoint_step"] == calls[1]
-    monkeypatch.setattr(DemRun, "_checkpoint", real)
     resumed = run_dem(cfg, tmp_path / "cut", progress=False)
     assert list(resumed.observables["step"]) == list(whole.observables["step"])
     a = pd.read_parquet(tmp_path / "whole" / "snapshots" / "t0.030000.parquet")
@@ -231,24 +238,11 @@ def test_a_run_killed_while_settling_resumes_from_its_settling_checkpoint(tmp_pa
     from test_dem import SMALL
 
     from tanglenet.dem import run_dem
-    from tanglenet.dem.run import DemRun, Interrupted
 
     cfg = DemConfig(**dict(SMALL, times=(0.0,), checkpoint_s=1e-9, dump=False))
     whole = run_dem(cfg, tmp_path / "whole", progress=False)
-    real = DemRun._checkpoint
-
-    def killed(self, state, step, name="checkpoint"):
-        out = real(self, state, step, name)
-        if name == "settling":
-            raise Interrupted("killed while settling (test)")
-        return out
-
-    monkeypatch.setattr(DemRun, "_checkpoint", killed)
-    with pytest.raises(Interrupted):
-        run_dem(cfg, tmp_path / "cut", progress=False)
-    state = json.loads((tmp_path / "cut" / "state.json").read_text())
+    state, _ = _killed_at_checkpoint(monkeypatch, cfg, tmp_path / "cut", "settling", 1)
     assert state["stage"] == "settling" and state["restart"] == "restart/settling.restart"
-    monkeypatch.setattr(DemRun, "_checkpoint", real)
     resumed = run_dem(cfg, tmp_path / "cut", progress=False)
     assert list(resumed.observables["step"]) == list(whole.observables["step"])
     a = pd.read_parquet(tmp_path / "whole" / "snapshots" / "t0.000000.parquet")

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .observables import EccentricityResult, Graph, _ecc_of_sources
+from .observables import EccentricityResult, Graph, _bfs, _ecc_of_sources
 from .progress import progress as _progress
 from .random import make_rng, resolve_entropy
 
@@ -50,24 +50,7 @@ def _bounding_steps(indptr, indices, lower, upper, cand, state, max_steps, dist,
     pick_upper = state[2] == 1
     steps = 0
     while left > 0 and steps < max_steps:
-        # BFS from v
-        dist[v] = 0
-        queue[0] = v
-        head = 0
-        tail = 1
-        e = 0
-        while head < tail:
-            u = queue[head]
-            head += 1
-            du = dist[u] + 1
-            for p in range(indptr[u], indptr[u + 1]):
-                w = indices[p]
-                if dist[w] < 0:
-                    dist[w] = du
-                    queue[tail] = w
-                    tail += 1
-                    if du > e:
-                        e = du
+        e, tail = _bfs(indptr, indices, v, dist, queue)   # BFS from v
         steps += 1
         kept = 0
         best = -1
