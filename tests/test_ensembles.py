@@ -104,8 +104,11 @@ def test_kill_and_rerun_resumes_to_identical_table(tmp_path):
     proc = subprocess.Popen([sys.executable, "-c", code, str(killed)], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     t0 = time.time()
-    while time.time() - t0 < 60 and not list((killed / "trials").glob("chunk-*.parquet")):
+    # the child imports the package and compiles its kernels first: on a loaded machine that can take
+    # minutes, so wait for its first chunk (or its end) rather than a fixed minute
+    while time.time() - t0 < 600 and proc.poll() is None and not list((killed / "trials").glob("chunk-*.parquet")):
         time.sleep(0.01)
+    assert proc.poll() is None, "the sweep finished before its first chunk was seen: nothing was killed"
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     partial = load_trials(killed)
