@@ -60,8 +60,8 @@ def _compare(model, n, density, seed, rng):
     return ev, ex, k
 
 
-# Measured (seeds 1-2 of the KPM vectors; docs/observables.md): max per-bin error 0.003-0.007 in
-# P(lambda), rms 0.001-0.002; counted peak weights 87-95 % of the exact multiplicities.
+# Measured (seeds 1-3 of the KPM vectors; docs/observables.md): max per-bin error 0.003-0.007 in
+# P(lambda), rms 0.001-0.002; counted peak weights 96-99 % (0) and 87-93 % (-1) of the exact.
 @pytest.mark.parametrize("model, density, seed", [("ring", 2.11, 1), ("sphere", 3.0, 1),
                                                   pytest.param("ring", 4.0, 1, marks=pytest.mark.slow)])
 def test_kpm_matches_the_exact_histogram_at_n4000(model, density, seed):
@@ -73,7 +73,8 @@ def test_kpm_matches_the_exact_histogram_at_n4000(model, density, seed):
         assert abs(err[b]) < 0.01
         exact_weight = np.mean(np.abs(ev - lam) < 1e-8)
         counted = k.peak_weights[str(int(lam))]
-        assert 0.8 * exact_weight <= counted <= exact_weight + 1e-12   # a lower bound, most of the peak
+        share = 0.95 if lam == 0 else 0.8     # measured: 96-99 % of the 0 peak, 87-93 % of the -1 peak
+        assert share * exact_weight <= counted <= exact_weight + 1e-12   # a lower bound, most of the peak
     # the statistical part: stderr is of the size of the spread between two seeds
     k2 = spc.kpm_spectral_density(ob.build_graph(4000, sample(model, 4000, density, rng=seed).edges),
                                   bins=ex.bins, rng=8)
@@ -119,3 +120,16 @@ def test_dense_spectrum_of_a_huge_cluster_is_refused_up_front(monkeypatch):
     with pytest.raises(InsufficientMemoryError, match="8.0 GiB available"):
         require_memory(10 * 2**30, "x", "y")
     require_memory(2**30, "x", "y")  # fits
+
+
+def test_zero_multiplicity_bound_is_exact_on_paths_and_a_lower_bound():
+    """Paths: nullity 1 (odd n) or 0 (even n), found by leaf removal where twins see nothing."""
+    for n in range(2, 9):
+        e = np.column_stack([np.arange(n - 1), np.arange(1, n)])
+        assert spc.zero_multiplicity_bound(n, e) == n % 2
+    for seed in range(6):
+        s = sample("er", 300, 1.0 + 0.5 * seed, rng=seed)
+        ev = ob.adjacency_eigenvalues(300, s.edges)
+        bound = spc.zero_multiplicity_bound(300, s.edges)
+        exact = int(np.sum(np.abs(ev) < 1e-8))
+        assert ob.symmetric_motifs(300, s.edges).predicted_zero <= bound <= exact

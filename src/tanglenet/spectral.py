@@ -56,7 +56,7 @@ from .random import make_rng, resolve_entropy
 from .resources import require_memory
 
 __all__ = ["KPMSpectralDensity", "kpm_spectral_density", "jackson_kernel", "chebyshev_bin_counts",
-           "spectral_bounds", "dense_spectrum_memory", "kpm_memory"]
+           "spectral_bounds", "zero_multiplicity_bound", "dense_spectrum_memory", "kpm_memory"]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -148,6 +148,70 @@ def _deflate(z, class_ptr, class_nodes):
             s /= hi - lo
             for p in range(lo, hi):
                 z[class_nodes[p], r] = s
+
+
+@numba.njit(cache=True)
+def _leaf_removal(indptr, indices):
+    """Karp-Sipser leaf removal: repeatedly delete a degree-1 node and its neighbour.
+
+    Returns (number of nodes left isolated by the deletions, mask of the core that remains).
+    For a pendant node v with neighbour u the nullity obeys eta(G) = eta(G - u - v)
+    (Cvetkovic, Doob & Sachs), and an isolated node adds 1, so eta(G) = isolated + eta(core)."""
+    n = indptr.shape[0] - 1
+    deg = (indptr[1:] - indptr[:-1]).copy()
+    alive = np.ones(n, dtype=np.bool_)
+    stack = np.empty(n, dtype=np.int64)
+    top = 0
+    for v in range(n):
+        if deg[v] == 1:
+            stack[top] = v
+            top += 1
+    isolated = 0
+    while top > 0:
+        top -= 1
+        v = stack[top]
+        if not alive[v] or deg[v] != 1:
+            continue
+        u = -1
+        for p in range(indptr[v], indptr[v + 1]):
+            if alive[indices[p]]:
+                u = indices[p]
+                break
+        alive[v] = False
+        alive[u] = False
+        for p in range(indptr[u], indptr[u + 1]):
+            w = indices[p]
+            if alive[w]:
+                deg[w] -= 1
+                if deg[w] == 1:
+                    stack[top] = w
+                    top += 1
+                elif deg[w] == 0:
+                    alive[w] = False
+                    isolated += 1
+    return isolated, alive
+
+
+def zero_multiplicity_bound(graph, edges=None) -> int:
+    r"""A lower bound on the multiplicity of the eigenvalue 0 of :math:`A`, counted exactly.
+
+    The larger of two bounds: the isolated nodes plus :math:`\sum (m-1)` over the open twin
+    classes (:func:`tanglenet.observables.symmetric_motifs`), and the nodes left isolated by leaf
+    removal plus the same twin count of the core that remains (the nullity is unchanged by deleting
+    a pendant node and its neighbour).  Cost O(N + M) plus the twin search.
+    """
+    g = _as_graph(graph, edges)
+    iso0 = int(np.sum(g.degrees == 0))
+    twins = iso0 + int(sum(len(c) - 1 for c in _twin_classes(g, closed=False)))
+    if g.num_edges == 0:
+        return twins
+    isolated, alive = _leaf_removal(g.indptr.astype(np.int64), g.indices)
+    core_nodes = np.flatnonzero(alive)
+    core_twins = 0
+    if core_nodes.size:
+        core = _subgraph(g, core_nodes)
+        core_twins = int(np.sum(core.degrees == 0)) + int(sum(len(c) - 1 for c in _twin_classes(core, closed=False)))
+    return max(twins, int(isolated) + core_twins)   # the nodes isolated from the start are in the core
 
 
 # ----------------------------------------------------------------------------------------------
@@ -279,8 +343,10 @@ class KPMSpectralDensity(SpectralDensity):
     ``method`` is ``"kpm"``; ``stderr`` the statistical standard error of each bin's density (from
     the spread over the random vectors; 0 where every eigenvalue was computed exactly);
     ``peak_weights`` the fractions of all eigenvalues counted *exactly* at :math:`\lambda = 0` and
-    :math:`-1` (small clusters' eigenvalues within 1e-8, isolated nodes, and the twin eigenspaces of
-    the large clusters): lower bounds on the true peak weights; ``num_exact`` the eigenvalues known
+    :math:`-1` (small clusters' eigenvalues within 1e-8, isolated nodes, the twin eigenspaces of
+    the large clusters, and for 0 the larger count of :func:`zero_multiplicity_bound`): lower
+    bounds on the true peak weights (the zeros leaf removal finds beyond the twins are not
+    deflated: they stay in the smooth part, inside the bin at 0); ``num_exact`` the eigenvalues known
     exactly (small clusters and twins), ``num_deflated`` the twin eigenvalues among them;
     ``num_moments``, ``num_vectors`` and ``bounds`` (the interval :math:`b \pm a` mapped onto [-1, 1]) of
     the KPM part, whose node count is ``num_kpm_nodes``; ``entropy`` the root entropy of the random
@@ -366,7 +432,7 @@ def kpm_spectral_density(graph, edges=None, *, part: str = "all", bin_width: flo
     lmax = float(np.max(np.abs(ev_small))) if ev_small.size else 0.0
 
     # 2. twins of the large clusters
-    n0 = n1 = 0
+    n0 = n1 = zero_big = 0
     lo_b = hi_b = 0.0
     kpm_counts = None
     kpm_var = None
@@ -382,6 +448,7 @@ def kpm_spectral_density(graph, edges=None, *, part: str = "all", bin_width: flo
             classes = open_c + closed_c
         nb = gb.n
         trace_q = nb - n0 - n1
+        zero_big = zero_multiplicity_bound(gb) if deflate else 0   # >= n0: leaf removal finds more zeros
 
         # 3. KPM on the deflated rest.  Nodes renumbered by reverse Cuthill-McKee: neighbours get
         # nearby indices, so the products read memory in order (measured 8x faster at N = 1e6).
@@ -482,7 +549,7 @@ def kpm_spectral_density(graph, edges=None, *, part: str = "all", bin_width: flo
         var += kpm_var
     density = counts / (n * widths)
     stderr = np.sqrt(var) / (n * widths)
-    exact_zero = int(np.sum(np.abs(ev_small) < 1e-8)) + n0
+    exact_zero = int(np.sum(np.abs(ev_small) < 1e-8)) + max(n0, zero_big)
     exact_m1 = int(np.sum(np.abs(ev_small + 1.0) < 1e-8)) + n1
     return KPMSpectralDensity(
         bins=bins_arr, density=density, num_eigenvalues=int(n), num_samples=1, method="kpm", stderr=stderr,
