@@ -322,7 +322,7 @@ def case_scale(model, density, periodic, n, seed):
     if n <= 100_000:
         baselines["networkx"] = _networkx_baseline(n, e, ecc=n <= 4000)
     else:
-        baselines["networkx"] = {"not_run": "a networkx graph of 1e6 nodes needs several GB and clustering takes minutes"}
+        baselines["networkx"] = {"not_run": "networkx is not attempted above N = 1e5 (a pure-Python graph)"}
     case["baselines"] = baselines
     return case
 
