@@ -46,11 +46,20 @@ def test_every_figure_and_the_report_exist(tiny_run):
     html = (out / "report.html").read_text()
     for stem in FIGURES:
         assert f"figures/{stem}.png" in md
-    dem = res["dem"]
-    assert html.count("data:image/png;base64,") == len(FIGURES) + len(dem.get("figures", {}))
+    dem, shipped = res["dem"], res["dem_shipped"]
+    assert html.count("data:image/png;base64,") == len(FIGURES) + len(dem.get("figures", {})) + len(shipped["figures"])
     assert "tiny" in md
+    # the shipped paper-scale runs are drawn whether or not LAMMPS is installed
+    assert shipped["available"] and "## DEM at the paper's sizes (shipped runs)" in md
+    assert {"dem_shipped_time", "dem_shipped_percolation", "dem_shipped_degree_time"} <= set(shipped["figures"])
+    for stem, ref in shipped["figures"].items():
+        assert (out / ref).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and f"![{stem}]({ref})" in md
+    for row in shipped["table"]:
+        assert f"| {row['label']} | {row['t']:.4g} | {row['seeds']} |" in md
+    for p in shipped["provenance"]:
+        assert f"| {p['run']} | {p['entropy']} |" in md
     if not dem["available"]:  # no LAMMPS: the report says why the DEM part is absent
-        assert f"DEM figures: not available — {dem['reason']}" in md
+        assert f"DEM figures (live run): not available — {dem['reason']}" in md
         return
     # the DEM stage (tiny: one small run and one lift): its figures, its table in the report
     lifted_network = {"dem_lifted_time", "dem_degree_time", "dem_degree_distribution", "dem_percolation",
@@ -66,7 +75,7 @@ def test_every_figure_and_the_report_exist(tiny_run):
     for stem, ref in dem["figures"].items():
         assert ref == f"dem/figures/{stem}.png" and (out / ref).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert f"![{stem}]({ref})" in md
-    assert "## DEM (LAMMPS)" in md and "DEM figures: included" in md
+    assert "## DEM (LAMMPS), a small live run" in md and "DEM figures (live run): included" in md
     run = dem["runs"][0]
     assert [o["t"] for o in run["observables"]] == dem["times"]
     for o in run["observables"]:

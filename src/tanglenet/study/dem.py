@@ -47,14 +47,17 @@ import pandas as pd
 from ..dem.config import DemConfig
 from ..dem.results import effective_density_points, load_lifts
 from ..dem.run import snapshot_name
+from ..dem.shipped import shipped_runs
 from ..dem.worker import run_workers
 from ..io import jsonable
+from ..stats import mean_sem
 from ..plotting.dem import dem_panel, lifted_vs_time_panel, observable_vs_time
 from ..plotting.style import new_figure, save_figure
 from ..reference import PAPER_ETA_C_RING
 from . import lift_figures as pl
 
-__all__ = ["DemScale", "DEM_SCALES", "reproduce_stage"]
+__all__ = ["DemScale", "DEM_SCALES", "reproduce_stage", "shipped_groups", "shipped_table", "shipped_provenance",
+           "shipped_stage"]
 
 
 @dataclass(frozen=True)
@@ -249,3 +252,109 @@ def _figures(out: Path, tables: dict, lifts: dict, *, folders: dict | None = Non
     else:
         skip("dem_lifted_3d", f"{first.name} holds no finished lift")
     return figs
+
+
+# ----------------------------------------------------------------------------------------------
+# the shipped paper-scale runs (tanglenet/data/dem): read, never rerun
+# ----------------------------------------------------------------------------------------------
+
+def shipped_groups(root=None) -> dict:
+    """The shipped DEM runs (:func:`tanglenet.dem.shipped.shipped_runs`) grouped by (N, theta):
+    ``{label: [run folders]}`` with labels "N = 500, θ = 20° (4 seeds)", in order of N then theta."""
+    by = {}
+    for info in shipped_runs(root):
+        by.setdefault((int(info["n"]), float(info["theta"])), []).append(Path(info["folder"]))
+    out = {}
+    for (n, theta), folders in sorted(by.items()):
+        k = len(folders)
+        out[f"N = {n}, {_label(theta)} ({k} seed{'s' if k > 1 else ''})"] = sorted(folders)
+    return out
+
+
+def shipped_table(groups: dict) -> pd.DataFrame:
+    """Mean and standard error over seeds of the in-container observables of every shipped group
+    at each snapshot time: columns label, n, theta, t, seeds, and ``q``, ``q_sem`` for q in S1,
+    chi, mean_degree, height_mean, eta_alpha (standard errors NaN for one seed)."""
+    rows = []
+    for label, folders in groups.items():
+        for run in folders:
+            m = json.loads((run / "manifest.json").read_text())
+            obs = pd.read_csv(run / "observables.csv")
+            rows.append(obs.assign(label=label, n=int(m["params"]["n"]), theta=float(m["params"]["theta"])))
+    if not rows:
+        return pd.DataFrame()
+    df = pd.concat(rows, ignore_index=True)
+    cols = [c for c in ("S1", "chi", "mean_degree", "height_mean", "eta_alpha") if c in df.columns]
+    out = mean_sem(df, ["label", "n", "theta", "t"], cols, count="seeds")
+    order = {label: i for i, label in enumerate(groups)}
+    return out.sort_values(["label", "t"], key=lambda s: s.map(order) if s.name == "label" else s).reset_index(drop=True)
+
+
+def shipped_provenance(groups: dict) -> list[dict]:
+    """Per shipped run: label, folder name, root entropy, spawn key, snapshot times, lifts, git
+    revision, LAMMPS version, the command that made it and its shaking wall time (s)."""
+    out = []
+    for label, folders in groups.items():
+        for run in folders:
+            info = json.loads((run / "shipped.json").read_text())
+            m = json.loads((run / "manifest.json").read_text())
+            calls = json.loads((run / "timing.json").read_text()).get("calls", []) if (run / "timing.json").exists() else []
+            out.append({"label": label, "run": run.name, "entropy": info["entropy"],
+                        "spawn_key": m["params"].get("spawn_key"), "times": info["times"], "lifts": info["lifts"],
+                        "git_revision": (info.get("git_revision") or "")[:12], "lammps_version": info.get("lammps_version"),
+                        "command": info.get("command"),
+                        "wall_s": sum(c.get(k, 0.0) for c in calls for k in ("pour_wall_s", "settle_wall_s", "shake_wall_s",
+                                                                              "snapshot_wall_s"))})
+    return out
+
+
+def shipped_stage(out_dir, *, root=None) -> dict:
+    """Draw the DEM panels from the shipped paper-scale runs into ``out_dir/figures`` (nothing is
+    simulated).  Returns ``available`` (False with a ``reason`` when nothing is shipped),
+    ``table`` (:func:`shipped_table` rows), ``provenance`` (:func:`shipped_provenance`),
+    ``figures`` (stem -> path relative to ``out_dir``) and ``figures_skipped`` (stem -> why)."""
+    groups = shipped_groups(root)
+    if not groups:
+        return {"available": False, "reason": "no DEM runs are shipped with this installation (tanglenet/data/dem)"}
+    out = Path(out_dir)
+    fig_dir = out / "figures"
+    ring = _ring_results(out)
+    figs, skipped = {}, {}
+
+    def draw(stem, fn):
+        try:
+            fn(fig_dir / stem)
+        except Exception as exc:  # a figure must not sink the stage: the report says what went wrong
+            skipped[stem] = f"failed: {type(exc).__name__}: {exc}"
+            sys.stderr.write(f"DEM figures: {stem} not drawn ({skipped[stem]})\n")
+            return
+        figs[stem] = f"figures/{stem}.png"
+
+    draw("dem_shipped_time", lambda p: dem_panel(groups, p))
+
+    def percolation(p):
+        f = pl.percolation_panel(groups, ring=ring["ring"])
+        f.suptitle("shipped DEM runs (in-container, every snapshot)" + (
+            "" if ring["ring"] is None else f"; black: ring CP model, N = {int(ring['ring']['n'].iloc[0])} (this run)"),
+            fontsize="small")
+        save_figure(f, p)
+
+    draw("dem_shipped_percolation", percolation)
+    draw("dem_shipped_degree_time", lambda p: pl.mean_degree_evolution(groups, path=p))
+    if any(json.loads((r / "shipped.json").read_text())["lifts"] for fs in groups.values() for r in fs):
+        draw("dem_shipped_degree_distribution", lambda p: pl.degree_distribution_panel(groups, path=p))
+        draw("dem_shipped_vertical_length", lambda p: pl.vertical_length_panel(groups, ring=ring["eccentricity"], path=p))
+    else:
+        skipped["dem_shipped_lifts"] = "no shipped run holds a lift yet (P(k) after lifting, L_z/D: Figs. 2b,c, 3c,d)"
+    if len({int(json.loads((r / "manifest.json").read_text())["params"]["n"]) for fs in groups.values() for r in fs}) < 2:
+        skipped["dem_shipped_fss"] = "the shipped runs have one N only: Fig. 4e,f needs several"
+    elif not ring["fits"]:
+        skipped["dem_shipped_fss"] = "no eta(<k>; N) fits of the ring model (the ring_fss stage of this run is missing)"
+    else:
+        eta_c = ring["eta_c"] if ring["eta_c"] is not None else PAPER_ETA_C_RING
+        draw("dem_shipped_fss", lambda p: pl.effective_density_collapse(groups, ring["fits"], eta_c=float(eta_c),
+                                                                        states=("in-container",), path=p))
+    table = shipped_table(groups)
+    return {"available": True, "groups": {k: [f.name for f in v] for k, v in groups.items()},
+            "table": jsonable(table.to_dict("records"), finite_only=True), "provenance": shipped_provenance(groups),
+            "figures": figs, "figures_skipped": skipped}

@@ -273,6 +273,19 @@ FIGURE_TEXT = {
 
 
 DEM_FIGURE_TEXT = {
+    "dem_shipped_time": "DEM, shipped runs — in-container S1, chi and <k> against the shaking time t, mean and standard-"
+                        "error band over seeds, one series per (N, theta) (Figs. 1f,g,i and 2d, in-container).",
+    "dem_shipped_percolation": "DEM, shipped runs — in-container S1 and chi against <k> at every snapshot (mean ± s.e. "
+                               "over seeds, dots: single seeds) against the ring CP curve of this run (Fig. 3a,b; "
+                               "Extended Data Fig. 4).",
+    "dem_shipped_degree_time": "DEM, shipped runs — in-container <k>(t) with the Eq. 2 fit k0 + alpha ln(1 + t/t0) "
+                               "where three or more times exist (Fig. 2d).",
+    "dem_shipped_degree_distribution": "DEM, shipped runs — P(k) before and after lifting, with the Poisson law of "
+                                       "the same <k> (Fig. 2b,c; Extended Data Fig. 2).",
+    "dem_shipped_vertical_length": "DEM, shipped runs — L_z/D of the lifted clusters against eccentricity "
+                                   "(Fig. 3c,d).",
+    "dem_shipped_fss": "DEM, shipped runs — in-container S1, S2, chi against eta_eff(<k>; N) and their collapse "
+                       "with the paper's exponents, one colour per (theta, N) (Fig. 4e,f; Extended Data Fig. 7e,f).",
     "dem_time": "DEM (LAMMPS) — in-container S1, chi and <k> of the shaken packings against the shaking time t "
                 "(Figs. 1f,g,i and 2d style).",
     "dem_packing": "DEM (LAMMPS) — reduced density eta = n pi D^3/3 and packing fraction phi = n v_p from the "
@@ -327,6 +340,44 @@ def _dem_table(dem: dict) -> list[str]:
     return lines
 
 
+def _shipped_table(shipped: dict) -> list[str]:
+    """Markdown lines: the shipped paper-scale DEM runs, mean ± s.e. over seeds per (N, theta, t),
+    and where each run came from."""
+    lines = ["Read from the runs shipped with the package (tanglenet/data/dem; `tanglenet dem run` made them, "
+             "nothing is simulated here). In-container networks at every snapshot; ± is the standard error over "
+             "seeds.", "",
+             "| runs | t (s) | seeds | S1 | χ | ⟨k⟩ | mean height (d) |", "|---|---|---|---|---|---|---|"]
+    for r in shipped.get("table", []):
+        pm = (lambda q, d=3: f"{_num(r.get(q), d)} ± {_num(r.get(q + '_sem'), 2)}" if r.get("seeds", 1) > 1
+              else _num(r.get(q), d))
+        lines.append(f"| {r['label']} | {_num(r['t'])} | {r['seeds']} | {pm('S1')} | {pm('chi')} | "
+                     f"{pm('mean_degree')} | {pm('height_mean')} |")
+    lines += ["", "| run | entropy | spawn key | snapshots (s) | lifts | git | LAMMPS | wall (s) |",
+              "|---|---|---|---|---|---|---|---|"]
+    for p in shipped.get("provenance", []):
+        lines.append(f"| {p['run']} | {p['entropy']} | {p['spawn_key']} | {', '.join(f'{t:g}' for t in p['times'])} | "
+                     f"{', '.join(p['lifts']) or '—'} | {p['git_revision']} | {p['lammps_version']} | "
+                     f"{_num(p.get('wall_s'), 4)} |")
+    commands = sorted({p["command"] for p in shipped.get("provenance", []) if p.get("command")})
+    lines += [""] + [f"Command: {c}" for c in commands]
+    return lines
+
+
+def _dem_sections(results: dict) -> list[tuple]:
+    """(title, Markdown table lines, figures, figures not drawn) of the live DEM stage and of the
+    shipped paper-scale runs, each where available."""
+    out = []
+    dem = results.get("dem", {})
+    if dem.get("available"):
+        out.append(("DEM (LAMMPS), a small live run", _dem_table(dem), dem.get("figures", {}),
+                    dem.get("figures_skipped") or {}))
+    shipped = results.get("dem_shipped", {})
+    if shipped.get("available"):
+        out.append(("DEM at the paper's sizes (shipped runs)", _shipped_table(shipped), shipped.get("figures", {}),
+                    shipped.get("figures_skipped") or {}))
+    return out
+
+
 def write_report(out, results: dict, *, scale, root: int) -> dict:
     """Write ``report.md``, ``report.html`` and ``report_table.csv`` into ``out``; returns their names and the rows."""
     out = Path(out)
@@ -334,6 +385,7 @@ def write_report(out, results: dict, *, scale, root: int) -> dict:
     write_table(out / "report_table.csv", pd.DataFrame(rows))
     figs = results.get("figures", {}).get("figures", {})
     dem = results.get("dem", {})
+    shipped = results.get("dem_shipped", {})
     secs = {k: v.get("seconds") for k, v in results.items() if isinstance(v, dict) and "seconds" in v}
     total = sum(x for x in secs.values() if x)
     head = [
@@ -346,7 +398,9 @@ def write_report(out, results: dict, *, scale, root: int) -> dict:
         f"- root entropy (seed): `{root}`",
         f"- computing time of the stages: {total:.0f} s "
         f"({', '.join(f'{k} {v:.0f} s' for k, v in secs.items() if v is not None)})",
-        f"- DEM figures: {'included' if dem.get('available') else 'not available — ' + str(dem.get('reason', 'stage not run'))}",
+        f"- DEM figures (live run): {'included' if dem.get('available') else 'not available — ' + str(dem.get('reason', 'stage not run'))}",
+        f"- DEM figures (shipped paper-scale runs): "
+        f"{'included' if shipped.get('available') else 'not available — ' + str(shipped.get('reason', 'stage not run'))}",
         "",
         "σ is tanglenet's one-standard-deviation uncertainty (bootstrap or standard error); the last two columns "
         "are (tanglenet − reference)/σ. A dash means no number exists (or no uncertainty, for quality measures).",
@@ -367,19 +421,17 @@ def write_report(out, results: dict, *, scale, root: int) -> dict:
         body_md += [f"### {stem}", "", text, ""]
         body_md += [f"![{stem}]({ref})", f"([PDF]({ref[:-4]}.pdf))", ""] if str(ref).endswith(".png") else \
             [f"*not available: {ref}*", ""]
-    dem_figs = dem.get("figures", {}) if dem.get("available") else {}
-    if dem.get("available"):
-        body_md += ["## DEM (LAMMPS)", ""] + _dem_table(dem) + [""]
+    sections = _dem_sections(results)
+    for title, table, dem_figs, skipped in sections:
+        body_md += [f"## {title}", ""] + table + [""]
         for stem, ref in dem_figs.items():
             body_md += [f"### {stem}", "", DEM_FIGURE_TEXT.get(stem, stem), "", f"![{stem}]({ref})",
                         f"([PDF]({ref[:-4]}.pdf))", ""]
-        skipped = dem.get("figures_skipped") or {}
         if skipped:
             body_md += ["### DEM figures not drawn", ""] + [f"- {stem}: {why}" for stem, why in skipped.items()] + [""]
     md = "\n".join(body_md) + "\n"
     atomic_write_text(out / "report.md", md)
-    atomic_write_text(out / "report.html", _html(head, rows, findings, missing, figs, out,
-                                                 dem=dem if dem.get("available") else None))
+    atomic_write_text(out / "report.html", _html(head, rows, findings, missing, figs, out, sections=sections))
     return {"report_md": "report.md", "report_html": "report.html", "rows": rows}
 
 
@@ -395,7 +447,7 @@ def _figure_html(out: Path, stem: str, text: str, ref) -> list[str]:
     return [f"<h3>{e(stem)}</h3><p>{e(text)}</p>", body]
 
 
-def _html(head, rows, findings, missing, figs, out: Path, dem: dict | None = None) -> str:
+def _html(head, rows, findings, missing, figs, out: Path, sections=()) -> str:
     e = html.escape
     parts = ["<!doctype html><html><head><meta charset='utf-8'><title>tanglenet reproduce — report</title>",
              "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}"
@@ -426,19 +478,29 @@ def _html(head, rows, findings, missing, figs, out: Path, dem: dict | None = Non
     for stem, text in FIGURE_TEXT.items():
         ref = figs.get(stem, "not built")
         parts += _figure_html(out, stem, text, ref)
-    if dem is not None:
-        table = _dem_table(dem)
-        parts.append(f"<h2>DEM (LAMMPS)</h2><p>{e(table[0])}</p><table>")
-        for k, line in enumerate(table[2:]):
-            if k == 1:
+    for title, table, dem_figs, skipped in sections:
+        parts.append(f"<h2>{e(title)}</h2>")
+        rows_open = False
+        for line in table:
+            if not line.startswith("|"):
+                if rows_open:
+                    parts.append("</table>")
+                    rows_open = False
+                if line:
+                    parts.append(f"<p>{e(line)}</p>")
+                continue
+            if set(line) <= set("|-"):
                 continue  # the Markdown separator row
             cells = [c.strip() for c in line.strip("|").split("|")]
-            tag = "th" if k == 0 else "td"
+            tag = "td" if rows_open else "th"
+            if not rows_open:
+                parts.append("<table>")
+                rows_open = True
             parts.append("<tr>" + "".join(f"<{tag}>{e(c)}</{tag}>" for c in cells) + "</tr>")
-        parts.append("</table>")
-        for stem, ref in dem.get("figures", {}).items():
+        if rows_open:
+            parts.append("</table>")
+        for stem, ref in dem_figs.items():
             parts += _figure_html(out, stem, DEM_FIGURE_TEXT.get(stem, stem), ref)
-        skipped = dem.get("figures_skipped") or {}
         if skipped:
             parts.append("<h3>DEM figures not drawn</h3><ul>")
             parts += [f"<li>{e(stem)}: {e(why)}</li>" for stem, why in skipped.items()]

@@ -140,7 +140,7 @@ REPORT_ROWS = ("v_ex ring", "eta_c ring (S2/S1, single-pass)", "eta_c ring (S2/S
 #: Fixed id of each stage in its entropy ``SeedSequence(root, spawn_key=(id,))`` (never reuse an id).
 STAGE_IDS = {"excluded_volume": 0, "ring_fss": 1, "ring_broad": 2, "sphere_broad": 3, "er_broad": 4, "nz_ring": 5,
              "nz_periodic": 6, "cluster_sizes": 7, "spectra": 8, "network": 9, "collapse": 10, "dem": 11,
-             "figures": 12, "report": 13}
+             "figures": 12, "report": 13, "dem_shipped": 14}
 
 
 def stage_entropy(root: int, index: int) -> int:
@@ -191,10 +191,17 @@ def _sweep(ctx: Context, name: str, spec):
 # stages
 # ---------------------------------------------------------------------------------------------
 
+#: The continuum models the paper compares (Fig. 4a, Extended Data Fig. 8), in the order of their
+#: stage spawn keys (never reorder: the index is part of each model's random stream), with the
+#: density window of their periodic single-pass sweeps (around each threshold; eta = <k> for spheres
+#: and disks as for rings, eta = n v_ex).
+STUDY_MODELS = ("ring", "sphere", "disk")
+PERIODIC_WINDOWS = {"ring": (1.5, 3.0), "sphere": (2.0, 3.8), "disk": (1.6, 3.2)}
+
 def stage_excluded_volume(ctx: Context) -> dict:
     """Monte Carlo excluded volumes (ring vs pi/3; sphere, disk as checks)."""
     out = {}
-    for i, model in enumerate(("ring", "sphere", "disk")):
+    for i, model in enumerate(STUDY_MODELS):
         m = ctx.scale.vex_samples if model == "ring" else max(ctx.scale.vex_samples // 4, 10_000)
         rng = np.random.SeedSequence(ctx.entropy, spawn_key=(i,))
         out[model] = excluded_volume_mc(model, samples=m, rng=rng)
@@ -333,11 +340,10 @@ def _walled_spanning(samples: pd.DataFrame, *, n_boot: int, seed: int) -> dict:
 def stage_nz_periodic(ctx: Context) -> dict:
     s = ctx.scale
     out = {}
-    for i, model in enumerate(("ring", "sphere", "disk")):
+    for i, model in enumerate(STUDY_MODELS):
         folder = ctx.out / "sweeps" / f"nz_periodic_{model}"
         spec = NZSpec(model=model, ns=s.periodic_ns, samples=s.periodic_samples, periodic=True,
-                      densities=_grid({"ring": 1.5, "sphere": 2.0, "disk": 1.6}[model],
-                                      {"ring": 3.0, "sphere": 3.8, "disk": 3.2}[model], 0.01))
+                      densities=_grid(*PERIODIC_WINDOWS[model], 0.01))
         ent = stage_entropy(ctx.entropy, i)
         res = run_nz(spec, folder, seed=None if (folder / "manifest.json").exists() else ent, progress=ctx.progress)
         w = wrapping_threshold(res["samples"], kind="any", n_boot=s.n_boot, seed=ent % 2**32)
@@ -599,6 +605,17 @@ def stage_dem(ctx: Context) -> dict:
     return {"available": True, **res}
 
 
+def stage_dem_shipped(ctx: Context) -> dict:
+    """The DEM panels drawn from the paper-scale runs shipped with the package
+    (:func:`tanglenet.study.dem.shipped_stage` into ``out/dem``; no LAMMPS needed).  The full scale
+    recomputes its DEM runs instead (the ``dem`` stage) and skips this one."""
+    if ctx.scale.name == "full":
+        return {"available": False, "reason": "the full scale recomputes the DEM runs (dem stage) instead of reading them"}
+    res = dict(dem_stage.shipped_stage(ctx.out / "dem"))
+    res["figures"] = {k: f"dem/{v}" for k, v in res.get("figures", {}).items()}
+    return res
+
+
 def stage_figures(ctx: Context) -> dict:
     formats = ("png",) if ctx.scale.name == "tiny" else ("png", "pdf")
     return {"figures": write_all_figures(ctx.out, ctx.results, formats=formats), "formats": list(formats)}
@@ -621,6 +638,7 @@ STAGES = (
     ("network", stage_network, 0.01),
     ("collapse", stage_collapse, 0.01),
     ("dem", stage_dem, 0.6),  # about 80 s of a quick run when LAMMPS is installed
+    ("dem_shipped", stage_dem_shipped, 0.01),  # figures from the shipped tables, seconds
     ("figures", stage_figures, 0.14),
     ("report", stage_report, 0.01),
 )

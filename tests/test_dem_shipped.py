@@ -1,0 +1,60 @@
+"""The DEM runs shipped with the package (tanglenet/data/dem) and the figures/tables drawn from
+them (tanglenet.study.dem.shipped_stage): no LAMMPS needed."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from tanglenet.dem.shipped import shipped_root, shipped_runs
+from tanglenet.study.dem import shipped_groups, shipped_provenance, shipped_stage, shipped_table
+
+
+def test_every_shipped_run_is_complete_and_traceable():
+    runs = shipped_runs()
+    assert runs, f"nothing shipped under {shipped_root()}"
+    for info in runs:
+        folder = shipped_root() / info["folder"].split("/")[-1]
+        man = json.loads((folder / "manifest.json").read_text())
+        assert man["entropy"] == info["entropy"] and man["params"]["n"] == info["n"]
+        assert man.get("git_revision") and man.get("lammps_version")
+        obs = pd.read_csv(folder / "observables.csv")
+        # every snapshot time has its observables, its particle table and its network
+        assert sorted(obs["t"]) == sorted(info["times"])
+        for t in info["times"]:
+            stem = f"t{t:.6f}"
+            snap = pd.read_parquet(folder / "snapshots" / f"{stem}.parquet")
+            edges = pd.read_parquet(folder / "networks" / f"{stem}.parquet")
+            assert len(snap) == info["n"]
+            assert np.allclose(np.linalg.norm(snap[["nx", "ny", "nz"]].to_numpy(), axis=1), 1.0, atol=1e-6)
+            # the observables were computed from this network: <k> = 2M/N
+            row = obs[np.isclose(obs["t"], t)].iloc[0]
+            assert row["mean_degree"] == pytest.approx(2 * len(edges) / info["n"], rel=1e-9)
+    # no two shipped runs of the same N share a random stream (entropy, spawn key)
+    keys = [(i["entropy"], tuple(json.loads((shipped_root() / i["folder"].split("/")[-1] / "manifest.json")
+                                            .read_text())["params"]["spawn_key"]), i["n"]) for i in runs]
+    assert len(set(keys)) == len(keys)
+
+
+def test_the_table_is_the_mean_and_standard_error_over_seeds():
+    groups = shipped_groups()
+    table = shipped_table(groups)
+    label, folders = next(iter(groups.items()))
+    obs = pd.concat([pd.read_csv(f / "observables.csv") for f in folders])
+    for t, g in obs.groupby("t"):
+        row = table[(table["label"] == label) & np.isclose(table["t"], t)].iloc[0]
+        assert row["seeds"] == len(folders) == len(g)
+        assert row["S1"] == pytest.approx(g["S1"].mean())
+        if len(g) > 1:
+            assert row["S1_sem"] == pytest.approx(g["S1"].std(ddof=1) / np.sqrt(len(g)))
+    assert {p["run"] for p in shipped_provenance(groups)} == {f.name for fs in groups.values() for f in fs}
+
+
+def test_shipped_stage_draws_from_the_tables(tmp_path):
+    res = shipped_stage(tmp_path / "dem")
+    assert res["available"]
+    for stem, ref in res["figures"].items():
+        assert (tmp_path / "dem" / ref).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", stem
+    assert not any(why.startswith("failed") for why in res["figures_skipped"].values()), res["figures_skipped"]
+    assert shipped_stage(tmp_path / "none", root=tmp_path / "empty")["available"] is False
