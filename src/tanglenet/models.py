@@ -77,7 +77,7 @@ def excluded_volume(model: str | Shape, diameter: float = 1.0) -> float:
 
     References
     ----------
-    Kim, Wu & Han, Percolation of entangled granular networks, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods Eq. 9 (rings); L. Onsager, Ann. N. Y. Acad. Sci. 51, 627 (1949) (disks).
+    Kim, Wu & Han, Percolation transition in entangled granular networks, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods Eq. 9 (rings); L. Onsager, Ann. N. Y. Acad. Sci. 51, 627 (1949) (disks).
 
     Examples
     --------
@@ -126,7 +126,7 @@ def box_for(model: str | Shape, n: int, density: float, *, periodic: bool = Fals
 
     References
     ----------
-    Kim, Wu & Han, Percolation of entangled granular networks, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods ("Monte Carlo simulation").
+    Kim, Wu & Han, Percolation transition in entangled granular networks, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods ("Monte Carlo simulation").
 
     Examples
     --------
@@ -320,7 +320,7 @@ def sample(model: str, n: int, density: float, *, periodic: bool = False, rng=No
 
     References
     ----------
-    Kim, Wu & Han, Percolation of entangled granular networks, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Eqs. 5 (Hopf link), 6, 7 and Methods; P. Erdős & A. Rényi, Publ. Math. Inst. Hung. Acad.
+    Kim, Wu & Han, Percolation transition in entangled granular networks, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Eqs. 5 (Hopf link), 6, 7 and Methods; P. Erdős & A. Rényi, Publ. Math. Inst. Hung. Acad.
     Sci. 5, 17 (1960) (``er``).
 
     Examples

@@ -5,7 +5,7 @@ draws them (guide lines and collapses in the figures); nothing else in the packa
 as a literal.  Each entry is a :class:`Reference`: the value, its one-standard-deviation error
 where the source gives one, what kind of number it is and where it comes from.
 
-Kinds: ``paper`` - quoted by Kim, Wu & Han, *Percolation of entangled granular networks*,
+Kinds: ``paper`` - quoted by Kim, Wu & Han, *Percolation transition in entangled granular networks*,
 Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3 (figure or equation named in ``source``);
 ``literature`` - an independent published value; ``exact`` - a closed form; ``measured`` - a
 value measured with this package (large runs recorded in docs/), used as the expected value of

@@ -391,7 +391,7 @@ def write_report(out, results: dict, *, scale, root: int) -> dict:
     head = [
         "# tanglenet reproduce — report",
         "",
-        f"Kim, Wu & Han, *Percolation of entangled granular networks*: the Monte Carlo study, rerun by tanglenet "
+        f"Kim, Wu & Han, *Percolation transition in entangled granular networks*: the Monte Carlo study, rerun by tanglenet "
         f"{__version__} (git {git_revision() or 'unknown'}) on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.",
         "",
         f"- scale: **{scale.name}** — {scale.note}",
