@@ -252,12 +252,51 @@ class Graph:
 
 
 def build_graph(n: int, edges, *, duplicates: str = "merge") -> Graph:
-    """Validate an edge list and build the simple graph (CSR with sorted rows).
+    r"""Validate an edge list and build the simple graph (CSR with sorted rows).
 
     ``duplicates="merge"`` (default) drops repeated edges - a row given twice, or both
     ``(i, j)`` and ``(j, i)`` - with a ``UserWarning`` naming how many; ``"error"`` raises
     ``ValueError`` instead.  Out-of-range nodes and self-loops always raise ``ValueError``.
     Cost O(N + M log k_max); memory 2M + N + 1 integers.
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes N (> 0); nodes are ``0..N-1``, isolated ones included.
+    edges : (M, 2) int array_like
+        Edge list, any orientation and order; an empty list is a graph without edges.  Float
+        arrays are accepted when every entry is an integer value.
+    duplicates : {"merge", "error"}, optional
+        Keyword-only.  What to do with repeated edges (default ``"merge"``).
+
+    Returns
+    -------
+    Graph
+        ``edges`` unique with i < j, sorted; ``indptr`` ``(N+1,)`` and ``indices`` ``(2M,)`` the
+        sorted neighbour lists; ``num_duplicates`` the number of edges merged.
+
+    Raises
+    ------
+    ValueError
+        For ``duplicates`` not ``"merge"``/``"error"``, N not a positive integer, ``edges`` not of
+        shape (M, 2) or with non-integer entries, a node outside ``0..N-1``, a self-loop, or (with
+        ``duplicates="error"``) a duplicate edge.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 2a (nodes are particles, edges their topological links).
+
+    Examples
+    --------
+    >>> g = build_graph(4, [(1, 0), (1, 2), (2, 0), (2, 3)])
+    >>> g.n, g.num_edges, g.edges.tolist()
+    (4, 4, [[0, 1], [0, 2], [1, 2], [2, 3]])
+    >>> g.neighbors(2).tolist(), g.num_duplicates
+    ([0, 1, 3], 0)
+    >>> build_graph(3, [(0, 1), (1, 0)], duplicates="error")
+    Traceback (most recent call last):
+        ...
+    ValueError: the edge list has 1 duplicate edge(s) (repeated rows or reversed pairs)
     """
     if duplicates not in ("merge", "error"):
         raise ValueError(f"duplicates must be 'merge' or 'error', got {duplicates!r}")
@@ -277,10 +316,41 @@ def build_graph(n: int, edges, *, duplicates: str = "merge") -> Graph:
 
 
 def graph_from_adjacency(adjacency) -> Graph:
-    """A :class:`Graph` from a symmetric ``scipy.sparse`` (or dense) adjacency matrix.
+    r"""A :class:`Graph` from a symmetric ``scipy.sparse`` (or dense) adjacency matrix.
 
     Any non-zero off-diagonal entry is an edge (weights are ignored); a non-zero diagonal entry
-    (self-loop) or an asymmetric pattern raises ``ValueError``.
+    (self-loop) or an asymmetric pattern raises ``ValueError``.  Explicitly stored zeros are no
+    edges.  Cost O(N + nnz).
+
+    Parameters
+    ----------
+    adjacency : (N, N) scipy.sparse matrix or array_like
+        Symmetric pattern, zero diagonal.
+
+    Returns
+    -------
+    Graph
+        The simple graph on N nodes (see :func:`build_graph`).
+
+    Raises
+    ------
+    ValueError
+        For a matrix that is not square, has a non-zero diagonal entry, or whose pattern is not
+        symmetric; for N = 0 (via :func:`build_graph`).
+
+    References
+    ----------
+    R. Albert & A.-L. Barabási, Rev. Mod. Phys. 74, 47 (2002), doi:10.1103/RevModPhys.74.47.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> graph_from_adjacency(np.array([[0, 2, 0], [2, 0, 0], [0, 0, 0]])).edges.tolist()
+    [[0, 1]]
+    >>> graph_from_adjacency(np.array([[0, 1], [0, 0]]))
+    Traceback (most recent call last):
+        ...
+    ValueError: the adjacency matrix is not symmetric (the graph must be undirected)
     """
     import scipy.sparse as sp
 
@@ -316,7 +386,41 @@ def _as_graph(graph, edges=None) -> Graph:
 
 
 def adjacency_matrix(graph, edges=None):
-    """The symmetric 0/1 adjacency matrix :math:`A_{ij}` as ``scipy.sparse.csr_matrix`` ``(N, N)``."""
+    r"""The symmetric 0/1 adjacency matrix :math:`A_{ij}` as ``scipy.sparse.csr_matrix`` ``(N, N)``.
+
+    :math:`A_{ij} = 1` when nodes i and j are linked (duplicates merged), 0 otherwise; the
+    diagonal is zero.  Entries are float64.  Cost O(N + M).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix
+        Shape ``(N, N)``, 2M stored ones, rows sorted.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3f and Extended Data Fig. 9 (spectra of A).
+
+    Examples
+    --------
+    >>> adjacency_matrix(3, [(0, 1), (2, 1)]).toarray().astype(int).tolist()
+    [[0, 1, 0], [1, 0, 1], [0, 1, 0]]
+    """
     import scipy.sparse as sp
 
     g = _as_graph(graph, edges)
@@ -334,11 +438,30 @@ def largest_cluster_fraction(graph, edges=None) -> float:
     Clusters are connected components; an isolated node is a cluster of size 1.  Exact for the
     graph given; as an estimate of the infinite-system order parameter it carries finite-size
     corrections, :math:`S_1 \sim N^{-\beta/\bar\nu}` at the threshold.  Cost O(M alpha(N)).
-    Reference: paper, Fig. 1h, 3a, 4 and Extended Data Fig. 7a (Stauffer & Aharony 1994).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
 
     Returns
     -------
-    float in [0, 1]
+    float in [1/N, 1]
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Figs. 1h, 3a, 4 and Extended Data Fig. 7a (:math:`S_1 \equiv s_1/N`); D. Stauffer & A. Aharony, Introduction to Percolation Theory (Taylor & Francis, 1994), doi:10.1201/9781315274386.
 
     Examples
     --------
@@ -357,14 +480,36 @@ def second_cluster_fraction(graph, edges=None) -> float:
     It peaks near the threshold of a finite system (paper, Fig. 4b, Extended Data Fig. 7b).
     Exact; cost O(M alpha(N)).
 
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    float in [0, 1/2]
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
     References
     ----------
-    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 4b (S2/S1 crossings).
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 4b (S2/S1 crossings); J. Almeira et al., Phys. Rev. E 101, 012306 (2020), doi:10.1103/PhysRevE.101.012306.
 
     Examples
     --------
     >>> round(second_cluster_fraction(5, [(0, 1), (2, 3), (3, 4)]), 6)
     0.4
+    >>> second_cluster_fraction(2, [(0, 1)])
+    0.0
     """
     g = _as_graph(graph, edges)
     s = g.sorted_sizes
@@ -375,8 +520,33 @@ def susceptibility(graph, edges=None) -> float:
     r"""Susceptibility :math:`\chi = N^{-1} \sum_{i \ne 1} s_i^2`, the largest cluster excluded.
 
     :math:`s_i` is the size of the i-th largest cluster and :math:`N` the number of nodes; ties for
-    the largest cluster remove one of them only.  Exact; cost O(M alpha(N)).  Reference: paper,
-    Fig. 1i, 3b and Extended Data Fig. 7c (:math:`\chi \propto |\eta-\eta_c|^{-\gamma}`).
+    the largest cluster remove one of them only.  Exact; cost O(M alpha(N)).  Near the threshold
+    :math:`\chi \propto |\eta-\eta_c|^{-\gamma}`.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    float >= 0
+        0 for a single cluster.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Figs. 1i, 3b and Extended Data Fig. 7c (:math:`\chi \equiv \sum_{i\ne1} s_i^2/N`).
 
     Examples
     --------
@@ -389,7 +559,31 @@ def susceptibility(graph, edges=None) -> float:
 
 
 def num_clusters(graph, edges=None) -> int:
-    """Number of clusters :math:`N_c` (connected components, isolated nodes included); exact, O(M alpha(N)).
+    r"""Number of clusters :math:`N_c` (connected components, isolated nodes included); exact, O(M alpha(N)).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    int in [1, N]
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Extended Data Fig. 6i, j (total cluster number).
 
     Examples
     --------
@@ -405,8 +599,40 @@ def cluster_size_distribution(graph, edges=None) -> tuple[np.ndarray, np.ndarray
     :math:`N_s` is the number of clusters with exactly :math:`s` nodes and :math:`N` the number of
     nodes, so :math:`\sum_s s\, n_s = 1` and :math:`\sum_s n_s` is the total cluster number per
     node.  All clusters are counted, the largest included (exclude it yourself for a
-    power-law plot above the threshold).  Returns ``(s, n_s)``: the sizes present, ascending,
-    ``int64 (K,)``, and ``float64 (K,)``.  Cost O(N).  Reference: paper, Fig. 3g, Extended Data Fig. 6.
+    power-law plot above the threshold).  Cost O(N).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    s : (K,) int64 array
+        The cluster sizes present, ascending.
+    n_s : (K,) float64 array
+        :math:`n_s` for each of them.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3g and Extended Data Fig. 6 (:math:`n_s \equiv N_s/N`, :math:`n_s \sim s^{-\tau}`).
+
+    Examples
+    --------
+    >>> s, ns = cluster_size_distribution(6, [(0, 1), (1, 2), (3, 4)])
+    >>> s.tolist(), ns.round(6).tolist()
+    ([1, 2, 3], [0.166667, 0.166667, 0.166667])
     """
     g = _as_graph(graph, edges)
     s, counts = np.unique(g.sizes, return_counts=True)
@@ -416,16 +642,79 @@ def cluster_size_distribution(graph, edges=None) -> tuple[np.ndarray, np.ndarray
 def total_cluster_number(graph, edges=None) -> float:
     r"""Normalised total cluster number :math:`\sum_s n_s = N_c / N`, :math:`N_c` clusters, :math:`N` nodes.
 
-    Exact; cost O(M alpha(N)).  Reference: paper, Extended Data Fig. 6i, j.
+    Exact; cost O(M alpha(N)).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    float in (0, 1]
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Extended Data Fig. 6i, j.
+
+    Examples
+    --------
+    >>> total_cluster_number(6, [(0, 1), (1, 2), (3, 4)])
+    0.5
     """
     g = _as_graph(graph, edges)
     return g.sizes.size / g.n
 
 
 def largest_cluster(graph, edges=None) -> tuple[Graph, np.ndarray]:
-    """The largest cluster as its own :class:`Graph` and the original index of each of its nodes.
+    r"""The largest cluster as its own :class:`Graph` and the original index of each of its nodes.
 
-    Ties: the cluster whose lowest node index is smallest.  Cost O(N + M).
+    Ties: the cluster whose lowest node index is smallest.  The subgraph's nodes are numbered
+    0..s_1-1 in ascending order of their original index.  Cost O(N + M).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    sub : Graph
+        The induced subgraph on the :math:`s_1` nodes of the largest cluster.
+    nodes : (s_1,) int array
+        Original index of each of its nodes, ascending.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3c, d (eccentricities of the largest cluster).
+
+    Examples
+    --------
+    >>> sub, nodes = largest_cluster(6, [(0, 1), (3, 4), (4, 5)])
+    >>> sub.n, sub.edges.tolist(), nodes.tolist()
+    (3, [[0, 1], [1, 2]], [3, 4, 5])
     """
     g = _as_graph(graph, edges)
     nodes = np.flatnonzero(g.labels == g.largest_label)
@@ -447,7 +736,37 @@ def _subgraph(g: Graph, nodes: np.ndarray) -> Graph:
 # ----------------------------------------------------------------------------------------------
 
 def degrees(graph, edges=None) -> np.ndarray:
-    r"""Degree :math:`k_i = \sum_j A_{ij}` (number of distinct neighbours) of every node, ``int64 (N,)``; O(N)."""
+    r"""Degree :math:`k_i = \sum_j A_{ij}` (number of distinct neighbours) of every node, ``int64 (N,)``; O(N).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    (N,) int64 array
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 2 (node degree k, the number of links of a particle).
+
+    Examples
+    --------
+    >>> degrees(4, [(0, 1), (0, 2)]).tolist()
+    [2, 1, 1, 0]
+    """
     return _as_graph(graph, edges).degrees.astype(np.int64)
 
 
@@ -456,6 +775,30 @@ def mean_degree(graph, edges=None) -> float:
 
     For the continuum models :math:`\langle k\rangle \to \eta` in a periodic box; walls lower it
     (paper, Methods "Calculation of the excluded volume of rings").
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    float >= 0
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Figs. 2d and 4a (:math:`\langle k\rangle` approaches :math:`\eta` as N grows).
 
     Examples
     --------
@@ -470,11 +813,27 @@ def degree_distribution(graph, edges=None) -> np.ndarray:
     r"""Degree distribution :math:`P(k) = N_k / N` for :math:`k = 0 .. k_{max}`, ``float64 (k_max+1,)``.
 
     :math:`N_k` is the number of nodes with degree :math:`k`; the array sums to 1.  Cost O(N).
-    Reference: paper, Fig. 2b, c.
+    Compare with the Poisson law of Eq. 1 by :func:`poisson_distance`.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
 
     Returns
     -------
     (k_max + 1,) float array, summing to 1
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
 
     References
     ----------
@@ -532,6 +891,38 @@ def poisson_distance(graph, edges=None) -> PoissonComparison:
     slightly: measured ``ratio`` = 0.94-0.96 on average for N iid Poisson draws with the plug-in
     mean and 0.96-0.97 for ER G(N, M) graphs (N = 1000-4000, <k> = 3-6), with a scatter of
     about +-0.25 from graph to graph - so a ratio above ~2 is a real deviation.  Cost O(N + k_max).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    PoissonComparison
+        ``distance`` D in [0, 1], ``expected`` E[D], ``ratio`` D/E[D] (0 when both are 0, inf when
+        only E[D] is), ``mean_degree`` and ``n``.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Eq. 1, Fig. 2b, c; P. Diaconis & S. Zabell, Stat. Sci. 6, 284 (1991), doi:10.1214/ss/1177011699 (mean absolute deviation of the binomial).
+
+    Examples
+    --------
+    >>> pc = poisson_distance(4, [(0, 1), (2, 3)])  # every k = 1: far from Poisson(1)
+    >>> round(pc.distance, 6), pc.mean_degree, pc.n
+    (0.632121, 1.0, 4)
     """
     from scipy.stats import poisson
 
@@ -606,6 +997,36 @@ def triangles(graph, edges=None) -> np.ndarray:
     Computed by the degree-ordered forward algorithm (each triangle found once; Schank &
     Wagner 2005, doi:10.1007/11427186_54): cost :math:`O(M^{3/2})` at worst, about
     :math:`O(M\langle k\rangle/2)` for the homogeneous degrees of CP and ER graphs.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    (N,) int64 array
+        A copy (the graph's cached counts are not exposed).
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods "Mean clustering coefficient" (:math:`t_i`); T. Schank & D. Wagner, WEA 2005, LNCS 3503, 606, doi:10.1007/11427186_54.
+
+    Examples
+    --------
+    >>> triangles(4, [(0, 1), (1, 2), (0, 2), (2, 3)]).tolist()
+    [1, 1, 1, 0]
     """
     return _as_graph(graph, edges).triangle_counts.copy()
 
@@ -613,9 +1034,37 @@ def triangles(graph, edges=None) -> np.ndarray:
 def local_clustering(graph, edges=None) -> np.ndarray:
     r"""Local clustering coefficient :math:`C_i = 2 t_i / (k_i^2 - k_i)`, and :math:`C_i = 0` for :math:`k_i < 2`.
 
-    :math:`t_i` is the number of triangles through node i and :math:`k_i` its degree
-    (paper, Methods "Mean clustering coefficient"; Albert & Barabási 2002,
-    doi:10.1103/RevModPhys.74.47).  ``float64 (N,)``.
+    :math:`t_i` is the number of triangles through node i and :math:`k_i` its degree.
+    ``float64 (N,)``, values in [0, 1].  Cost as :func:`triangles`.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    (N,) float64 array
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods "Mean clustering coefficient"; R. Albert & A.-L. Barabási, Rev. Mod. Phys. 74, 47 (2002), doi:10.1103/RevModPhys.74.47.
+
+    Examples
+    --------
+    >>> local_clustering(4, [(0, 1), (1, 2), (0, 2), (2, 3)]).round(6).tolist()
+    [1.0, 1.0, 0.333333, 0.0]
     """
     g = _as_graph(graph, edges)
     t = g.triangle_counts.astype(np.float64)
@@ -634,9 +1083,29 @@ def mean_clustering(graph, edges=None) -> float:
     graph :math:`C \to (1 - e^{-\langle k\rangle}(1+\langle k\rangle))\,\langle k\rangle/(N-1)`.
     Exact; cost as :func:`triangles`.
 
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    float in [0, 1]
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
     References
     ----------
-    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods, Fig. 3e; R. Albert & A.-L. Barabási, Rev. Mod. Phys. 74, 47 (2002).
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods, Fig. 3e; R. Albert & A.-L. Barabási, Rev. Mod. Phys. 74, 47 (2002), doi:10.1103/RevModPhys.74.47.
 
     Examples
     --------
@@ -653,9 +1122,30 @@ def mean_clustering_k2(graph, edges=None) -> float:
     doi:10.1103/PhysRevE.66.016121, whose 3D random-geometric-graph value is
     :math:`C = 15/32` at high density).  :math:`C = C_{k\ge2}\, P(k \ge 2)`.
 
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    float in [0, 1], or NaN
+        NaN when no node has two or more neighbours.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
     References
     ----------
-    J. Dall & M. Christensen, Phys. Rev. E 66, 016121 (2002) (15/32 for 3D random geometric graphs).
+    J. Dall & M. Christensen, Phys. Rev. E 66, 016121 (2002), doi:10.1103/PhysRevE.66.016121 (15/32 for 3D random geometric graphs).
 
     Examples
     --------
