@@ -1302,13 +1302,62 @@ def eccentricities(graph, edges=None, *, exact_max: int = 100_000, num_sources: 
     for :math:`s_1 \approx 7\times10^4-10^5`, about a minute on a shared 2-core machine).  Beyond, ``num_sources`` nodes are drawn uniformly without replacement
     (``rng``, keyword-only) and the mean is estimated from their exact eccentricities, unbiased,
     with standard error :math:`\sigma_e\sqrt{(1 - m/s_1)/m}` (finite-population correction);
-    ``method`` says which was done.  Reference: paper Fig. 3c, d (Hage & Harary 1995).
+    ``method`` says which was done.
 
     With ``time_budget`` (seconds) or ``max_bfs`` set, ``exact_max`` is not used: the bounding runs
     on a cluster of any size until it closes or the budget is spent, then ``num_sources`` of the
     unresolved nodes are sampled (:func:`tanglenet.eccentricity.budgeted_eccentricities`;
     ``method`` ``"exact"`` or ``"bounding+sampled"``, with a certain bracket ``mean_lower``,
     ``mean_upper``).  ``progress`` shows a progress bar on stderr for the long searches.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+    exact_max : int, optional
+        Keyword-only.  Largest :math:`s_1` computed exactly (default 100 000).
+    num_sources : int, optional
+        Keyword-only.  Sources drawn for the sampled estimate (default 1000; at least 2 when sampling).
+    rng : Generator, SeedSequence, int or None, optional
+        Keyword-only.  Draws the sampled sources; an int or None (fresh entropy) is recorded in
+        ``entropy`` of the result.
+    time_budget : float or None, optional
+        Keyword-only.  Seconds for the bounding search (>= 0), then sampling.
+    max_bfs : int or None, optional
+        Keyword-only.  Largest number of bounding searches (>= 0), then sampling.
+    progress : bool, optional
+        Keyword-only.  Progress bar on stderr (default False).
+
+    Returns
+    -------
+    EccentricityResult
+        ``mean``, ``stderr`` (0 when exact), ``method``, ``cluster_size`` :math:`s_1`,
+        ``num_sources``, ``num_bfs``, ``values`` (indexed like ``nodes``, original indices) and
+        ``entropy``.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+    ValueError
+        Also for ``num_sources`` < 2 when the mean is sampled, and for a negative
+        ``time_budget`` or ``max_bfs``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3c, d; F. W. Takes & W. A. Kosters, Algorithms 4, 100 (2011), doi:10.3390/a4030231; P. Hage & F. Harary, Soc. Networks 17, 57 (1995), doi:10.1016/0378-8733(94)00248-9.
+
+    Examples
+    --------
+    >>> r = eccentricities(6, [(0, 1), (1, 2), (2, 3), (3, 4)])  # a path of 5 and a lone node
+    >>> r.values.tolist(), r.mean, r.method, r.cluster_size
+    ([4, 3, 2, 3, 4], 3.2, 'exact', 5)
     """
     g = _as_graph(graph, edges)
     sub, nodes = largest_cluster(g)
@@ -1338,7 +1387,45 @@ def eccentricities(graph, edges=None, *, exact_max: int = 100_000, num_sources: 
 
 
 def mean_eccentricity(graph, edges=None, **options) -> float:
-    """Node-averaged eccentricity of the largest cluster (see :func:`eccentricities` for options)."""
+    r"""Node-averaged eccentricity of the largest cluster (see :func:`eccentricities` for options).
+
+    :math:`\bar e = s_1^{-1}\sum_{i \in \mathcal{C}_1} e_i`, exact up to ``exact_max`` nodes,
+    else an unbiased sampled estimate (its standard error is in :func:`eccentricities`' result).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+    **options
+        Keyword options of :func:`eccentricities` (``exact_max``, ``num_sources``, ``rng``,
+        ``time_budget``, ``max_bfs``, ``progress``).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+    TypeError
+        For an option :func:`eccentricities` does not take.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3d.
+
+    Examples
+    --------
+    >>> mean_eccentricity(5, [(0, 1), (1, 2), (2, 3), (3, 4)])
+    3.2
+    """
     return eccentricities(graph, edges, **options).mean
 
 
@@ -1346,7 +1433,40 @@ def node_eccentricity(graph, edges=None, *, node: int) -> int:
     r"""Eccentricity :math:`e_v = \max_j d(v, j)` of one node within its own cluster (exact, one BFS).
 
     The paper compares it with the vertical length :math:`L_z` of a lifted cluster whose top
-    particle is ``node`` (Fig. 3c).  Cost O(N + M).
+    particle is ``node`` (Fig. 3c).  An isolated node has :math:`e_v = 0`.  Cost O(N + M).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+    node : int
+        Keyword-only.  The node, in ``0..N-1``.
+
+    Returns
+    -------
+    int >= 0
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+    ValueError
+        Also for ``node`` not an integer in ``0..N-1``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3c and Extended Data Fig. 5.
+
+    Examples
+    --------
+    >>> node_eccentricity(5, [(0, 1), (1, 2), (2, 3)], node=0), node_eccentricity(5, [(0, 1)], node=4)
+    (3, 0)
     """
     g = _as_graph(graph, edges)
     if not isinstance(node, (int, np.integer)) or not 0 <= node < g.n:
@@ -1367,11 +1487,48 @@ def adjacency_eigenvalues(graph, edges=None, *, part: str = "all",
     :math:`A` is block-diagonal over clusters, so its spectrum is the union of the clusters'
     spectra: isolated nodes give :math:`\lambda = 0`, clusters of equal size are diagonalised as
     one stacked dense ``eigvalsh`` call.  Exact to LAPACK precision (~1e-12); cost
-    :math:`O(\sum_c s_c^3)` time and :math:`16 s_1^2` bytes, so a cluster larger than
-    ``max_cluster_size`` (None: no limit) raises ``ValueError``, and so does (before allocating,
-    :class:`tanglenet.resources.InsufficientMemoryError`) one whose matrix would not fit in the
-    available memory.  For large clusters use :func:`tanglenet.spectral.kpm_spectral_density`.
-    Reference: paper, Extended Data Fig. 9.
+    :math:`O(\sum_c s_c^3)` time and :math:`16 s_1^2` bytes.  For large clusters use
+    :func:`tanglenet.spectral.kpm_spectral_density`.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+    part : {"all", "largest"}, optional
+        Keyword-only.  The whole network (default) or its largest cluster.
+    max_cluster_size : int or None, optional
+        Keyword-only.  Largest cluster diagonalised (default 20 000; None: no limit).
+
+    Returns
+    -------
+    (N,) or (s_1,) float64 array, ascending
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+    ValueError
+        Also for ``part`` not ``"all"``/``"largest"``, or a cluster larger than ``max_cluster_size``.
+    tanglenet.resources.InsufficientMemoryError
+        (a ``ValueError`` and ``MemoryError``), before allocating, when the largest cluster's dense
+        matrix would not fit in the available memory.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3f and Extended Data Fig. 9.
+
+    Examples
+    --------
+    >>> adjacency_eigenvalues(3, [(0, 1), (1, 2)]).round(6).tolist()  # a path: 0, +-sqrt 2
+    [-1.414214, -0.0, 1.414214]
+    >>> adjacency_eigenvalues(4, [(0, 1)], part="largest").tolist()
+    [-1.0, 1.0]
     """
     if part not in ("all", "largest"):
         raise ValueError(f"part must be 'all' or 'largest', got {part!r}")
@@ -1450,7 +1607,39 @@ def spectral_density(eigenvalues, *, bin_width: float = 0.2, bins=None) -> Spect
     :math:`P(\lambda_b) = n_b / (n\,\Delta\lambda)`, :math:`n_b` eigenvalues in bin b of width
     :math:`\Delta\lambda` (``bin_width``, default 0.2 as in the paper), :math:`n` in all, so
     :math:`\sum_b P\,\Delta\lambda = 1`.  ``bins`` (edges) overrides the default symmetric grid
-    centred on multiples of :math:`\Delta\lambda`.
+    centred on multiples of :math:`\Delta\lambda`.  Eigenvalues outside given ``bins`` are not
+    counted (the area is then below 1).
+
+    Parameters
+    ----------
+    eigenvalues : array_like
+        Any shape (flattened); at least one value.
+    bin_width : float, optional
+        Keyword-only.  :math:`\Delta\lambda` > 0 of the default grid (default 0.2).
+    bins : array_like, optional
+        Keyword-only.  Bin edges, ascending (then ``bin_width`` is not used).
+
+    Returns
+    -------
+    SpectralDensity
+        ``bins`` (edges), ``density``, ``num_eigenvalues``, ``num_samples`` (1).
+
+    Raises
+    ------
+    ValueError
+        For no eigenvalues, or (default grid) a ``bin_width`` that is not finite and > 0.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3f and Extended Data Fig. 9.
+
+    Examples
+    --------
+    >>> sd = spectral_density([-1.0, 0.0, 0.0, 1.0], bin_width=0.5)
+    >>> sd.bins.tolist()
+    [-1.75, -1.25, -0.75, -0.25, 0.25, 0.75, 1.25, 1.75]
+    >>> sd.density.tolist()
+    [0.0, 0.5, 0.0, 1.0, 0.0, 0.5, 0.0]
     """
     return average_spectral_density([eigenvalues], bin_width=bin_width, bins=bins)
 
@@ -1463,7 +1652,38 @@ def average_spectral_density(samples, *, bin_width: float = 0.2, bins=None) -> S
     over :math:`R` samples (each an eigenvalue array, e.g. from :func:`adjacency_eigenvalues`),
     every sample weighted equally whatever its number of eigenvalues :math:`n^{(r)}` (for the
     whole network all :math:`n^{(r)} = N`, and this equals the histogram of the pooled
-    eigenvalues).  The paper averages 300 samples (Methods).
+    eigenvalues).  The paper averages 300 samples (Methods).  The default grid covers the
+    largest :math:`|\lambda|` of all samples.
+
+    Parameters
+    ----------
+    samples : iterable of array_like
+        One eigenvalue array per sample (each flattened, none empty).
+    bin_width : float, optional
+        Keyword-only.  :math:`\Delta\lambda` > 0 of the default grid (default 0.2).
+    bins : array_like, optional
+        Keyword-only.  Bin edges, ascending (then ``bin_width`` is not used).
+
+    Returns
+    -------
+    SpectralDensity
+        ``num_eigenvalues`` sums over the samples, ``num_samples`` is R.
+
+    Raises
+    ------
+    ValueError
+        For no samples, a sample without eigenvalues, or (default grid) a ``bin_width`` that is
+        not finite and > 0.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods ("Monte Carlo (MC) simulation", 300 trials), Fig. 3f, Extended Data Fig. 9.
+
+    Examples
+    --------
+    >>> sd = average_spectral_density([[0.0, 0.0], [0.0, 1.0]], bin_width=0.5)
+    >>> sd.density.tolist(), sd.num_samples
+    ([0.0, 0.0, 0.0, 1.5, 0.0, 0.5, 0.0], 2)
     """
     samples = [np.asarray(s, dtype=np.float64).ravel() for s in samples]
     if not samples:
@@ -1496,9 +1716,58 @@ def adjacency_spectrum(graph, edges=None, *, part: str = "all", bin_width: float
     ``method="exact"``: :func:`adjacency_eigenvalues` then :func:`spectral_density`;
     ``"kpm"``: :func:`tanglenet.spectral.kpm_spectral_density` (small clusters and the motif peaks
     at 0 and -1 exact, the rest estimated; ``rng``, ``progress`` and ``kpm_options`` go to it);
-    ``"auto"`` (default): exact when the largest cluster (of ``part``) has at most ``exact_max``
-    nodes, else KPM.  The result's ``method`` attribute (a :class:`~tanglenet.spectral.KPMSpectralDensity`)
-    tells an estimate from the exact histogram.
+    ``"auto"`` (default): exact when the largest cluster of the whole graph has at most
+    ``exact_max`` nodes, else KPM.  The result's ``method`` attribute (a
+    :class:`~tanglenet.spectral.KPMSpectralDensity`) tells an estimate from the exact histogram.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+    part : {"all", "largest"}, optional
+        Keyword-only.  The whole network (default) or its largest cluster.
+    bin_width : float, optional
+        Keyword-only.  :math:`\Delta\lambda` > 0 (default 0.2, as in the paper).
+    max_cluster_size : int or None, optional
+        Keyword-only.  Exact method only: largest cluster diagonalised (default 20 000).
+    method : {"auto", "exact", "kpm"}, optional
+        Keyword-only.
+    exact_max : int, optional
+        Keyword-only.  Threshold of ``"auto"`` (default :data:`SPECTRUM_EXACT_MAX` = 4096).
+    rng : Generator, SeedSequence, int or None, optional
+        Keyword-only.  Random vectors of KPM (unused when exact).
+    progress : bool, optional
+        Keyword-only.  KPM progress bar on stderr.
+    **kpm_options
+        Further keywords of :func:`tanglenet.spectral.kpm_spectral_density` (used only by KPM).
+
+    Returns
+    -------
+    SpectralDensity or tanglenet.spectral.KPMSpectralDensity
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+    ValueError
+        Also for an unknown ``method`` or ``part``, a bad ``bin_width``, or (exact) a cluster
+        larger than ``max_cluster_size``; ``InsufficientMemoryError`` as in :func:`adjacency_eigenvalues`.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3f and Extended Data Fig. 9; A. Weiße, G. Wellein, A. Alvermann & H. Fehske, Rev. Mod. Phys. 78, 275 (2006), doi:10.1103/RevModPhys.78.275 (KPM).
+
+    Examples
+    --------
+    >>> sd = adjacency_spectrum(2, [(0, 1)], bin_width=0.5)  # one link: eigenvalues -1, 1
+    >>> type(sd).__name__, sd.density.tolist()
+    ('SpectralDensity', [0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0])
     """
     if method not in ("auto", "exact", "kpm"):
         raise ValueError(f"method must be 'auto', 'exact' or 'kpm', got {method!r}")
@@ -1578,8 +1847,40 @@ def symmetric_motifs(graph, edges=None) -> SymmetricMotifs:
 
     Twins are found by hashing neighbour sets (two random 64-bit sums per node, fixed keys) and
     verified exactly within each hash group, so the result is exact.  Cost O(N log N + M).
-    References: paper, Extended Data Fig. 9m-o; Dettmann, Georgiou & Knight 2018
-    (doi:10.1209/0295-5075/118/18003); Rai, Menon & Jalan 2018.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    SymmetricMotifs
+        Pair counts, ``num_isolated``, the lower bounds ``predicted_zero`` and
+        ``predicted_minus_one`` on the multiplicities of 0 and -1, and the twin classes.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Extended Data Fig. 9m-o; C. P. Dettmann, O. Georgiou & G. Knight, EPL 118, 18003 (2017), doi:10.1209/0295-5075/118/18003; A. Rai, A. Menon & S. Jalan (2018).
+
+    Examples
+    --------
+    >>> m = symmetric_motifs(4, [(0, 2), (1, 2), (2, 3)])  # a star: leaves 0, 1, 3 are open twins
+    >>> m.open_classes, m.num_open_pairs, m.predicted_zero
+    ([[0, 1, 3]], 3, 2)
+    >>> symmetric_motifs(3, [(0, 1), (1, 2), (0, 2)]).predicted_minus_one  # a triangle
+    2
     """
     g = _as_graph(graph, edges)
     open_c = _twin_classes(g, closed=False)
@@ -1630,8 +1931,40 @@ def fit_cluster_exponent(sizes, *, s_min: int = 1, s_max: int | None = None,
     Newman 2009, doi:10.1137/070710111).  The estimator is asymptotically unbiased; the bias that
     remains comes from corrections to scaling below ``s_min`` and from the finite-size cut-off
     near ``s_max`` - choose the window there (the paper: :math:`\tau = 2.19` of 3D percolation,
-    Fig. 3g).  ``exclude_largest`` drops each sample's largest cluster (the giant one above
-    threshold).  ``s_max=None`` uses the largest size in the window's data.
+    Fig. 3g).
+
+    Parameters
+    ----------
+    sizes : array_like of int, or list of such arrays
+        Cluster sizes of one sample, or one array per sample (pooled).
+    s_min : int, optional
+        Keyword-only.  Smallest size in the window (>= 1, default 1).
+    s_max : int or None, optional
+        Keyword-only.  Largest size in the window; None (default): the largest size left after
+        ``exclude_largest``.
+    exclude_largest : bool, optional
+        Keyword-only.  Drop each sample's largest cluster (the giant one above threshold; default True).
+
+    Returns
+    -------
+    TauFit
+        ``tau``, ``stderr``, ``s_min``, ``s_max``, ``num_clusters`` (K) and ``num_sizes``.
+
+    Raises
+    ------
+    ValueError
+        For ``s_min`` < 1, a window with ``s_max`` <= ``s_min``, fewer than two distinct sizes in
+        the window, or a likelihood without a maximum for :math:`\tau` in [-10, 20].
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3g (:math:`n_s \sim s^{-\tau}`, :math:`\tau = 2.19`); A. Clauset, C. R. Shalizi & M. E. J. Newman, SIAM Rev. 51, 661 (2009), doi:10.1137/070710111.
+
+    Examples
+    --------
+    >>> fit = fit_cluster_exponent([1, 1, 1, 1, 2, 2, 3, 10], s_max=3)  # the 10 (largest) is dropped
+    >>> round(fit.tau, 4), fit.num_clusters, fit.s_max
+    (1.1729, 7, 3)
     """
     from scipy.optimize import brentq
 
@@ -1759,6 +2092,62 @@ def compute_observables(graph, edges=None, observables="all", *, details: bool =
     ``methods=True`` (also implied by ``details``) adds ``methods``: the method each observable
     used (``"exact"``, ``"sampled"``, ``"bounding+sampled"``, ``"kpm"``, ``"maximum likelihood"``).
     ``progress`` shows progress bars on stderr for the long parts.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+    observables : str or list of str, optional
+        ``"all"`` (default; None too), a comma-separated string or a list of names; keys come
+        out in the order named.
+    details, methods, progress : bool, optional
+        Keyword-only (default False); see above.
+    bin_width : float, optional
+        Keyword-only.  Spectrum bin width (default 0.2).
+    exact_max, num_sources, eccentricity_budget, eccentricity_max_bfs : optional
+        Keyword-only.  Passed to :func:`eccentricities` (``exact_max``, ``num_sources``,
+        ``time_budget``, ``max_bfs``).
+    rng : Generator, SeedSequence, int or None, optional
+        Keyword-only.  Sampled eccentricity sources; the spectrum's KPM vectors use spawn key
+        ``(..., 1)`` of an int or SeedSequence, so the two streams differ.
+    node : int, optional
+        Keyword-only.  The node of ``eccentricity_node`` (required for it).
+    s_min, s_max : int, optional
+        Keyword-only.  The window of ``tau`` (:func:`fit_cluster_exponent`).
+    max_cluster_size, spectrum_method, spectrum_exact_max : optional
+        Keyword-only.  Passed to :func:`adjacency_spectrum` (``max_cluster_size``, ``method``,
+        ``exact_max``).
+
+    Returns
+    -------
+    dict
+        One key per name (and the extra keys above); plain Python values.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+    ValueError
+        Also for an unknown observable name, an empty list of names, ``eccentricity_node``
+        without ``node``, and the errors of the functions called (e.g. a ``tau`` window without
+        two distinct sizes, a cluster too large for the exact spectrum).
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Figs. 1-4, Methods and Extended Data Figs. 6, 9 (the observables and their conventions).
+
+    Examples
+    --------
+    >>> compute_observables(4, [(0, 1), (1, 2)], "S1,chi,num_clusters")
+    {'S1': 0.75, 'chi': 0.25, 'num_clusters': 2}
+    >>> compute_observables(4, [(0, 1), (1, 2)], ["n_s", "P_k"])
+    {'n_s': {'s': [1, 3], 'n_s': [0.25, 0.25]}, 'P_k': [0.25, 0.5, 0.25]}
     """
     names = _parse_names(observables)
     g = _as_graph(graph, edges)
