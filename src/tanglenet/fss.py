@@ -916,7 +916,35 @@ def effective_density(mean_degree, n: int, fits: dict) -> np.ndarray:
 
 
 def mean_degree_at(density, n: int, fits: dict) -> np.ndarray:
-    """The inverse: <k> at which :func:`effective_density` equals ``density`` (root finding).
+    r"""The inverse: <k> at which :func:`effective_density` equals ``density`` (root finding).
+
+    Solves :math:`\eta_{\rm eff}(\langle k\rangle; N) = \eta` by Brent's method on
+    :math:`\langle k\rangle \in [10^{-9}, 10\max(\eta, 1) + 10]`; NaN where there is no sign
+    change on that bracket.
+
+    Parameters
+    ----------
+    density : float or array_like
+        Ring-model densities :math:`\eta`.
+    n : int
+        System size N (selects or interpolates the fit, as in :func:`effective_density`).
+    fits : dict
+        :func:`fit_density_vs_degree` output: ``{N: {"p1", "p2", "p3", ...}}``.
+
+    Returns
+    -------
+    float or array
+        A scalar for a scalar ``density``, else an array of its shape; NaN where no root was found.
+
+    Raises
+    ------
+    None
+        Errors inside the root search, including those of :func:`effective_density` (e.g. no
+        fits at all), are caught and give NaN.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Figs. 4a, e, f (:math:`\eta_{\rm eff}`).
 
     Examples
     --------

@@ -41,16 +41,32 @@ MODELS = shape_names() + ("er",)
 
 
 def model_names() -> tuple[str, ...]:
-    """The model names as of now: registered shapes, then ``er``.
+    r"""The model names as of now: registered shapes, then ``er``.
+
+    Unlike :data:`MODELS` (fixed at import) it includes shapes registered later.
+
+    Parameters
+    ----------
+    None
 
     Returns
     -------
     tuple of str
+        :func:`tanglenet.shapes.shape_names` (``ring``, ``sphere``, ``disk``, ...) then ``er``.
+
+    Raises
+    ------
+    None
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods ("Monte Carlo (MC) simulation": ring and sphere CP models, ER networks); L. Onsager, Ann. N. Y. Acad. Sci. 51, 627 (1949), doi:10.1111/j.1749-6632.1949.tb27296.x (disks).
 
     Examples
     --------
-    >>> model_names()[:4]
-    ('ring', 'sphere', 'disk', 'er')
+    >>> names = model_names()
+    >>> names[:3], names[-1]
+    (('ring', 'sphere', 'disk'), 'er')
     """
     return shape_names() + ("er",)
 

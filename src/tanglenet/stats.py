@@ -106,7 +106,32 @@ def mean_sem(table: pd.DataFrame, by, columns, *, count: str = "count") -> pd.Da
 
 
 def ratio_with_error(num, num_err, den, den_err):
-    r""":math:`r = a/b` and :math:`\sigma_r = |r|\sqrt{(\sigma_a/a)^2 + (\sigma_b/b)^2}` (independent errors).
+    r""":math:`r = a/b` and :math:`\sigma_r = r\sqrt{(\sigma_a/a)^2 + (\sigma_b/b)^2}` (independent errors).
+
+    First-order error propagation.  Note the code returns :math:`r\sqrt{\cdot}`, so
+    :math:`\sigma_r` carries the sign of r (negative for a negative ratio); ``a = 0`` gives NaN
+    for arrays (with a ``RuntimeWarning``) and raises for Python floats.
+
+    Parameters
+    ----------
+    num, num_err : float or array
+        Numerator a and its 1-sigma error (e.g. :math:`S_2` and its standard error).
+    den, den_err : float or array
+        Denominator b and its 1-sigma error (e.g. :math:`S_1`).
+
+    Returns
+    -------
+    r : float or array
+    sigma_r : float or array
+
+    Raises
+    ------
+    ZeroDivisionError
+        For Python-float ``num`` or ``den`` equal to 0 (arrays give inf/NaN instead).
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 4b (the S2/S1 crossings); P. R. Bevington & D. K. Robinson, Data Reduction and Error Analysis for the Physical Sciences, 3rd ed. (McGraw-Hill, 2003), Sec. 3.2.
 
     Examples
     --------
@@ -119,12 +144,38 @@ def ratio_with_error(num, num_err, den, den_err):
 
 
 def interpolate(x, xs, ys) -> float:
-    """``ys(x)`` by linear interpolation of the points (xs, ys) in any order; NaN outside them.
+    r"""``ys(x)`` by linear interpolation of the points (xs, ys) in any order; NaN outside them.
+
+    The points are sorted by ``xs`` first (``numpy.interp``); at repeated ``xs`` the result is
+    that of ``numpy.interp`` on the sorted points.
+
+    Parameters
+    ----------
+    x : float
+        Where to evaluate (a scalar: the result is converted with ``float``).
+    xs, ys : array_like
+        Abscissae (any order) and values, of equal length, at least one point.
+
+    Returns
+    -------
+    float
+        NaN for ``x`` below ``min(xs)`` or above ``max(xs)``.
+
+    Raises
+    ------
+    ValueError
+        For ``xs`` and ``ys`` of different lengths or empty, or an array ``x`` of more than one value.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 4b (densities read off crossing curves).
 
     Examples
     --------
     >>> interpolate(1.5, [2.0, 1.0], [20.0, 10.0])
     15.0
+    >>> interpolate(3.0, [1.0, 2.0], [10.0, 20.0])
+    nan
     """
     xs = np.asarray(xs, dtype=float)
     ys = np.asarray(ys, dtype=float)

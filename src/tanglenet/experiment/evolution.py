@@ -39,7 +39,39 @@ PARAMETERS = ("k0", "alpha", "t0")
 
 
 def log_growth(t, k0: float, alpha: float, t0: float):
-    r""":math:`k_0 + \alpha\ln(1 + t/t_0)` (Eq. 2); ``t`` and ``t0`` in the same unit (seconds)."""
+    r""":math:`k_0 + \alpha\ln(1 + t/t_0)` (Eq. 2); ``t`` and ``t0`` in the same unit (seconds).
+
+    Parameters
+    ----------
+    t : float or array_like
+        Vibration times (>= 0 for the physical model; ``log1p`` gives NaN below :math:`-t_0`).
+    k0 : float
+        :math:`\langle k\rangle(0)`.
+    alpha : float
+        Slope per e-fold of time at :math:`t \gg t_0`.
+    t0 : float
+        Crossover time (> 0).
+
+    Returns
+    -------
+    float64 array
+        The shape of ``t`` (0-d for a scalar).
+
+    Raises
+    ------
+    None
+        (Division by ``t0 = 0`` gives inf/NaN with a NumPy warning, not an exception.)
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Eq. 2, Fig. 2d and Extended Data Fig. 3.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> log_growth([0.0, np.e - 1.0], 2.0, 0.5, 1.0).round(12).tolist()
+    [2.0, 2.5]
+    """
     return k0 + alpha * np.log1p(np.asarray(t, dtype=np.float64) / t0)
 
 
@@ -220,7 +252,37 @@ def fit_log_growth(t, y, *, sigma=None, absolute_sigma: bool | None = None, p0=N
 
 
 def average_series(t, y) -> pd.DataFrame:
-    """Ensemble mean, standard deviation (ddof = 1), standard error and count at each distinct time."""
+    r"""Ensemble mean, standard deviation (ddof = 1), standard error and count at each distinct time.
+
+    Parameters
+    ----------
+    t : array_like (n,)
+        Times of the trials (repeated for trials at the same time).
+    y : array_like (n,)
+        The observable of each trial.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per distinct time, ascending: ``t``, ``mean``, ``std`` (NaN for one trial),
+        ``count`` and ``sem`` = std / sqrt(count).  NaN values of ``y`` are left out of the
+        statistics of their time.
+
+    Raises
+    ------
+    ValueError
+        For ``t`` and ``y`` of different lengths (from pandas).
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 2d (ensemble averages with standard errors).
+
+    Examples
+    --------
+    >>> avg = average_series([0, 0, 1, 1], [1.0, 3.0, 2.0, 2.0])
+    >>> avg.to_dict("list")
+    {'t': [0.0, 1.0], 'mean': [2.0, 2.0], 'std': [1.4142135623730951, 0.0], 'count': [2, 2], 'sem': [1.0, 0.0]}
+    """
     df = pd.DataFrame({"t": np.asarray(t, dtype=np.float64), "y": np.asarray(y, dtype=np.float64)})
     g = df.groupby("t", sort=True)["y"]
     out = pd.DataFrame({"t": g.mean().index.to_numpy(), "mean": g.mean().to_numpy(), "std": g.std(ddof=1).to_numpy(),
@@ -238,7 +300,48 @@ def fit_log_growth_table(table: pd.DataFrame, *, value: str = "mean_degree", tim
     as absolute ``sigma`` (each time needs >= 2 trials that differ).  ``sigma`` names a column
     of given 1-sigma errors instead (the table is then already averaged).  ``average=False``: every
     row is one point, unweighted, errors from the scatter.  ``group`` (e.g. ``theta_deg``) gives one
-    fit per value; None fits the whole table.  Fits carry the group value in ``label``.
+    fit per value; None fits the whole table.  Fits carry the group value in ``label``
+    (``"theta_deg=20"``) and in ``extra`` (with ``trials`` when averaged).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        One row per trial (or per averaged point with ``sigma``).
+    value : str, optional
+        Keyword-only.  Column fitted (default ``"mean_degree"``).
+    time : str, optional
+        Keyword-only.  Time column (default ``"t_s"``, seconds).
+    group : str or None, optional
+        Keyword-only.  Column whose values get one fit each, sorted (default ``"theta_deg"``).
+    sigma : str or None, optional
+        Keyword-only.  Column of 1-sigma errors (then ``average`` is not used).
+    average : bool, optional
+        Keyword-only.  Average the trials at each time first (default True).
+
+    Returns
+    -------
+    list of LogGrowthFit
+        One per group value, in sorted order.
+
+    Raises
+    ------
+    ValueError
+        For a missing column, a non-finite time or value (naming the row), a time with a single
+        trial when averaging, and the errors of :func:`fit_log_growth` (fewer than three distinct
+        times, a zero standard error, no convergence, ...).
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Eq. 2, Fig. 2d and Extended Data Fig. 3a-c (fit parameters against theta).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> t = [0.0, 1.0, 3.0, 10.0, 30.0]
+    >>> tab = pd.DataFrame({"t_s": t, "mean_degree": log_growth(t, 2.0, 0.5, 1.0)})
+    >>> fit, = fit_log_growth_table(tab, group=None, average=False)
+    >>> round(fit.k0, 6), round(fit.alpha, 6), round(fit.t0, 6)
+    (2.0, 0.5, 1.0)
     """
     for col in [value, time] + ([group] if group else []) + ([sigma] if sigma else []):
         if col not in table.columns:
