@@ -65,7 +65,41 @@ KEY_COLUMNS = ("point", "trial", "model", "n", "eta", "periodic")
 
 
 def parse_range(text: str, what: str = "--eta") -> list[float]:
-    """'1.5:3.0:0.05' -> [1.5, 1.55, ..., 3.0] (stop included); or a comma list '2.0,2.1'."""
+    r"""'1.5:3.0:0.05' -> [1.5, 1.55, ..., 3.0] (stop included); or a comma list '2.0,2.1'.
+
+    Range values are ``start + i*step`` rounded to 12 decimals, i = 0..floor((stop-start)/step + 1e-9).
+
+    Parameters
+    ----------
+    text : str
+        ``start:stop:step`` (step > 0, stop >= start) or comma-separated numbers.
+    what : str, optional
+        The option's name, used in error messages (default ``"--eta"``).
+
+    Returns
+    -------
+    list of float
+        All finite and > 0.
+
+    Raises
+    ------
+    ValueError
+        For a range that is not three numbers, a non-finite number, a step <= 0, stop < start, a
+        comma list that is empty or not numbers, or any value that is not finite and > 0.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods ("Monte Carlo (MC) simulation": ensemble averages over trials at each eta).
+
+    Examples
+    --------
+    >>> parse_range("1.5:1.7:0.1"), parse_range("2.0,2.1")
+    ([1.5, 1.6, 1.7], [2.0, 2.1])
+    >>> parse_range("2:1:0.1")
+    Traceback (most recent call last):
+        ...
+    ValueError: --eta: stop 1.0 is smaller than start 2.0
+    """
     text = str(text).strip()
     if ":" in text:
         parts = text.split(":")
@@ -161,7 +195,33 @@ class SweepSpec:
 
 
 def grid_points(spec: SweepSpec) -> list[tuple[str, bool, int, float]]:
-    """(model, periodic, N, eta) of every grid point, in point-index order."""
+    r"""(model, periodic, N, eta) of every grid point, in point-index order.
+
+    The order is ``for model, for periodic, for N, for eta``; ``er`` has no geometry and takes
+    the walled entry only (its periodic points are skipped, which shifts the later indices).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+
+    Returns
+    -------
+    list of (str, bool, int, float)
+        Point p is the p-th entry; its replicas draw from ``SeedSequence(entropy, spawn_key=(p, r))``.
+
+    Raises
+    ------
+    None
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods ("Monte Carlo (MC) simulation": ensemble averages over trials at each eta).
+
+    Examples
+    --------
+    >>> grid_points(SweepSpec(models=("er",), ns=(20,), densities=(1.0, 2.0), trials=1))
+    [('er', False, 20, 1.0), ('er', False, 20, 2.0)]
+    """
     pts = []
     for model, periodic, n, eta in itertools.product(spec.models, spec.boundaries, spec.ns, spec.densities):
         if model == "er" and periodic:
@@ -216,9 +276,46 @@ def _split_observables(values: dict) -> tuple[dict, dict]:
 
 def run_trial(point: tuple[str, bool, int, float], p: int, r: int, entropy: int, *,
               observables: tuple[str, ...] = (), diameter: float = 1.0) -> tuple[dict, dict]:
-    """One trial of grid point ``p`` (``point`` = (model, periodic, N, eta)), replica ``r``.
+    r"""One trial of grid point ``p`` (``point`` = (model, periodic, N, eta)), replica ``r``.
 
-    Returns ``(row, arrays)``: the scalar row and a dict of 1-D arrays.
+    Draws everything from ``SeedSequence(entropy, spawn_key=(p, r))`` with
+    :func:`tanglenet.models.sample`; wrapping columns are NaN except in periodic continuum boxes.
+
+    Parameters
+    ----------
+    point : (str, bool, int, float)
+        Model, periodic, N and density eta (the mean degree for ``er``).
+    p, r : int
+        Grid-point index and replica (the spawn key).
+    entropy : int
+        Root entropy (>= 0).
+    observables : tuple of str, optional
+        Keyword-only.  Extra names for :func:`tanglenet.observables.compute_observables`.
+    diameter : float, optional
+        Keyword-only.  Object diameter D (default 1).
+
+    Returns
+    -------
+    row : dict
+        point, trial, model, n, eta, periodic, :data:`SCALARS`, wrap_* and scalar extras.
+    arrays : dict
+        Name -> 1-D array (P(k), dense n_s indexed by s - 1, spectra with ``<name>_centre_index``).
+
+    Raises
+    ------
+    ValueError
+        For an unknown model or density out of range (from :func:`tanglenet.models.sample`) and
+        for an unknown observable name.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods ("Monte Carlo (MC) simulation": ensemble averages over trials at each eta).
+
+    Examples
+    --------
+    >>> row, arrays = run_trial(("er", False, 10, 2.0), 0, 0, 7)
+    >>> row["S1"], row["mean_degree"], row["num_links"], arrays
+    (1.0, 2.0, 10, {})
     """
     model, periodic, n, eta = point
     rng = np.random.Generator(np.random.PCG64(seed_sequence(entropy, (p, r))))
@@ -251,7 +348,38 @@ def _worker_init():
 
 
 def dask_client(address: str):
-    """A ``dask.distributed.Client`` for a scheduler at ``address`` (tcp://host:port); imported lazily."""
+    r"""A ``dask.distributed.Client`` for a scheduler at ``address`` (tcp://host:port); imported lazily.
+
+    Connects with a 10 s timeout.  Without a Dask scheduler, pass ``executor=None`` to
+    :func:`run_sweep` (local processes) instead.
+
+    Parameters
+    ----------
+    address : str
+        ``tcp://``, ``tls://``, ``inproc://`` or ``ucx://`` address of a running scheduler.
+
+    Returns
+    -------
+    dask.distributed.Client
+
+    Raises
+    ------
+    ValueError
+        Without the ``dask`` extra installed, or for an address without one of those schemes.
+    OSError
+        (from Dask) when no scheduler answers at the address within the timeout.
+
+    References
+    ----------
+    Dask Development Team, Dask: library for dynamic task scheduling (2016), https://dask.org.
+
+    Examples
+    --------
+    >>> dask_client("localhost:8786")  # no scheme: refused before any connection
+    Traceback (most recent call last):
+        ...
+    ValueError: ...
+    """
     try:
         from dask.distributed import Client
     except ImportError as exc:  # pragma: no cover
@@ -340,10 +468,40 @@ def _read_chunks(folder: Path) -> pd.DataFrame | None:
 
 
 def load_trials(folder) -> pd.DataFrame:
-    """Per-trial table of a sweep folder, sorted by (point, trial); duplicates dropped.
+    r"""Per-trial table of a sweep folder, sorted by (point, trial); duplicates dropped.
 
     Columns: point, trial, model, n, eta, periodic, S1, S2, chi, mean_degree, num_links,
     num_clusters, [wrap_any, wrap_x, wrap_y, wrap_z, wrap_all, wrap_one], [extra observables].
+    A folder without finished trials gives an empty table with the key and scalar columns.
+
+    Parameters
+    ----------
+    folder : str or path
+        A folder written by :func:`run_sweep`.
+
+    Returns
+    -------
+    pandas.DataFrame
+
+    Raises
+    ------
+    ValueError
+        For a folder without ``manifest.json`` or whose manifest is not a sweep's.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods ("Monte Carlo (MC) simulation": ensemble averages over trials at each eta).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> spec = SweepSpec(models=("er",), ns=(20,), densities=(1.0, 2.0), trials=2)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     trials = run_sweep(spec, d, seed=7, workers=1, progress=False)
+    ...     again = load_trials(d)
+    ...     arrays = load_arrays(d)
+    >>> list(again.columns[:6]), len(again)
+    (['point', 'trial', 'model', 'n', 'eta', 'periodic'], 4)
     """
     folder = Path(folder)
     man = read_manifest(folder)
@@ -357,7 +515,39 @@ def load_trials(folder) -> pd.DataFrame:
 
 
 def load_arrays(folder) -> pd.DataFrame:
-    """Per-trial arrays: columns point, trial, name, values (1-D float arrays)."""
+    r"""Per-trial arrays: columns point, trial, name, values (1-D float arrays).
+
+    Sorted by (point, trial, name), duplicates dropped.  Unlike :func:`load_trials` the manifest
+    is not read: a folder without arrays (or without anything) gives an empty table.
+
+    Parameters
+    ----------
+    folder : str or path
+        A folder written by :func:`run_sweep` with array observables.
+
+    Returns
+    -------
+    pandas.DataFrame
+
+    Raises
+    ------
+    None
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 2b, c, Fig. 3g and Extended Data Fig. 9 (P(k), n_s and spectra averaged over trials).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> spec = SweepSpec(models=("er",), ns=(20,), densities=(1.0, 2.0), trials=2)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     trials = run_sweep(spec, d, seed=7, workers=1, progress=False)
+    ...     again = load_trials(d)
+    ...     arrays = load_arrays(d)
+    >>> list(arrays.columns)
+    ['point', 'trial', 'name', 'values']
+    """
     df = _read_chunks(Path(folder) / "arrays")
     if df is None:
         return pd.DataFrame(columns=["point", "trial", "name", "values"])
@@ -377,12 +567,58 @@ def _flush(folder: Path, rows: list, arrays: list) -> None:
 def run_sweep(spec: SweepSpec, folder, *, seed: int | None = None, workers: int | None = None, executor=None,
               progress: bool = True, flush_seconds: float = 5.0, max_trials: int | None = None,
               batch: int | None = None) -> pd.DataFrame:
-    """Run (or resume) a grid sweep into ``folder`` and return its per-trial table.
+    r"""Run (or resume) a grid sweep into ``folder`` and return its per-trial table.
 
-    ``seed``: root entropy (None: fresh, or the folder's when resuming).  ``workers``: local
-    processes (default: all cores); ``executor``: any object with ``submit`` (a Dask Client).
-    ``max_trials`` stops after that many new trials (to split a run; the rest on a rerun).
-    Rows are flushed as chunk files at least every ``flush_seconds``.
+    ``seed``: root entropy (None: the spec's ``entropy``, fresh, or the folder's when resuming).
+    ``workers``: local processes (default: all cores); ``executor``: any object with ``submit``
+    (a Dask Client).  ``max_trials`` stops after that many new trials (to split a run; the rest
+    on a rerun).  Rows are flushed as chunk files at least every ``flush_seconds``.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    folder : str or path
+        The result folder (created; an existing one must hold this sweep or be empty).
+    seed : int or None, optional
+        Keyword-only.  Root entropy (>= 0).
+    workers : int or None, optional
+        Keyword-only.  Local processes; 1 runs in this process.
+    executor : object with ``submit``, optional
+        Keyword-only.  Used as given (then ``workers`` is not used).
+    progress : bool, optional
+        Keyword-only.  tqdm bar (default True).
+    flush_seconds : float, optional
+        Keyword-only.  Least time between chunk writes (default 5).
+    max_trials : int or None, optional
+        Keyword-only.  New trials to run at most (replica-major order).
+    batch : int or None, optional
+        Keyword-only.  Replicas per task (default about 2e5 objects of work).
+
+    Returns
+    -------
+    pandas.DataFrame
+        :func:`load_trials` of the folder.
+
+    Raises
+    ------
+    ValueError
+        For a folder that holds another kind of result, a different sweep or seed, or is not
+        empty without a manifest; and the errors of :func:`run_trial`.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods ("Monte Carlo (MC) simulation": ensemble averages over trials at each eta); numpy ``SeedSequence`` spawn keys for every draw.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> spec = SweepSpec(models=("er",), ns=(20,), densities=(1.0, 2.0), trials=2)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     trials = run_sweep(spec, d, seed=7, workers=1, progress=False)
+    ...     again = load_trials(d)
+    ...     arrays = load_arrays(d)
+    >>> trials["point"].tolist(), trials["trial"].tolist(), again.equals(trials), len(arrays)
+    ([0, 0, 1, 1], [0, 1, 0, 1], True, 0)
     """
     folder = Path(folder)
     if seed is None and spec.entropy is not None:
@@ -447,10 +683,38 @@ GROUP = ["model", "periodic", "n", "eta"]
 
 
 def summarize(trials: pd.DataFrame) -> pd.DataFrame:
-    """Mean and standard error of the mean of every scalar column per grid point.
+    r"""Mean and standard error of the mean of every scalar column per grid point.
 
     Returns one row per (model, periodic, n, eta) with ``trials`` (count) and for each scalar
-    ``X``: ``X`` (mean) and ``X_sem`` = std(ddof=1)/sqrt(T) (NaN for T = 1).
+    ``X``: ``X`` (mean) and ``X_sem`` = std(ddof=1)/sqrt(T) (NaN for T = 1).  Boolean columns are
+    averaged as 0/1; columns that are NaN at every point (e.g. wrap_* in walled boxes) are left out.
+
+    Parameters
+    ----------
+    trials : pandas.DataFrame
+        A per-trial table (:func:`load_trials`).
+
+    Returns
+    -------
+    pandas.DataFrame
+
+    Raises
+    ------
+    ValueError
+        For an empty table.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods ("Monte Carlo (MC) simulation": ensemble averages over trials at each eta).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> t = pd.DataFrame({"point": [0, 0], "trial": [0, 1], "model": "er", "periodic": False, "n": 10,
+    ...                   "eta": 1.0, "S1": [0.5, 0.7]})
+    >>> s = summarize(t)
+    >>> s["trials"].tolist(), s["S1"].round(6).tolist(), s["S1_sem"].round(6).tolist()
+    ([2], [0.6], [0.1])
     """
     if len(trials) == 0:
         raise ValueError("no trials to summarize")
@@ -472,11 +736,44 @@ def summarize(trials: pd.DataFrame) -> pd.DataFrame:
 
 
 def summarize_arrays(trials: pd.DataFrame, arrays: pd.DataFrame) -> dict:
-    """Average the per-trial arrays per grid point (zero-padded to the longest; histograms).
+    r"""Average the per-trial arrays per grid point (zero-padded to the longest; histograms).
 
     P(k) is indexed by k, n_s by s - 1; spectra are aligned on their bin centres (key
     ``centre_index``; times the trial table's ``<name>_bin_width`` gives the eigenvalue).
-    Returns ``{(model, periodic, n, eta): {name: {"mean": array, "sem": array, "trials": T}}}``.
+    Returns ``{(model, periodic, n, eta): {name: {"mean": array, "sem": array, "trials": T}}}``
+    (``sem`` NaN for T = 1).  The key's entries are the table's values (NumPy scalars when read
+    from Parquet).
+
+    Parameters
+    ----------
+    trials : pandas.DataFrame
+        The per-trial table (:func:`load_trials`), for the grid-point keys.
+    arrays : pandas.DataFrame
+        The per-trial arrays (:func:`load_arrays`).
+
+    Returns
+    -------
+    dict
+        Empty when there are no arrays.
+
+    Raises
+    ------
+    KeyError
+        For an array whose (point, trial) is not in ``trials``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 2b, c, Fig. 3g and Extended Data Fig. 9.
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd
+    >>> t = pd.DataFrame({"point": [0, 0], "trial": [0, 1], "model": "er", "periodic": False, "n": 4, "eta": 1.0})
+    >>> a = pd.DataFrame({"point": [0, 0], "trial": [0, 1], "name": "P_k",
+    ...                   "values": [np.array([0.5, 0.5]), np.array([0.0, 0.5, 0.5])]})
+    >>> out = summarize_arrays(t, a)[("er", False, 4, 1.0)]["P_k"]
+    >>> out["mean"].tolist(), out["trials"]
+    ([0.25, 0.5, 0.25], 2)
     """
     out: dict = {}
     if len(arrays) == 0:
@@ -606,10 +903,46 @@ def _nz_sample(spec: NZSpec, p: int, r: int, entropy: int) -> tuple[pd.DataFrame
 
 
 def run_nz(spec: NZSpec, folder, *, seed: int | None = None, progress: bool = True) -> dict:
-    """Run (or resume) single-pass sweeps into ``folder``; returns :func:`load_nz`.
+    r"""Run (or resume) single-pass sweeps into ``folder``; returns :func:`load_nz`.
 
     Samples run one after another in this process (the link search uses all cores).  Each
-    finished sample writes ``curves/chunk-p-r.parquet`` and ``samples/chunk-p-r.parquet``.
+    finished sample writes ``curves/chunk-p-r.parquet`` and ``samples/chunk-p-r.parquet``;
+    sample r of size index p draws from ``SeedSequence(entropy, spawn_key=(p, r))``.  Curves are
+    stored at fixed m = round(eta V / v_ex) (clipped to 1..N) and Poisson-weighted.
+
+    Parameters
+    ----------
+    spec : NZSpec
+    folder : str or path
+        The result folder (created; an existing one must hold this spec or be empty).
+    seed : int or None, optional
+        Keyword-only.  Root entropy (None: fresh, or the folder's when resuming).
+    progress : bool, optional
+        Keyword-only.  tqdm bar (default True).
+
+    Returns
+    -------
+    dict
+        ``{"manifest", "curves", "samples"}`` (see :func:`load_nz`).
+
+    Raises
+    ------
+    ValueError
+        For a folder that holds another kind of result, a different spec or seed, or is not
+        empty without a manifest.
+
+    References
+    ----------
+    M. E. J. Newman & R. M. Ziff, Phys. Rev. E 64, 016706 (2001), doi:10.1103/PhysRevE.64.016706; S. Mertens & C. Moore, Phys. Rev. E 86, 061109 (2012), doi:10.1103/PhysRevE.86.061109, Eq. 3.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> spec = NZSpec("sphere", ns=(50,), samples=1, densities=(1.0, 2.0))
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     res = run_nz(spec, d, seed=2, progress=False)
+    >>> sorted(res), res["curves"][["ensemble", "eta"]].values.tolist(), res["samples"]["n"].tolist()
+    (['curves', 'manifest', 'samples'], [['fixed_m', 1.0], ['fixed_m', 2.0], ['poisson', 1.0], ['poisson', 2.0]], [50])
     """
     folder = Path(folder)
     params = asdict(spec)
@@ -637,7 +970,7 @@ def run_nz(spec: NZSpec, folder, *, seed: int | None = None, progress: bool = Tr
 
 
 def load_nz(folder) -> dict:
-    """A single-pass folder: ``{"manifest", "curves", "samples"}`` (DataFrames sorted by size, sample).
+    r"""A single-pass folder: ``{"manifest", "curves", "samples"}`` (DataFrames sorted by size, sample).
 
     ``curves``: size, sample, n, ensemble ('fixed_m' | 'poisson'), eta, density, S1, S2, chi,
     mean_degree, [wrap_any, wrap_x, wrap_y, wrap_z, wrap_all, wrap_one].  ``samples``: one row
@@ -645,6 +978,35 @@ def load_nz(folder) -> dict:
     objects at the first wrapping event, -1 if none); walled sweeps also first_span_{any,x,y,z,all}
     (objects at which a cluster first touches two opposite walls, 0 if never; see
     :mod:`tanglenet.spanning`).
+
+    Parameters
+    ----------
+    folder : str or path
+        A folder written by :func:`run_nz`.
+
+    Returns
+    -------
+    dict
+        ``manifest`` (dict), ``curves`` and ``samples`` (DataFrames).
+
+    Raises
+    ------
+    ValueError
+        For a folder without ``manifest.json``, one that is not a single-pass folder, or one
+        without a finished sweep.
+
+    References
+    ----------
+    M. E. J. Newman & R. M. Ziff, Phys. Rev. E 64, 016706 (2001), doi:10.1103/PhysRevE.64.016706.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     run_nz(NZSpec("sphere", ns=(50,), samples=1, densities=(1.0,)), d, seed=2, progress=False)["samples"]["size"].tolist()
+    ...     load_nz(d)["manifest"]["kind"]
+    [0]
+    'tanglenet.nz'
     """
     folder = Path(folder)
     man = read_manifest(folder)

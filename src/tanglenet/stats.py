@@ -164,7 +164,9 @@ def interpolate(x, xs, ys) -> float:
     Raises
     ------
     ValueError
-        For ``xs`` and ``ys`` of different lengths or empty, or an array ``x`` of more than one value.
+        For empty ``xs``, or ``ys`` longer than ``xs`` (``IndexError`` when it is shorter).
+    TypeError
+        For an array ``x`` of more than one value.
 
     References
     ----------
