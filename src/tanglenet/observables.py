@@ -252,12 +252,51 @@ class Graph:
 
 
 def build_graph(n: int, edges, *, duplicates: str = "merge") -> Graph:
-    """Validate an edge list and build the simple graph (CSR with sorted rows).
+    r"""Validate an edge list and build the simple graph (CSR with sorted rows).
 
     ``duplicates="merge"`` (default) drops repeated edges - a row given twice, or both
     ``(i, j)`` and ``(j, i)`` - with a ``UserWarning`` naming how many; ``"error"`` raises
     ``ValueError`` instead.  Out-of-range nodes and self-loops always raise ``ValueError``.
     Cost O(N + M log k_max); memory 2M + N + 1 integers.
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes N (> 0); nodes are ``0..N-1``, isolated ones included.
+    edges : (M, 2) int array_like
+        Edge list, any orientation and order; an empty list is a graph without edges.  Float
+        arrays are accepted when every entry is an integer value.
+    duplicates : {"merge", "error"}, optional
+        Keyword-only.  What to do with repeated edges (default ``"merge"``).
+
+    Returns
+    -------
+    Graph
+        ``edges`` unique with i < j, sorted; ``indptr`` ``(N+1,)`` and ``indices`` ``(2M,)`` the
+        sorted neighbour lists; ``num_duplicates`` the number of edges merged.
+
+    Raises
+    ------
+    ValueError
+        For ``duplicates`` not ``"merge"``/``"error"``, N not a positive integer, ``edges`` not of
+        shape (M, 2) or with non-integer entries, a node outside ``0..N-1``, a self-loop, or (with
+        ``duplicates="error"``) a duplicate edge.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 2a (nodes are particles, edges their topological links).
+
+    Examples
+    --------
+    >>> g = build_graph(4, [(1, 0), (1, 2), (2, 0), (2, 3)])
+    >>> g.n, g.num_edges, g.edges.tolist()
+    (4, 4, [[0, 1], [0, 2], [1, 2], [2, 3]])
+    >>> g.neighbors(2).tolist(), g.num_duplicates
+    ([0, 1, 3], 0)
+    >>> build_graph(3, [(0, 1), (1, 0)], duplicates="error")
+    Traceback (most recent call last):
+        ...
+    ValueError: the edge list has 1 duplicate edge(s) (repeated rows or reversed pairs)
     """
     if duplicates not in ("merge", "error"):
         raise ValueError(f"duplicates must be 'merge' or 'error', got {duplicates!r}")
@@ -277,10 +316,41 @@ def build_graph(n: int, edges, *, duplicates: str = "merge") -> Graph:
 
 
 def graph_from_adjacency(adjacency) -> Graph:
-    """A :class:`Graph` from a symmetric ``scipy.sparse`` (or dense) adjacency matrix.
+    r"""A :class:`Graph` from a symmetric ``scipy.sparse`` (or dense) adjacency matrix.
 
     Any non-zero off-diagonal entry is an edge (weights are ignored); a non-zero diagonal entry
-    (self-loop) or an asymmetric pattern raises ``ValueError``.
+    (self-loop) or an asymmetric pattern raises ``ValueError``.  Explicitly stored zeros are no
+    edges.  Cost O(N + nnz).
+
+    Parameters
+    ----------
+    adjacency : (N, N) scipy.sparse matrix or array_like
+        Symmetric pattern, zero diagonal.
+
+    Returns
+    -------
+    Graph
+        The simple graph on N nodes (see :func:`build_graph`).
+
+    Raises
+    ------
+    ValueError
+        For a matrix that is not square, has a non-zero diagonal entry, or whose pattern is not
+        symmetric; for N = 0 (via :func:`build_graph`).
+
+    References
+    ----------
+    R. Albert & A.-L. Barabási, Rev. Mod. Phys. 74, 47 (2002), doi:10.1103/RevModPhys.74.47.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> graph_from_adjacency(np.array([[0, 2, 0], [2, 0, 0], [0, 0, 0]])).edges.tolist()
+    [[0, 1]]
+    >>> graph_from_adjacency(np.array([[0, 1], [0, 0]]))
+    Traceback (most recent call last):
+        ...
+    ValueError: the adjacency matrix is not symmetric (the graph must be undirected)
     """
     import scipy.sparse as sp
 
@@ -316,7 +386,41 @@ def _as_graph(graph, edges=None) -> Graph:
 
 
 def adjacency_matrix(graph, edges=None):
-    """The symmetric 0/1 adjacency matrix :math:`A_{ij}` as ``scipy.sparse.csr_matrix`` ``(N, N)``."""
+    r"""The symmetric 0/1 adjacency matrix :math:`A_{ij}` as ``scipy.sparse.csr_matrix`` ``(N, N)``.
+
+    :math:`A_{ij} = 1` when nodes i and j are linked (duplicates merged), 0 otherwise; the
+    diagonal is zero.  Entries are float64.  Cost O(N + M).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix
+        Shape ``(N, N)``, 2M stored ones, rows sorted.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3f and Extended Data Fig. 9 (spectra of A).
+
+    Examples
+    --------
+    >>> adjacency_matrix(3, [(0, 1), (2, 1)]).toarray().astype(int).tolist()
+    [[0, 1, 0], [1, 0, 1], [0, 1, 0]]
+    """
     import scipy.sparse as sp
 
     g = _as_graph(graph, edges)
@@ -334,11 +438,30 @@ def largest_cluster_fraction(graph, edges=None) -> float:
     Clusters are connected components; an isolated node is a cluster of size 1.  Exact for the
     graph given; as an estimate of the infinite-system order parameter it carries finite-size
     corrections, :math:`S_1 \sim N^{-\beta/\bar\nu}` at the threshold.  Cost O(M alpha(N)).
-    Reference: paper, Fig. 1h, 3a, 4 and Extended Data Fig. 7a (Stauffer & Aharony 1994).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
 
     Returns
     -------
-    float in [0, 1]
+    float in [1/N, 1]
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Figs. 1h, 3a, 4 and Extended Data Fig. 7a (:math:`S_1 \equiv s_1/N`); D. Stauffer & A. Aharony, Introduction to Percolation Theory (Taylor & Francis, 1994), doi:10.1201/9781315274386.
 
     Examples
     --------
@@ -357,14 +480,36 @@ def second_cluster_fraction(graph, edges=None) -> float:
     It peaks near the threshold of a finite system (paper, Fig. 4b, Extended Data Fig. 7b).
     Exact; cost O(M alpha(N)).
 
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    float in [0, 1/2]
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
     References
     ----------
-    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 4b (S2/S1 crossings).
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 4b (S2/S1 crossings); J. Almeira et al., Phys. Rev. E 101, 012306 (2020), doi:10.1103/PhysRevE.101.012306.
 
     Examples
     --------
     >>> round(second_cluster_fraction(5, [(0, 1), (2, 3), (3, 4)]), 6)
     0.4
+    >>> second_cluster_fraction(2, [(0, 1)])
+    0.0
     """
     g = _as_graph(graph, edges)
     s = g.sorted_sizes
@@ -375,8 +520,33 @@ def susceptibility(graph, edges=None) -> float:
     r"""Susceptibility :math:`\chi = N^{-1} \sum_{i \ne 1} s_i^2`, the largest cluster excluded.
 
     :math:`s_i` is the size of the i-th largest cluster and :math:`N` the number of nodes; ties for
-    the largest cluster remove one of them only.  Exact; cost O(M alpha(N)).  Reference: paper,
-    Fig. 1i, 3b and Extended Data Fig. 7c (:math:`\chi \propto |\eta-\eta_c|^{-\gamma}`).
+    the largest cluster remove one of them only.  Exact; cost O(M alpha(N)).  Near the threshold
+    :math:`\chi \propto |\eta-\eta_c|^{-\gamma}`.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    float >= 0
+        0 for a single cluster.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Figs. 1i, 3b and Extended Data Fig. 7c (:math:`\chi \equiv \sum_{i\ne1} s_i^2/N`).
 
     Examples
     --------
@@ -389,7 +559,31 @@ def susceptibility(graph, edges=None) -> float:
 
 
 def num_clusters(graph, edges=None) -> int:
-    """Number of clusters :math:`N_c` (connected components, isolated nodes included); exact, O(M alpha(N)).
+    r"""Number of clusters :math:`N_c` (connected components, isolated nodes included); exact, O(M alpha(N)).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    int in [1, N]
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Extended Data Fig. 6i, j (total cluster number).
 
     Examples
     --------
@@ -405,8 +599,40 @@ def cluster_size_distribution(graph, edges=None) -> tuple[np.ndarray, np.ndarray
     :math:`N_s` is the number of clusters with exactly :math:`s` nodes and :math:`N` the number of
     nodes, so :math:`\sum_s s\, n_s = 1` and :math:`\sum_s n_s` is the total cluster number per
     node.  All clusters are counted, the largest included (exclude it yourself for a
-    power-law plot above the threshold).  Returns ``(s, n_s)``: the sizes present, ascending,
-    ``int64 (K,)``, and ``float64 (K,)``.  Cost O(N).  Reference: paper, Fig. 3g, Extended Data Fig. 6.
+    power-law plot above the threshold).  Cost O(N).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    s : (K,) int64 array
+        The cluster sizes present, ascending.
+    n_s : (K,) float64 array
+        :math:`n_s` for each of them.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3g and Extended Data Fig. 6 (:math:`n_s \equiv N_s/N`, :math:`n_s \sim s^{-\tau}`).
+
+    Examples
+    --------
+    >>> s, ns = cluster_size_distribution(6, [(0, 1), (1, 2), (3, 4)])
+    >>> s.tolist(), ns.round(6).tolist()
+    ([1, 2, 3], [0.166667, 0.166667, 0.166667])
     """
     g = _as_graph(graph, edges)
     s, counts = np.unique(g.sizes, return_counts=True)
@@ -416,16 +642,79 @@ def cluster_size_distribution(graph, edges=None) -> tuple[np.ndarray, np.ndarray
 def total_cluster_number(graph, edges=None) -> float:
     r"""Normalised total cluster number :math:`\sum_s n_s = N_c / N`, :math:`N_c` clusters, :math:`N` nodes.
 
-    Exact; cost O(M alpha(N)).  Reference: paper, Extended Data Fig. 6i, j.
+    Exact; cost O(M alpha(N)).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    float in (0, 1]
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Extended Data Fig. 6i, j.
+
+    Examples
+    --------
+    >>> total_cluster_number(6, [(0, 1), (1, 2), (3, 4)])
+    0.5
     """
     g = _as_graph(graph, edges)
     return g.sizes.size / g.n
 
 
 def largest_cluster(graph, edges=None) -> tuple[Graph, np.ndarray]:
-    """The largest cluster as its own :class:`Graph` and the original index of each of its nodes.
+    r"""The largest cluster as its own :class:`Graph` and the original index of each of its nodes.
 
-    Ties: the cluster whose lowest node index is smallest.  Cost O(N + M).
+    Ties: the cluster whose lowest node index is smallest.  The subgraph's nodes are numbered
+    0..s_1-1 in ascending order of their original index.  Cost O(N + M).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    sub : Graph
+        The induced subgraph on the :math:`s_1` nodes of the largest cluster.
+    nodes : (s_1,) int array
+        Original index of each of its nodes, ascending.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3c, d (eccentricities of the largest cluster).
+
+    Examples
+    --------
+    >>> sub, nodes = largest_cluster(6, [(0, 1), (3, 4), (4, 5)])
+    >>> sub.n, sub.edges.tolist(), nodes.tolist()
+    (3, [[0, 1], [1, 2]], [3, 4, 5])
     """
     g = _as_graph(graph, edges)
     nodes = np.flatnonzero(g.labels == g.largest_label)
@@ -447,7 +736,37 @@ def _subgraph(g: Graph, nodes: np.ndarray) -> Graph:
 # ----------------------------------------------------------------------------------------------
 
 def degrees(graph, edges=None) -> np.ndarray:
-    r"""Degree :math:`k_i = \sum_j A_{ij}` (number of distinct neighbours) of every node, ``int64 (N,)``; O(N)."""
+    r"""Degree :math:`k_i = \sum_j A_{ij}` (number of distinct neighbours) of every node, ``int64 (N,)``; O(N).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    (N,) int64 array
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 2 (node degree k, the number of links of a particle).
+
+    Examples
+    --------
+    >>> degrees(4, [(0, 1), (0, 2)]).tolist()
+    [2, 1, 1, 0]
+    """
     return _as_graph(graph, edges).degrees.astype(np.int64)
 
 
@@ -456,6 +775,30 @@ def mean_degree(graph, edges=None) -> float:
 
     For the continuum models :math:`\langle k\rangle \to \eta` in a periodic box; walls lower it
     (paper, Methods "Calculation of the excluded volume of rings").
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    float >= 0
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Figs. 2d and 4a (:math:`\langle k\rangle` approaches :math:`\eta` as N grows).
 
     Examples
     --------
@@ -470,11 +813,27 @@ def degree_distribution(graph, edges=None) -> np.ndarray:
     r"""Degree distribution :math:`P(k) = N_k / N` for :math:`k = 0 .. k_{max}`, ``float64 (k_max+1,)``.
 
     :math:`N_k` is the number of nodes with degree :math:`k`; the array sums to 1.  Cost O(N).
-    Reference: paper, Fig. 2b, c.
+    Compare with the Poisson law of Eq. 1 by :func:`poisson_distance`.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
 
     Returns
     -------
     (k_max + 1,) float array, summing to 1
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
 
     References
     ----------
@@ -532,6 +891,38 @@ def poisson_distance(graph, edges=None) -> PoissonComparison:
     slightly: measured ``ratio`` = 0.94-0.96 on average for N iid Poisson draws with the plug-in
     mean and 0.96-0.97 for ER G(N, M) graphs (N = 1000-4000, <k> = 3-6), with a scatter of
     about +-0.25 from graph to graph - so a ratio above ~2 is a real deviation.  Cost O(N + k_max).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    PoissonComparison
+        ``distance`` D in [0, 1], ``expected`` E[D], ``ratio`` D/E[D] (0 when both are 0, inf when
+        only E[D] is), ``mean_degree`` and ``n``.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Eq. 1, Fig. 2b, c; P. Diaconis & S. Zabell, Stat. Sci. 6, 284 (1991), doi:10.1214/ss/1177011699 (mean absolute deviation of the binomial).
+
+    Examples
+    --------
+    >>> pc = poisson_distance(4, [(0, 1), (2, 3)])  # every k = 1: far from Poisson(1)
+    >>> round(pc.distance, 6), pc.mean_degree, pc.n
+    (0.632121, 1.0, 4)
     """
     from scipy.stats import poisson
 
@@ -606,6 +997,36 @@ def triangles(graph, edges=None) -> np.ndarray:
     Computed by the degree-ordered forward algorithm (each triangle found once; Schank &
     Wagner 2005, doi:10.1007/11427186_54): cost :math:`O(M^{3/2})` at worst, about
     :math:`O(M\langle k\rangle/2)` for the homogeneous degrees of CP and ER graphs.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    (N,) int64 array
+        A copy (the graph's cached counts are not exposed).
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods "Mean clustering coefficient" (:math:`t_i`); T. Schank & D. Wagner, WEA 2005, LNCS 3503, 606, doi:10.1007/11427186_54.
+
+    Examples
+    --------
+    >>> triangles(4, [(0, 1), (1, 2), (0, 2), (2, 3)]).tolist()
+    [1, 1, 1, 0]
     """
     return _as_graph(graph, edges).triangle_counts.copy()
 
@@ -613,9 +1034,37 @@ def triangles(graph, edges=None) -> np.ndarray:
 def local_clustering(graph, edges=None) -> np.ndarray:
     r"""Local clustering coefficient :math:`C_i = 2 t_i / (k_i^2 - k_i)`, and :math:`C_i = 0` for :math:`k_i < 2`.
 
-    :math:`t_i` is the number of triangles through node i and :math:`k_i` its degree
-    (paper, Methods "Mean clustering coefficient"; Albert & Barabási 2002,
-    doi:10.1103/RevModPhys.74.47).  ``float64 (N,)``.
+    :math:`t_i` is the number of triangles through node i and :math:`k_i` its degree.
+    ``float64 (N,)``, values in [0, 1].  Cost as :func:`triangles`.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    (N,) float64 array
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods "Mean clustering coefficient"; R. Albert & A.-L. Barabási, Rev. Mod. Phys. 74, 47 (2002), doi:10.1103/RevModPhys.74.47.
+
+    Examples
+    --------
+    >>> local_clustering(4, [(0, 1), (1, 2), (0, 2), (2, 3)]).round(6).tolist()
+    [1.0, 1.0, 0.333333, 0.0]
     """
     g = _as_graph(graph, edges)
     t = g.triangle_counts.astype(np.float64)
@@ -634,9 +1083,29 @@ def mean_clustering(graph, edges=None) -> float:
     graph :math:`C \to (1 - e^{-\langle k\rangle}(1+\langle k\rangle))\,\langle k\rangle/(N-1)`.
     Exact; cost as :func:`triangles`.
 
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    float in [0, 1]
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
     References
     ----------
-    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods, Fig. 3e; R. Albert & A.-L. Barabási, Rev. Mod. Phys. 74, 47 (2002).
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods, Fig. 3e; R. Albert & A.-L. Barabási, Rev. Mod. Phys. 74, 47 (2002), doi:10.1103/RevModPhys.74.47.
 
     Examples
     --------
@@ -653,9 +1122,30 @@ def mean_clustering_k2(graph, edges=None) -> float:
     doi:10.1103/PhysRevE.66.016121, whose 3D random-geometric-graph value is
     :math:`C = 15/32` at high density).  :math:`C = C_{k\ge2}\, P(k \ge 2)`.
 
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    float in [0, 1], or NaN
+        NaN when no node has two or more neighbours.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
     References
     ----------
-    J. Dall & M. Christensen, Phys. Rev. E 66, 016121 (2002) (15/32 for 3D random geometric graphs).
+    J. Dall & M. Christensen, Phys. Rev. E 66, 016121 (2002), doi:10.1103/PhysRevE.66.016121 (15/32 for 3D random geometric graphs).
 
     Examples
     --------
@@ -812,13 +1302,62 @@ def eccentricities(graph, edges=None, *, exact_max: int = 100_000, num_sources: 
     for :math:`s_1 \approx 7\times10^4-10^5`, about a minute on a shared 2-core machine).  Beyond, ``num_sources`` nodes are drawn uniformly without replacement
     (``rng``, keyword-only) and the mean is estimated from their exact eccentricities, unbiased,
     with standard error :math:`\sigma_e\sqrt{(1 - m/s_1)/m}` (finite-population correction);
-    ``method`` says which was done.  Reference: paper Fig. 3c, d (Hage & Harary 1995).
+    ``method`` says which was done.
 
     With ``time_budget`` (seconds) or ``max_bfs`` set, ``exact_max`` is not used: the bounding runs
     on a cluster of any size until it closes or the budget is spent, then ``num_sources`` of the
     unresolved nodes are sampled (:func:`tanglenet.eccentricity.budgeted_eccentricities`;
     ``method`` ``"exact"`` or ``"bounding+sampled"``, with a certain bracket ``mean_lower``,
     ``mean_upper``).  ``progress`` shows a progress bar on stderr for the long searches.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+    exact_max : int, optional
+        Keyword-only.  Largest :math:`s_1` computed exactly (default 100 000).
+    num_sources : int, optional
+        Keyword-only.  Sources drawn for the sampled estimate (default 1000; at least 2 when sampling).
+    rng : Generator, SeedSequence, int or None, optional
+        Keyword-only.  Draws the sampled sources; an int or None (fresh entropy) is recorded in
+        ``entropy`` of the result.
+    time_budget : float or None, optional
+        Keyword-only.  Seconds for the bounding search (>= 0), then sampling.
+    max_bfs : int or None, optional
+        Keyword-only.  Largest number of bounding searches (>= 0), then sampling.
+    progress : bool, optional
+        Keyword-only.  Progress bar on stderr (default False).
+
+    Returns
+    -------
+    EccentricityResult
+        ``mean``, ``stderr`` (0 when exact), ``method``, ``cluster_size`` :math:`s_1`,
+        ``num_sources``, ``num_bfs``, ``values`` (indexed like ``nodes``, original indices) and
+        ``entropy``.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+    ValueError
+        Also for ``num_sources`` < 2 when the mean is sampled, and for a negative
+        ``time_budget`` or ``max_bfs``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3c, d; F. W. Takes & W. A. Kosters, Algorithms 4, 100 (2011), doi:10.3390/a4030231; P. Hage & F. Harary, Soc. Networks 17, 57 (1995), doi:10.1016/0378-8733(94)00248-9.
+
+    Examples
+    --------
+    >>> r = eccentricities(6, [(0, 1), (1, 2), (2, 3), (3, 4)])  # a path of 5 and a lone node
+    >>> r.values.tolist(), r.mean, r.method, r.cluster_size
+    ([4, 3, 2, 3, 4], 3.2, 'exact', 5)
     """
     g = _as_graph(graph, edges)
     sub, nodes = largest_cluster(g)
@@ -848,7 +1387,45 @@ def eccentricities(graph, edges=None, *, exact_max: int = 100_000, num_sources: 
 
 
 def mean_eccentricity(graph, edges=None, **options) -> float:
-    """Node-averaged eccentricity of the largest cluster (see :func:`eccentricities` for options)."""
+    r"""Node-averaged eccentricity of the largest cluster (see :func:`eccentricities` for options).
+
+    :math:`\bar e = s_1^{-1}\sum_{i \in \mathcal{C}_1} e_i`, exact up to ``exact_max`` nodes,
+    else an unbiased sampled estimate (its standard error is in :func:`eccentricities`' result).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+    **options
+        Keyword options of :func:`eccentricities` (``exact_max``, ``num_sources``, ``rng``,
+        ``time_budget``, ``max_bfs``, ``progress``).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+    TypeError
+        For an option :func:`eccentricities` does not take.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3d.
+
+    Examples
+    --------
+    >>> mean_eccentricity(5, [(0, 1), (1, 2), (2, 3), (3, 4)])
+    3.2
+    """
     return eccentricities(graph, edges, **options).mean
 
 
@@ -856,7 +1433,40 @@ def node_eccentricity(graph, edges=None, *, node: int) -> int:
     r"""Eccentricity :math:`e_v = \max_j d(v, j)` of one node within its own cluster (exact, one BFS).
 
     The paper compares it with the vertical length :math:`L_z` of a lifted cluster whose top
-    particle is ``node`` (Fig. 3c).  Cost O(N + M).
+    particle is ``node`` (Fig. 3c).  An isolated node has :math:`e_v = 0`.  Cost O(N + M).
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+    node : int
+        Keyword-only.  The node, in ``0..N-1``.
+
+    Returns
+    -------
+    int >= 0
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+    ValueError
+        Also for ``node`` not an integer in ``0..N-1``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3c and Extended Data Fig. 5.
+
+    Examples
+    --------
+    >>> node_eccentricity(5, [(0, 1), (1, 2), (2, 3)], node=0), node_eccentricity(5, [(0, 1)], node=4)
+    (3, 0)
     """
     g = _as_graph(graph, edges)
     if not isinstance(node, (int, np.integer)) or not 0 <= node < g.n:
@@ -877,11 +1487,48 @@ def adjacency_eigenvalues(graph, edges=None, *, part: str = "all",
     :math:`A` is block-diagonal over clusters, so its spectrum is the union of the clusters'
     spectra: isolated nodes give :math:`\lambda = 0`, clusters of equal size are diagonalised as
     one stacked dense ``eigvalsh`` call.  Exact to LAPACK precision (~1e-12); cost
-    :math:`O(\sum_c s_c^3)` time and :math:`16 s_1^2` bytes, so a cluster larger than
-    ``max_cluster_size`` (None: no limit) raises ``ValueError``, and so does (before allocating,
-    :class:`tanglenet.resources.InsufficientMemoryError`) one whose matrix would not fit in the
-    available memory.  For large clusters use :func:`tanglenet.spectral.kpm_spectral_density`.
-    Reference: paper, Extended Data Fig. 9.
+    :math:`O(\sum_c s_c^3)` time and :math:`16 s_1^2` bytes.  For large clusters use
+    :func:`tanglenet.spectral.kpm_spectral_density`.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+    part : {"all", "largest"}, optional
+        Keyword-only.  The whole network (default) or its largest cluster.
+    max_cluster_size : int or None, optional
+        Keyword-only.  Largest cluster diagonalised (default 20 000; None: no limit).
+
+    Returns
+    -------
+    (N,) or (s_1,) float64 array, ascending
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+    ValueError
+        Also for ``part`` not ``"all"``/``"largest"``, or a cluster larger than ``max_cluster_size``.
+    tanglenet.resources.InsufficientMemoryError
+        (a ``ValueError`` and ``MemoryError``), before allocating, when the largest cluster's dense
+        matrix would not fit in the available memory.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3f and Extended Data Fig. 9.
+
+    Examples
+    --------
+    >>> adjacency_eigenvalues(3, [(0, 1), (1, 2)]).round(6).tolist()  # a path: 0, +-sqrt 2
+    [-1.414214, -0.0, 1.414214]
+    >>> adjacency_eigenvalues(4, [(0, 1)], part="largest").tolist()
+    [-1.0, 1.0]
     """
     if part not in ("all", "largest"):
         raise ValueError(f"part must be 'all' or 'largest', got {part!r}")
@@ -960,7 +1607,39 @@ def spectral_density(eigenvalues, *, bin_width: float = 0.2, bins=None) -> Spect
     :math:`P(\lambda_b) = n_b / (n\,\Delta\lambda)`, :math:`n_b` eigenvalues in bin b of width
     :math:`\Delta\lambda` (``bin_width``, default 0.2 as in the paper), :math:`n` in all, so
     :math:`\sum_b P\,\Delta\lambda = 1`.  ``bins`` (edges) overrides the default symmetric grid
-    centred on multiples of :math:`\Delta\lambda`.
+    centred on multiples of :math:`\Delta\lambda`.  Eigenvalues outside given ``bins`` are not
+    counted (the area is then below 1).
+
+    Parameters
+    ----------
+    eigenvalues : array_like
+        Any shape (flattened); at least one value.
+    bin_width : float, optional
+        Keyword-only.  :math:`\Delta\lambda` > 0 of the default grid (default 0.2).
+    bins : array_like, optional
+        Keyword-only.  Bin edges, ascending (then ``bin_width`` is not used).
+
+    Returns
+    -------
+    SpectralDensity
+        ``bins`` (edges), ``density``, ``num_eigenvalues``, ``num_samples`` (1).
+
+    Raises
+    ------
+    ValueError
+        For no eigenvalues, or (default grid) a ``bin_width`` that is not finite and > 0.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3f and Extended Data Fig. 9.
+
+    Examples
+    --------
+    >>> sd = spectral_density([-1.0, 0.0, 0.0, 1.0], bin_width=0.5)
+    >>> sd.bins.tolist()
+    [-1.75, -1.25, -0.75, -0.25, 0.25, 0.75, 1.25, 1.75]
+    >>> sd.density.tolist()
+    [0.0, 0.5, 0.0, 1.0, 0.0, 0.5, 0.0]
     """
     return average_spectral_density([eigenvalues], bin_width=bin_width, bins=bins)
 
@@ -973,7 +1652,38 @@ def average_spectral_density(samples, *, bin_width: float = 0.2, bins=None) -> S
     over :math:`R` samples (each an eigenvalue array, e.g. from :func:`adjacency_eigenvalues`),
     every sample weighted equally whatever its number of eigenvalues :math:`n^{(r)}` (for the
     whole network all :math:`n^{(r)} = N`, and this equals the histogram of the pooled
-    eigenvalues).  The paper averages 300 samples (Methods).
+    eigenvalues).  The paper averages 300 samples (Methods).  The default grid covers the
+    largest :math:`|\lambda|` of all samples.
+
+    Parameters
+    ----------
+    samples : iterable of array_like
+        One eigenvalue array per sample (each flattened, none empty).
+    bin_width : float, optional
+        Keyword-only.  :math:`\Delta\lambda` > 0 of the default grid (default 0.2).
+    bins : array_like, optional
+        Keyword-only.  Bin edges, ascending (then ``bin_width`` is not used).
+
+    Returns
+    -------
+    SpectralDensity
+        ``num_eigenvalues`` sums over the samples, ``num_samples`` is R.
+
+    Raises
+    ------
+    ValueError
+        For no samples, a sample without eigenvalues, or (default grid) a ``bin_width`` that is
+        not finite and > 0.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods ("Monte Carlo (MC) simulation", 300 trials), Fig. 3f, Extended Data Fig. 9.
+
+    Examples
+    --------
+    >>> sd = average_spectral_density([[0.0, 0.0], [0.0, 1.0]], bin_width=0.5)
+    >>> sd.density.tolist(), sd.num_samples
+    ([0.0, 0.0, 0.0, 1.5, 0.0, 0.5, 0.0], 2)
     """
     samples = [np.asarray(s, dtype=np.float64).ravel() for s in samples]
     if not samples:
@@ -1006,9 +1716,58 @@ def adjacency_spectrum(graph, edges=None, *, part: str = "all", bin_width: float
     ``method="exact"``: :func:`adjacency_eigenvalues` then :func:`spectral_density`;
     ``"kpm"``: :func:`tanglenet.spectral.kpm_spectral_density` (small clusters and the motif peaks
     at 0 and -1 exact, the rest estimated; ``rng``, ``progress`` and ``kpm_options`` go to it);
-    ``"auto"`` (default): exact when the largest cluster (of ``part``) has at most ``exact_max``
-    nodes, else KPM.  The result's ``method`` attribute (a :class:`~tanglenet.spectral.KPMSpectralDensity`)
-    tells an estimate from the exact histogram.
+    ``"auto"`` (default): exact when the largest cluster of the whole graph has at most
+    ``exact_max`` nodes, else KPM.  The result's ``method`` attribute (a
+    :class:`~tanglenet.spectral.KPMSpectralDensity`) tells an estimate from the exact histogram.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+    part : {"all", "largest"}, optional
+        Keyword-only.  The whole network (default) or its largest cluster.
+    bin_width : float, optional
+        Keyword-only.  :math:`\Delta\lambda` > 0 (default 0.2, as in the paper).
+    max_cluster_size : int or None, optional
+        Keyword-only.  Exact method only: largest cluster diagonalised (default 20 000).
+    method : {"auto", "exact", "kpm"}, optional
+        Keyword-only.
+    exact_max : int, optional
+        Keyword-only.  Threshold of ``"auto"`` (default :data:`SPECTRUM_EXACT_MAX` = 4096).
+    rng : Generator, SeedSequence, int or None, optional
+        Keyword-only.  Random vectors of KPM (unused when exact).
+    progress : bool, optional
+        Keyword-only.  KPM progress bar on stderr.
+    **kpm_options
+        Further keywords of :func:`tanglenet.spectral.kpm_spectral_density` (used only by KPM).
+
+    Returns
+    -------
+    SpectralDensity or tanglenet.spectral.KPMSpectralDensity
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+    ValueError
+        Also for an unknown ``method`` or ``part``, a bad ``bin_width``, or (exact) a cluster
+        larger than ``max_cluster_size``; ``InsufficientMemoryError`` as in :func:`adjacency_eigenvalues`.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3f and Extended Data Fig. 9; A. Weiße, G. Wellein, A. Alvermann & H. Fehske, Rev. Mod. Phys. 78, 275 (2006), doi:10.1103/RevModPhys.78.275 (KPM).
+
+    Examples
+    --------
+    >>> sd = adjacency_spectrum(2, [(0, 1)], bin_width=0.5)  # one link: eigenvalues -1, 1
+    >>> type(sd).__name__, sd.density.tolist()
+    ('SpectralDensity', [0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0])
     """
     if method not in ("auto", "exact", "kpm"):
         raise ValueError(f"method must be 'auto', 'exact' or 'kpm', got {method!r}")
@@ -1088,8 +1847,40 @@ def symmetric_motifs(graph, edges=None) -> SymmetricMotifs:
 
     Twins are found by hashing neighbour sets (two random 64-bit sums per node, fixed keys) and
     verified exactly within each hash group, so the result is exact.  Cost O(N log N + M).
-    References: paper, Extended Data Fig. 9m-o; Dettmann, Georgiou & Knight 2018
-    (doi:10.1209/0295-5075/118/18003); Rai, Menon & Jalan 2018.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+
+    Returns
+    -------
+    SymmetricMotifs
+        Pair counts, ``num_isolated``, the lower bounds ``predicted_zero`` and
+        ``predicted_minus_one`` on the multiplicities of 0 and -1, and the twin classes.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Extended Data Fig. 9m-o; C. P. Dettmann, O. Georgiou & G. Knight, EPL 118, 18003 (2017), doi:10.1209/0295-5075/118/18003; A. Rai, A. Menon & S. Jalan (2018).
+
+    Examples
+    --------
+    >>> m = symmetric_motifs(4, [(0, 2), (1, 2), (2, 3)])  # a star: leaves 0, 1, 3 are open twins
+    >>> m.open_classes, m.num_open_pairs, m.predicted_zero
+    ([[0, 1, 3]], 3, 2)
+    >>> symmetric_motifs(3, [(0, 1), (1, 2), (0, 2)]).predicted_minus_one  # a triangle
+    2
     """
     g = _as_graph(graph, edges)
     open_c = _twin_classes(g, closed=False)
@@ -1140,8 +1931,40 @@ def fit_cluster_exponent(sizes, *, s_min: int = 1, s_max: int | None = None,
     Newman 2009, doi:10.1137/070710111).  The estimator is asymptotically unbiased; the bias that
     remains comes from corrections to scaling below ``s_min`` and from the finite-size cut-off
     near ``s_max`` - choose the window there (the paper: :math:`\tau = 2.19` of 3D percolation,
-    Fig. 3g).  ``exclude_largest`` drops each sample's largest cluster (the giant one above
-    threshold).  ``s_max=None`` uses the largest size in the window's data.
+    Fig. 3g).
+
+    Parameters
+    ----------
+    sizes : array_like of int, or list of such arrays
+        Cluster sizes of one sample, or one array per sample (pooled).
+    s_min : int, optional
+        Keyword-only.  Smallest size in the window (>= 1, default 1).
+    s_max : int or None, optional
+        Keyword-only.  Largest size in the window; None (default): the largest size left after
+        ``exclude_largest``.
+    exclude_largest : bool, optional
+        Keyword-only.  Drop each sample's largest cluster (the giant one above threshold; default True).
+
+    Returns
+    -------
+    TauFit
+        ``tau``, ``stderr``, ``s_min``, ``s_max``, ``num_clusters`` (K) and ``num_sizes``.
+
+    Raises
+    ------
+    ValueError
+        For ``s_min`` < 1, a window with ``s_max`` <= ``s_min``, fewer than two distinct sizes in
+        the window, or a likelihood without a maximum for :math:`\tau` in [-10, 20].
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Fig. 3g (:math:`n_s \sim s^{-\tau}`, :math:`\tau = 2.19`); A. Clauset, C. R. Shalizi & M. E. J. Newman, SIAM Rev. 51, 661 (2009), doi:10.1137/070710111.
+
+    Examples
+    --------
+    >>> fit = fit_cluster_exponent([1, 1, 1, 1, 2, 2, 3, 10], s_max=3)  # the 10 (largest) is dropped
+    >>> round(fit.tau, 4), fit.num_clusters, fit.s_max
+    (1.1729, 7, 3)
     """
     from scipy.optimize import brentq
 
@@ -1269,6 +2092,62 @@ def compute_observables(graph, edges=None, observables="all", *, details: bool =
     ``methods=True`` (also implied by ``details``) adds ``methods``: the method each observable
     used (``"exact"``, ``"sampled"``, ``"bounding+sampled"``, ``"kpm"``, ``"maximum likelihood"``).
     ``progress`` shows progress bars on stderr for the long parts.
+
+    Parameters
+    ----------
+    graph : int, Graph or scipy.sparse matrix
+        The number of nodes N (then ``edges`` is required), a :class:`Graph` from
+        :func:`build_graph`, or a symmetric ``scipy.sparse`` adjacency matrix (then no ``edges``).
+    edges : (M, 2) int array_like, optional
+        The edge list when ``graph`` is N: nodes ``0..N-1``, any orientation and order; duplicate
+        edges are merged with a ``UserWarning``.
+    observables : str or list of str, optional
+        ``"all"`` (default; None too), a comma-separated string or a list of names; keys come
+        out in the order named.
+    details, methods, progress : bool, optional
+        Keyword-only (default False); see above.
+    bin_width : float, optional
+        Keyword-only.  Spectrum bin width (default 0.2).
+    exact_max, num_sources, eccentricity_budget, eccentricity_max_bfs : optional
+        Keyword-only.  Passed to :func:`eccentricities` (``exact_max``, ``num_sources``,
+        ``time_budget``, ``max_bfs``).
+    rng : Generator, SeedSequence, int or None, optional
+        Keyword-only.  Sampled eccentricity sources; the spectrum's KPM vectors use spawn key
+        ``(..., 1)`` of an int or SeedSequence, so the two streams differ.
+    node : int, optional
+        Keyword-only.  The node of ``eccentricity_node`` (required for it).
+    s_min, s_max : int, optional
+        Keyword-only.  The window of ``tau`` (:func:`fit_cluster_exponent`).
+    max_cluster_size, spectrum_method, spectrum_exact_max : optional
+        Keyword-only.  Passed to :func:`adjacency_spectrum` (``max_cluster_size``, ``method``,
+        ``exact_max``).
+
+    Returns
+    -------
+    dict
+        One key per name (and the extra keys above); plain Python values.
+
+    Raises
+    ------
+    ValueError
+        For a bad graph: N not a positive integer, ``edges`` not of shape (M, 2) or not
+        integers, a node outside ``0..N-1``, a self-loop, a non-square, asymmetric or
+        self-looped adjacency matrix, a Graph passed together with ``edges``, or N without ``edges``.
+    ValueError
+        Also for an unknown observable name, an empty list of names, ``eccentricity_node``
+        without ``node``, and the errors of the functions called (e.g. a ``tau`` window without
+        two distinct sizes, a cluster too large for the exact spectrum).
+
+    References
+    ----------
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Figs. 1-4, Methods and Extended Data Figs. 6, 9 (the observables and their conventions).
+
+    Examples
+    --------
+    >>> compute_observables(4, [(0, 1), (1, 2)], "S1,chi,num_clusters")
+    {'S1': 0.75, 'chi': 0.25, 'num_clusters': 2}
+    >>> compute_observables(4, [(0, 1), (1, 2)], ["n_s", "P_k"])
+    {'n_s': {'s': [1, 3], 'n_s': [0.25, 0.25]}, 'P_k': [0.25, 0.5, 0.25]}
     """
     names = _parse_names(observables)
     g = _as_graph(graph, edges)
