@@ -12,7 +12,7 @@ ETA_C, NU_BAR, BETA = 2.0, EXPONENTS_3D["nu_bar"], EXPONENTS_3D["beta"]
 
 
 def _synthetic_trials(seed=0, trials=60, noise=0.05, step=0.02):
-    """Trials obeying Eq. 6 exactly (S1 = N^-b/nub f(x), S2/S1 = g(x)) with multiplicative noise."""
+    """Trials obeying Eq. 3 exactly (S1 = N^-b/nub f(x), S2/S1 = g(x)) with multiplicative noise."""
     g = np.random.default_rng(seed)
     rows = []
     for n in (500, 2000, 8000):

@@ -38,7 +38,7 @@ def test_ring_walls_S2_S1_crossing_matches_paper(ring_walls):
 
 
 def test_ring_walls_collapse_with_3d_exponents(ring_walls):
-    """Eqs. 6, 7 with eta_c = 2.11 and 3D exponents (beta 0.418, gamma 1.793, nu_bar 2.628).
+    """Eqs. 3, 4 with eta_c = 2.11 and 3D exponents (beta 0.418, gamma 1.793, nu_bar 2.628).
 
     The paper (Fig. 4c,d) shows clear collapses; we require the Houdayer-Hartmann quality
     S < 5 for S1, S2 and chi in |x| <= 1.5 (S ~ 1 is perfect), a worse S at eta_c = 2.11 +- 0.1,

@@ -1,6 +1,6 @@
 r"""Finite-size scaling: thresholds, data collapse, eta(<k>; N) fits, excluded volumes.
 
-Ansatz (Kim, Wu & Han, Eqs. 6, 7): near :math:`\eta_c`, with :math:`\bar\nu = d\nu`,
+Ansatz (Kim, Wu & Han, Eqs. 3, 4): near :math:`\eta_c`, with :math:`\bar\nu = d\nu`,
 
 .. math::
 
@@ -533,7 +533,7 @@ def wrapping_threshold(samples: pd.DataFrame, *, kind: str = "any", n_boot: int 
 
 def scaled(summary: pd.DataFrame, quantity: str, *, eta_c: float, nu_bar: float, beta: float | None = None,
            gamma: float | None = None) -> pd.DataFrame:
-    r"""Scaled coordinates :math:`x = (\eta-\eta_c)N^{1/\bar\nu}` and :math:`y` (Eqs. 6, 7).
+    r"""Scaled coordinates :math:`x = (\eta-\eta_c)N^{1/\bar\nu}` and :math:`y` (Eqs. 3, 4).
 
     ``summary``: one row per (n, eta) with columns ``quantity`` and ``quantity_sem``
     (:func:`tanglenet.ensembles.summarize`).  ``S1``/``S2``: :math:`y = S N^{\beta/\bar\nu}`;
@@ -559,7 +559,7 @@ def scaled(summary: pd.DataFrame, quantity: str, *, eta_c: float, nu_bar: float,
 
     References
     ----------
-    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Eqs. 6, 7.
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Eqs. 3, 4.
 
     Examples
     --------
@@ -671,7 +671,7 @@ def collapse(summary: pd.DataFrame, quantity: str, *, eta_c: float, nu_bar: floa
 
     References
     ----------
-    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Eqs. 6, 7, Figs. 4c, d.
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Eqs. 3, 4, Figs. 4c, d.
 
     Examples
     --------
@@ -720,7 +720,7 @@ def fit_collapse(summary: pd.DataFrame, quantity: str, *, eta_c: float, nu_bar: 
 
     References
     ----------
-    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Eqs. 6, 7; J. Houdayer & A. K. Hartmann, Phys. Rev. B 70, 014418 (2004).
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Eqs. 3, 4; J. Houdayer & A. K. Hartmann, Phys. Rev. B 70, 014418 (2004).
 
     Examples
     --------
@@ -993,7 +993,7 @@ def excluded_volume_mc(model: str, *, samples: int = 1_000_000, rng=None, diamet
 
     References
     ----------
-    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods, Eq. 9 ("Calculation of the excluded volume of rings").
+    Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods, Eq. 7 ("Calculation of the excluded volume of rings").
 
     Examples
     --------

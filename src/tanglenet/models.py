@@ -93,7 +93,7 @@ def excluded_volume(model: str | Shape, diameter: float = 1.0) -> float:
 
     References
     ----------
-    Kim, Wu & Han, Percolation transition in entangled granular networks, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods Eq. 9 (rings); L. Onsager, Ann. N. Y. Acad. Sci. 51, 627 (1949) (disks).
+    Kim, Wu & Han, Percolation transition in entangled granular networks, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods Eq. 7 (rings); L. Onsager, Ann. N. Y. Acad. Sci. 51, 627 (1949) (disks).
 
     Examples
     --------

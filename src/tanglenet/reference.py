@@ -20,7 +20,7 @@ paper.nu_bar           2.64
 paper.tau              2.19        paper, Fig. 3g (n_s ~ s^-tau guide line)
 paper.eta_c_eff        2.15        paper, Extended Data Fig. 7d (chi against |eta - eta_c^eff|)
 paper.k_c_sphere/disk  2.74, 2.27  paper, Extended Data (thresholds of the sphere and disk models)
-exact.vex_ring         pi/3        paper, Methods Eq. 9: v_ex = pi D^3 / 3
+exact.vex_ring         pi/3        paper, Methods Eq. 7: v_ex = pi D^3 / 3
 lit.beta ... omega     3D exponents Lorenz & Ziff 1998; Ballesteros et al. 1999
 lit.eta_c_sphere       2.7351(2)   Lorenz & Ziff, J. Chem. Phys. 114, 3659 (2001)
 lit.eta_c_disk         2.2653(5)   Yi & Tawerghi, PRE 79, 041134 (2009)
@@ -76,7 +76,7 @@ REFERENCES: dict[str, Reference] = {
     "paper.k_c_disk": Reference(2.27, None, "paper", "paper, thin-disk CP threshold <k>_c"),
     "paper.min_mass_g": Reference(3.5, None, "paper", "paper, Methods: clusters lighter than 3.5 g are not weighed"),
     # --- exact ---
-    "exact.vex_ring": Reference(math.pi / 3, 0.0, "exact", "exact: pi D^3/3 (paper, Methods, Eq. 9)"),
+    "exact.vex_ring": Reference(math.pi / 3, 0.0, "exact", "exact: pi D^3/3 (paper, Methods, Eq. 7)"),
     # --- literature: 3D percolation exponents ---
     "lit.beta": Reference(0.418, None, "literature", _3D),
     "lit.gamma": Reference(1.793, None, "literature", _3D),

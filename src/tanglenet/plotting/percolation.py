@@ -230,7 +230,7 @@ def ratio_crossing(table, ax=None, *, eta_c: float | None = None, eta_c_err: flo
 
 def collapse(table, ax=None, *, eta_c: float, observable: str = "S1", beta: float = PAPER_EXPONENTS["beta"],
              gamma: float = PAPER_EXPONENTS["gamma"], nu_bar: float = PAPER_EXPONENTS["nu_bar"], filled: bool | None = None):
-    r"""Fig. 4c, d: finite-size-scaling collapse (paper Eqs. 6, 7).
+    r"""Fig. 4c, d: finite-size-scaling collapse (paper Eqs. 3, 4).
 
     x = :math:`(\eta - \eta_c) N^{1/\bar\nu}`; y = :math:`S_i N^{\beta/\bar\nu}` (``observable`` S1 or S2) or
     :math:`\chi N^{-\gamma/\bar\nu}` (chi).  The paper draws :math:`S_1` empty and :math:`S_2` filled.

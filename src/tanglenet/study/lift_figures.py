@@ -348,7 +348,7 @@ def effective_density_collapse(runs, fits, axes=None, *, eta_c: float = PAPER_FS
     r"""Extended Data Fig. 7e,f (top: :math:`S_1, S_2` and :math:`\chi` against
     :math:`\eta_{\rm eff}`) and Fig. 4e,f (bottom: the collapse
     :math:`S_i N^{\beta/\bar\nu}` and :math:`\chi N^{-\gamma/\bar\nu}` against
-    :math:`(\eta_{\rm eff}-\eta_c)N^{1/\bar\nu}`, paper Eqs. 6, 7).
+    :math:`(\eta_{\rm eff}-\eta_c)N^{1/\bar\nu}`, paper Eqs. 3, 4).
 
     :math:`\eta_{\rm eff}(\langle k\rangle; N)` is the ring-model density with the measured
     :math:`\langle k\rangle`, from the fit :math:`\eta = p_1\langle k\rangle + p_2\langle k\rangle^{p_3}`
