@@ -106,11 +106,11 @@ def mean_sem(table: pd.DataFrame, by, columns, *, count: str = "count") -> pd.Da
 
 
 def ratio_with_error(num, num_err, den, den_err):
-    r""":math:`r = a/b` and :math:`\sigma_r = r\sqrt{(\sigma_a/a)^2 + (\sigma_b/b)^2}` (independent errors).
+    r""":math:`r = a/b` and :math:`\sigma_r = \sqrt{(\sigma_a/b)^2 + (a\sigma_b/b^2)^2}` (independent errors).
 
-    First-order error propagation.  Note the code returns :math:`r\sqrt{\cdot}`, so
-    :math:`\sigma_r` carries the sign of r (negative for a negative ratio); ``a = 0`` gives NaN
-    for arrays (with a ``RuntimeWarning``) and raises for Python floats.
+    First-order error propagation, written so that it holds at :math:`a = 0` (where
+    :math:`\sigma_r = \sigma_a/|b|`; S2 = 0 happens) and is never negative (the same magnitude as
+    :math:`|r|\sqrt{(\sigma_a/a)^2 + (\sigma_b/b)^2}` elsewhere).
 
     Parameters
     ----------
@@ -127,7 +127,7 @@ def ratio_with_error(num, num_err, den, den_err):
     Raises
     ------
     ZeroDivisionError
-        For Python-float ``num`` or ``den`` equal to 0 (arrays give inf/NaN instead).
+        For a Python-float ``den`` equal to 0 (arrays give inf/NaN instead).
 
     References
     ----------
@@ -138,9 +138,12 @@ def ratio_with_error(num, num_err, den, den_err):
     >>> r, err = ratio_with_error(1.0, 0.1, 2.0, 0.2)
     >>> float(r), round(float(err), 6)
     (0.5, 0.070711)
+    >>> r, err = ratio_with_error(0.0, 0.1, -2.0, 0.2)
+    >>> float(r), float(err)
+    (-0.0, 0.05)
     """
     r = num / den
-    return r, r * np.sqrt((num_err / num) ** 2 + (den_err / den) ** 2)
+    return r, np.sqrt((num_err / den) ** 2 + (num * den_err / den ** 2) ** 2)
 
 
 def interpolate(x, xs, ys) -> float:
