@@ -8,6 +8,7 @@ revision.
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import math
@@ -22,7 +23,46 @@ import pandas as pd
 from . import __version__
 
 __all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text", "jsonable", "to_json", "write_json", "write_npz", "write_table", "read_table",
-           "read_configuration", "read_edges", "git_revision", "write_manifest", "read_manifest"]
+           "read_configuration", "read_edges", "git_revision", "write_manifest", "read_manifest", "FolderBusy",
+           "folder_lock", "LOCK_NAME"]
+
+#: The lock file a long-running writer holds in its output folder (:func:`folder_lock`).
+LOCK_NAME = ".lock"
+
+
+class FolderBusy(RuntimeError):
+    """Another live process holds the folder's lock (:func:`folder_lock`)."""
+
+
+@contextmanager
+def folder_lock(folder):
+    """Hold an exclusive lock on ``folder`` (``fcntl.flock`` of ``folder/.lock``, which records the
+    holder's pid) while the block runs, so that two processes never write one result at once (a
+    killed parent's orphaned worker and its restart, say).  The operating system drops the lock
+    when the holder dies, however it dies, so a stale lock file never blocks a resume.  Raises
+    :class:`FolderBusy` naming the holder's pid when another live process holds it.  Where
+    ``fcntl`` does not exist (Windows) the block runs unlocked."""
+    try:
+        import fcntl  # POSIX only: the standard library, not an extra
+    except ImportError:  # pragma: no cover
+        yield
+        return
+    path = Path(folder) / LOCK_NAME
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            if exc.errno not in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
+                raise
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
+            raise FolderBusy(f"{folder} is being written by another process (pid {holder}); "
+                             "let it finish or stop it, then run again (a finished or killed run resumes)") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, str(os.getpid()).encode(), 0)
+        yield
+    finally:
+        os.close(fd)  # closing the descriptor releases the lock
 
 
 @contextmanager

@@ -26,13 +26,14 @@ import json
 import math
 import os
 import time
+from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from ..io import atomic_write_text, write_json, write_manifest, write_table
+from ..io import FolderBusy, atomic_write_text, folder_lock, write_json, write_manifest, write_table
 from ..random import make_rng, resolve_entropy, seed_sequence
 from .config import LEGACY_PARAMS, SPEED_ONLY, TIME_UNIT_S, DemConfig, stored_config
 from .inputs import (NEVER, Layout, build_layout, contact_commands, interaction_commands, molecule_file_text,
@@ -46,6 +47,15 @@ __all__ = ["DemError", "DemResult", "DemRun", "run_dem", "lammps_seeds", "snapsh
 STATE_VERSION = 1
 MAX_LAMMPS_SEED = 900_000_000
 
+
+
+def _launch_rank() -> int:
+    """This process's MPI rank as its launcher tells it (MPICH/Hydra, Open MPI, Slurm), before LAMMPS
+    starts; 0 when not launched by one."""
+    for var in ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMIX_RANK", "SLURM_PROCID"):
+        if os.environ.get(var, "").isdigit():
+            return int(os.environ[var])
+    return 0
 
 
 class DemError(RuntimeError):
@@ -645,8 +655,14 @@ class DemRun:
     def run(self) -> DemResult:
         cfg = self.cfg
         state = self._check_folder()
-        self._start_lammps()
+        held = ExitStack()
+        if _launch_rank() == 0:  # one writer per folder: a second process (an orphaned worker, a rerun) stops
+            try:                 # here, before LAMMPS opens the folder's log
+                held.enter_context(folder_lock(self.out))
+            except FolderBusy as exc:
+                raise DemError(str(exc)) from None
         try:
+            self._start_lammps()
             bar = None
             if state is None or state.get("restart") is None:
                 state = self._new_run()
@@ -670,6 +686,7 @@ class DemRun:
             state = self._shake(state)
         finally:
             self._write_timing()
+            held.close()
             if self.lmp is not None:
                 self.lmp.close()
                 self.lmp = None

@@ -13,7 +13,9 @@ own process keeps LAMMPS (and its MPI library) out of the caller's process.
 
 from __future__ import annotations
 
+import ctypes
 import json
+import signal
 import subprocess
 import sys
 import tempfile
@@ -79,6 +81,15 @@ def launcher_command(ranks: int, launcher: str | None = None) -> list[str]:
     return [mpiexec_path(), "-n", str(int(ranks))]
 
 
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
+    """Linux: the child gets SIGTERM when the process that started it dies (however it dies), so a
+    killed ``tanglenet dem run`` leaves no worker writing on in its folders."""
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
 def run_workers(specs: list[dict], *, jobs: int = 1, ranks: int = 1, poll_s: float = 0.2,
                 launcher: str | None = None) -> list[dict]:
     """Run each spec (the dict of a SPEC.json) as ``python -m tanglenet.dem.worker``, at most ``jobs``
@@ -98,7 +109,8 @@ def run_workers(specs: list[dict], *, jobs: int = 1, ranks: int = 1, poll_s: flo
                 path.write_text(json.dumps(spec))
                 log = open(folder / "worker.log", "a")
                 proc = subprocess.Popen(launcher + [sys.executable, "-m", "tanglenet.dem.worker", str(path)],
-                                        stdout=log, stderr=subprocess.STDOUT)
+                                        stdout=log, stderr=subprocess.STDOUT,
+                                        preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None)
                 running.append((k, folder, proc, log, time.perf_counter()))
             for item in list(running):
                 k, folder, proc, log, t0 = item
