@@ -22,7 +22,8 @@ import pandas as pd
 from . import __version__
 
 __all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text", "jsonable", "to_json", "write_json", "write_npz", "write_table", "read_table",
-           "read_configuration", "read_edges", "git_revision", "write_manifest", "read_manifest"]
+           "read_configuration", "read_edges", "git_revision", "write_manifest", "read_manifest", "manifest_kind",
+           "OutputRefused", "check_output_folder", "check_output_file", "check_not_input"]
 
 
 @contextmanager
@@ -97,7 +98,10 @@ def jsonable(obj, *, finite_only: bool = False):
     return obj
 
 
-def to_json(obj, indent: int | None = 2) -> str:
+def to_json(obj, indent: int | None = 2, *, strict: bool = False) -> str:
+    """JSON text of ``obj``; ``strict``: NaN and infinities become ``null`` (RFC 8259 JSON)."""
+    if strict:
+        return json.dumps(jsonable(obj, finite_only=True), indent=indent, default=_json_default, allow_nan=False)
     return json.dumps(obj, indent=indent, default=_json_default, allow_nan=True)
 
 
@@ -181,11 +185,141 @@ def write_manifest(folder, params: dict, entropy: int | None, **extra) -> Path:
     """``manifest.json`` with the parameters, root entropy, version and git revision."""
     data = {"tanglenet_version": __version__, "git_revision": git_revision(), "entropy": entropy,
             "params": params, **extra}
-    return write_json(Path(folder) / "manifest.json", data)
+    return atomic_write_text(Path(folder) / "manifest.json", to_json(data, strict=True) + "\n")
 
 
 def read_manifest(folder) -> dict:
+    """The ``manifest.json`` of a result folder; every failure is a ``ValueError`` naming the file."""
     path = Path(folder) / "manifest.json"
     if not path.exists():
+        if Path(folder).exists() and not Path(folder).is_dir():
+            raise ValueError(f"{folder} is a file, not a result folder")
         raise ValueError(f"{folder} has no manifest.json")
-    return json.loads(path.read_text())
+    if not path.is_file():
+        raise ValueError(f"{path} is not a file")
+    try:
+        data = json.loads(path.read_text())
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path} is not a JSON manifest (not UTF-8 text)") from exc
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path} is not valid JSON: {exc}") from exc
+    if not isinstance(data, dict):
+        raise ValueError(f"{path} is not a manifest (a JSON {type(data).__name__}, not an object)")
+    return data
+
+
+# ---------------------------------------------------------------------------------------
+# The output policy: an output folder belongs to one kind of result, an output is never an input
+# ---------------------------------------------------------------------------------------
+
+class OutputRefused(ValueError):
+    """An output path that this command may not write (another result, unrelated files, an input)."""
+
+
+#: Manifests written before results carried a ``kind``: their command or contents say which they are.
+_LEGACY_COMMANDS = {"experiment summarize": "tanglenet.experiment.summarize",
+                    "experiment fit-evolution": "tanglenet.experiment.fit-evolution",
+                    "experiment volume": "tanglenet.experiment.volume"}
+
+
+def manifest_kind(manifest: dict) -> str | None:
+    """The kind of result a manifest describes (``"tanglenet.sweep"``, ``"tanglenet.dem.run"``, ...).
+
+    Manifests without a ``kind`` (older DEM runs and experiment commands) are recognised by
+    their parameters; ``None`` if nothing says."""
+    kind = manifest.get("kind")
+    if isinstance(kind, str):
+        return kind
+    params = manifest.get("params")
+    if isinstance(params, dict):
+        if params.get("command") in _LEGACY_COMMANDS:
+            return _LEGACY_COMMANDS[params["command"]]
+        if {"theta", "n", "times"} <= set(params) and ("layout" in manifest or "derived" in manifest):
+            return "tanglenet.dem.run"
+    return None
+
+
+def _visible(folder: Path) -> list[Path]:
+    return sorted(p for p in folder.iterdir() if not p.name.startswith("."))
+
+
+def _resolved(path) -> Path:
+    return Path(path).expanduser().resolve()
+
+
+def check_not_input(out, inputs, *, what: str = "--out") -> None:
+    """Refuse an output path that is an input, or a folder that contains one (it would be written over).
+
+    ``inputs``: the files or folders the command reads."""
+    o = _resolved(out)
+    for src in inputs:
+        if src is None:
+            continue
+        i = _resolved(src)
+        if o == i:
+            raise OutputRefused(f"{what} {out} is the input {src}; write the result somewhere else")
+        if o in i.parents:
+            raise OutputRefused(f"{what} {out} contains the input {src}; write the result somewhere else")
+
+
+def check_output_file(out, *, inputs=(), what: str = "--out") -> None:
+    """Refuse an output file that is an input, an existing folder, or a file inside a result folder."""
+    out = Path(out)
+    check_not_input(out, inputs, what=what)
+    if out.is_dir():
+        raise OutputRefused(f"{what} {out} is a folder; give a file name")
+    if out.parent.is_file():
+        raise OutputRefused(f"{what} {out}: {out.parent} is a file, not a folder")
+    if out.name == "manifest.json" or (out.parent / "manifest.json").is_file():
+        raise OutputRefused(f"{what} {out} lies in the result folder {out.parent} (it has a manifest.json); "
+                            "write the file somewhere else")
+
+
+def check_output_folder(folder, kind: str, *, params: dict | None = None, inputs=(), force: bool = False,
+                        what: str = "--out", own=None, force_option: str | None = "--force") -> dict | None:
+    """May a command that makes results of ``kind`` write into ``folder``?  Creates nothing.
+
+    Refused (:class:`OutputRefused`, one line naming the folder): a path that is a file; a folder
+    whose manifest says it holds another kind of result; a non-empty folder without a manifest
+    (hidden files aside), unless every entry passes ``own`` (a predicate on a path: files this
+    command itself makes, e.g. the per-run folders of a DEM batch); an output that is or contains
+    one of ``inputs``; and, when ``params`` is given, a folder of the same kind made with other
+    parameters.  ``force`` lifts the last three refusals (never a file, or an input); the
+    messages name ``force_option`` (None: the command has no such option).  Returns the folder's
+    manifest (same kind: a resume or a rerun), else ``None``.
+    """
+    hint = f" (or {force_option} to write into it)" if force_option else ""
+    folder = Path(folder)
+    check_not_input(folder, inputs, what=what)
+    if folder.exists() and not folder.is_dir():
+        raise OutputRefused(f"{what} {folder} is a file, not a folder")
+    for parent in folder.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise OutputRefused(f"{what} {folder}: {parent} is a file, not a folder")
+            break
+    if not folder.exists():
+        return None
+    entries = _visible(folder)
+    if not (folder / "manifest.json").exists():
+        if entries and not force and not (own is not None and all(own(p) for p in entries)):
+            names = ", ".join(p.name for p in entries[:3]) + (", ..." if len(entries) > 3 else "")
+            raise OutputRefused(f"{what} {folder} is not empty ({names}) and holds no result of this command; "
+                                f"use another folder{hint}")
+        return None
+    man = read_manifest(folder)
+    have = manifest_kind(man)
+    if have != kind and not force:
+        raise OutputRefused(f"{what} {folder} holds a {have or 'unknown'!s} result, not a {kind} one; "
+                            "use another folder")
+    if have != kind:
+        return None
+    if params is not None and not force:
+        old = man.get("params", {})
+        new = json.loads(to_json(jsonable(params, finite_only=True)))
+        diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+        if diff:
+            raise OutputRefused(f"{what} {folder} holds a {kind} result made with other parameters "
+                                f"({', '.join(diff)}); use another folder"
+                                + (f", or {force_option} to replace it" if force_option else ""))
+    return man

@@ -20,8 +20,8 @@ app = typer.Typer(
 
 
 def echo_json(obj) -> None:
-    """Print one JSON object to stdout."""
-    sys.stdout.write(to_json(obj) + "\n")
+    """Print one JSON object to stdout (strict JSON: NaN and infinities are null)."""
+    sys.stdout.write(to_json(obj, strict=True) + "\n")
 
 
 def fail(message: str, code: int = 2):

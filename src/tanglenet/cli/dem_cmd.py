@@ -16,6 +16,10 @@ dem_app = typer.Typer(name="dem", no_args_is_help=True, pretty_exceptions_enable
                            "lifting (needs: pip install 'tanglenet\\[dem]').")
 app.add_typer(dem_app, name="dem")
 
+#: `dem run` refuses a run estimated to take longer than this without --yes (the paper's N = 4000 at 8 s:
+#: about half a day on one core).
+MAX_DAYS = 7.0
+
 
 def _stored_entropy(out: Path) -> int | None:
     """The root entropy of runs already in ``out`` (resuming without --seed), else None."""
@@ -57,9 +61,11 @@ def check(json_out: bool = typer.Option(False, "--json", help="Print one JSON ob
 
 @dem_app.command("run")
 def run(
-    theta: str = typer.Option("72", help="Opening angle(s) in degrees, in (0, 180); a comma list runs each."),
-    n: int = typer.Option(500, "--n", help="Number of C-particles N."),
-    times: str = typer.Option("0,1,2,4,8", help="Snapshot times in seconds of shaking (0 = settled packing)."),
+    theta: Optional[str] = typer.Option(None, help="Opening angle(s) in degrees, in (0, 180); a comma list runs "
+                                                   "each (default: theta of --config, else 72)."),
+    n: Optional[int] = typer.Option(None, "--n", help="Number of C-particles N (default: n of --config, else 500)."),
+    times: Optional[str] = typer.Option(None, help="Snapshot times in seconds of shaking (0 = settled packing; "
+                                                   "default: times of --config, else 0,1,2,4,8)."),
     seed: Optional[int] = typer.Option(None, help="Root SeedSequence entropy; fresh entropy (recorded) if omitted."),
     out: Path = typer.Option(..., "--out", help="Output folder (one run), or parent of theta<th>_r<r> folders."),
     replicas: int = typer.Option(1, help="Independent replicas per theta (spawn key (theta index, replica))."),
@@ -78,14 +84,29 @@ def run(
                                        help="Allow more ranks x threads x jobs than this machine has cores."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bar (single runs)."),
     lift_after: bool = typer.Option(False, "--lift", help="Then lift the clusters from the last snapshot."),
+    yes: bool = typer.Option(False, "--yes", help=f"Run even if the estimate (printed before LAMMPS starts) exceeds "
+                                                  f"{MAX_DAYS:g} days."),
     json_out: bool = typer.Option(False, "--json", help="Print a JSON summary."),
 ):
     """Pour N C-particles into the funnel, let them settle, shake, and write snapshots and networks."""
     from ..dem.config import DemConfig, load_config
     from ..random import resolve_entropy
+    from ..dem.run import (DemError, check_batch_folder, check_estimate, check_run_folder, format_estimate, run_dem,
+                           run_estimate)
 
-    thetas = _float_list(theta, "--theta")
-    t_list = _float_list(times, "--times")
+    base = load_config(config) if config is not None else {}
+    # the command line wins over --config, which wins over the defaults (72 degrees, N = 500, 0,1,2,4,8 s)
+    if theta is not None:
+        thetas = _float_list(theta, "--theta")
+    else:
+        thetas = [base.get("theta", DemConfig.theta)]
+    t_list = _float_list(times, "--times") if times is not None else list(base.get("times", DemConfig.times))
+    if n is None:
+        n = base.get("n", DemConfig.n)
+    if len(set(thetas)) != len(thetas):
+        raise ValueError(f"--theta has duplicates: {theta}")
+    if len(set(t_list)) != len(t_list):
+        raise ValueError(f"--times has duplicates: {times}")
     if replicas < 1:
         raise ValueError(f"--replicas must be >= 1, got {replicas}")
     if mpi is not None and mpi < 1:
@@ -97,12 +118,11 @@ def run(
     if launcher is not None and not launcher.strip():
         raise ValueError("--launcher must not be empty")
     cores = os.cpu_count() or 1
-    runs_at_once = min(jobs or 1, len(_float_list(theta, "--theta")) * replicas)
+    runs_at_once = min(jobs or 1, len(thetas) * replicas)
     need = (mpi or 1) * threads * runs_at_once
     if need > cores and not oversubscribe and launcher is None:
         raise ValueError(f"--mpi {mpi or 1} x --threads {threads} x {runs_at_once} run(s) at once = {need} cores, "
                          f"but this machine has {cores}; lower them or pass --oversubscribe")
-    base = load_config(config) if config is not None else {}
     if first_wave:  # the first wave's input; values in --config still win
         stiff = DemConfig.first_wave()
         base = {k: getattr(stiff, k) for k in ("contact_style", "stiffness", "timestep", "pour_method")} | base
@@ -118,17 +138,24 @@ def run(
             if not single:
                 d["spawn_key"] = [p, r]
             cfg = DemConfig.from_dict(d)  # validates before anything starts
-            folder = out if single else out / f"theta{th:g}_r{r}"
+            folder = out if single else out / f"theta{cfg.theta:g}_r{r}"
             specs.append((cfg, folder))
-    for cfg, _ in specs:  # geometry errors (N does not fit, too soft a spring) before any run starts
+    if not single:
+        check_batch_folder(out)
+    for cfg, folder in specs:  # refusals before any run starts: the folder, the geometry, the cost
         from ..dem.inputs import build_layout, check_stiffness
 
-        check_stiffness(cfg, build_layout(cfg))
+        check_run_folder(folder)
+        layout = build_layout(cfg)
+        check_stiffness(cfg, layout)
+        est = run_estimate(cfg, layout, cores=(mpi or 1) * threads)
+        check_estimate(est, max_wall_s=MAX_DAYS * 86400, confirmed=yes)
+    # the estimate, on stderr (stdout stays the JSON summary)
+    typer.echo(f"dem run: theta = {specs[-1][0].theta:g}, N = {specs[-1][0].n}: {format_estimate(est)}"
+               + (f" (each of {len(specs)} runs)" if len(specs) > 1 else ""), err=True)
     _lammps_or_fail()
     results = []
     if single and (mpi is None or mpi == 1):
-        from ..dem.run import DemError, run_dem
-
         cfg, folder = specs[0]
         try:
             res = run_dem(cfg, folder, progress=progress)

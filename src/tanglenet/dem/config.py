@@ -55,6 +55,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..observables import _parse_names
 from .particles import default_num_spheres
 
 __all__ = ["DemConfig", "TIME_UNIT_S", "G_SI", "D_SI", "load_config", "CONTACT_STYLES", "ACCELERATORS",
@@ -182,6 +183,8 @@ class DemConfig:
         def bad(name, why):
             raise ValueError(f"DEM parameter {name} = {getattr(self, name)!r}: {why}")
 
+
+        _check_types(self)
         object.__setattr__(self, "times", tuple(sorted(float(t) for t in self.times)))
         object.__setattr__(self, "spawn_key", tuple(int(k) for k in self.spawn_key))
         if not (isinstance(self.theta, (int, float)) and math.isfinite(self.theta) and 0 < self.theta < 180):
@@ -244,6 +247,11 @@ class DemConfig:
             bad("checkpoint_s", "must be > 0 seconds")
         if self.observables is not None and not isinstance(self.observables, str):
             bad("observables", "must be a string ('all' or a comma list) or None")
+        if self.observables:  # an unknown name is refused now, not found after hours of shaking
+            try:
+                _parse_names(self.observables)
+            except ValueError as exc:
+                bad("observables", str(exc))
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
@@ -276,11 +284,41 @@ class DemConfig:
         if unknown:
             raise ValueError(f"unknown DEM parameter(s): {', '.join(unknown)}; known: {', '.join(sorted(names))}")
         data = dict(data)
-        if "times" in data:
-            data["times"] = tuple(data["times"])
-        if "spawn_key" in data:
-            data["spawn_key"] = tuple(data["spawn_key"])
+        for name in ("times", "spawn_key"):
+            if isinstance(data.get(name), list):
+                data[name] = tuple(data[name])
         return cls(**data)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _check_types(cfg: "DemConfig") -> None:
+    """Every parameter has the type its field declares (a config file may hold "10" for 10): a
+    ``ValueError`` naming the parameter, before any value is used."""
+    for f in dataclasses.fields(cfg):
+        v = getattr(cfg, f.name)
+        kind = str(f.type)
+        if v is None and "None" in kind:
+            continue
+        if kind.startswith("tuple"):
+            ok = isinstance(v, (tuple, list)) and all(_is_number(x) for x in v)
+            want = "a list of numbers"
+        elif kind.startswith("float"):
+            ok, want = _is_number(v), "a number"
+        elif kind.startswith("int"):
+            ok = _is_number(v) and float(v).is_integer()
+            want = "an integer"
+        elif kind.startswith("bool"):
+            ok, want = isinstance(v, bool), "true or false"
+        elif kind.startswith("str"):
+            ok, want = isinstance(v, str), "a string"
+        else:  # pragma: no cover - a field of another type
+            continue
+        if not ok:
+            raise ValueError(f"DEM parameter {f.name} = {v!r}: must be {want}"
+                             + (" or null" if "None" in kind else ""))
 
 
 #: what a run folder made before these parameters existed was made with (its manifest lacks them)
@@ -302,7 +340,12 @@ def load_config(path) -> dict:
     path = Path(path)
     if not path.exists():
         raise ValueError(f"config file not found: {path}")
-    text = path.read_text()
+    if not path.is_file():
+        raise ValueError(f"config {path} is not a file")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not a text file (not UTF-8)") from exc
     if path.suffix == ".toml":
         import tomllib
 

@@ -31,9 +31,29 @@ from .particles import CParticle, build_c_particle
 __all__ = ["Layout", "build_layout", "molecule_file_text", "setup_commands", "pour_commands", "contact_commands",
            "wall_fix_args", "damping_rate", "accelerator_commands", "particle_mass", "sequential_pour",
            "placement_commands", "check_stiffness",
-           "interaction_commands", "resume_commands", "shake_start_commands", "near_wall_commands", "NEVER"]
+           "interaction_commands", "resume_commands", "shake_start_commands", "near_wall_commands", "NEVER",
+           "lammps_path", "LAMMPS_UNSAFE"]
 
 NEVER = 10 ** 15  #: the shaking start step before shaking starts
+
+#: Characters of a file name that LAMMPS would read as syntax even inside the double quotes that
+#: :func:`lammps_path` puts around every path: the quote itself, and in the file names of
+#: write_restart/read_restart/write_dump ``*`` (the time step) and ``%`` (one file per processor).
+#: Everything else (spaces, ``#``, ``$``, ``'``) is safe between double quotes.
+LAMMPS_UNSAFE = ('"', "*", "%")
+
+
+def lammps_path(path) -> str:
+    """``path`` as one LAMMPS argument: in double quotes, so that spaces, ``#`` (a comment) and
+    ``$`` (a variable) are read literally.  A path LAMMPS cannot take literally
+    (:data:`LAMMPS_UNSAFE`, or a control character such as a newline) is refused with a
+    ``ValueError`` naming it."""
+    text = str(path)
+    bad = sorted({c for c in text if c in LAMMPS_UNSAFE or ord(c) < 32 or ord(c) == 127})
+    if bad:
+        raise ValueError(f"the path {text!r} contains {', '.join(repr(c) for c in bad)}, which LAMMPS would "
+                         "read as part of its input syntax; use a folder name without them")
+    return f'"{text}"'
 
 
 @dataclass(frozen=True)
@@ -191,7 +211,7 @@ def setup_commands(cfg: DemConfig, layout: Layout, molecule_path: Path, *, ranks
         f"region box block {_g(lo[0])} {_g(hi[0])} {_g(lo[1])} {_g(hi[1])} {_g(lo[2])} {_g(hi[2])} units box",
         f"create_box {layout.template.num_spheres} box",
         "fix prop all property/atom mol ghost yes",
-        f"molecule cpart {molecule_path}",
+        f"molecule cpart {lammps_path(molecule_path)}",
         f"timestep {_g(cfg.timestep)}",
     ]
     return cmds
@@ -332,7 +352,7 @@ def resume_commands(cfg: DemConfig, layout: Layout, restart: Path, *, shake_star
     cmds = accelerator_commands(cfg)
     if ranks > 1:
         cmds.append("processors * * 1")
-    cmds += [f"read_restart {restart}", "fix prop all property/atom mol ghost yes"]
+    cmds += [f"read_restart {lammps_path(restart)}", "fix prop all property/atom mol ghost yes"]
     return cmds + interaction_commands(cfg, layout, shake_start=shake_start)
 
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,19 +33,83 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..io import atomic_write_text, write_json, write_manifest, write_table
+from ..io import OutputRefused, atomic_write_text, check_output_folder, write_json, write_manifest, write_table
+from ..resources import format_bytes, require_memory
 from ..random import make_rng, resolve_entropy, seed_sequence
 from .config import LEGACY_PARAMS, SPEED_ONLY, TIME_UNIT_S, DemConfig, stored_config
 from .inputs import (NEVER, Layout, build_layout, contact_commands, interaction_commands, molecule_file_text,
                      near_wall_commands, placement_commands, pour_commands, resume_commands, sequential_pour,
-                     setup_commands, shake_start_commands, wall_fix_args, check_stiffness)
+                     setup_commands, shake_start_commands, wall_fix_args, check_stiffness, lammps_path)
 from .particles import ring_frames
 
 __all__ = ["DemError", "DemResult", "DemRun", "run_dem", "lammps_seeds", "snapshot_name", "read_state",
-           "in_container_network", "snapshot_packing", "particle_volume"]
+           "in_container_network", "snapshot_packing", "particle_volume", "DEM_KIND", "check_run_folder",
+           "check_batch_folder", "run_estimate", "format_estimate", "check_estimate", "ATOM_STEPS_PER_CORE_S",
+           "BYTES_PER_ATOM"]
 
 STATE_VERSION = 1
 MAX_LAMMPS_SEED = 900_000_000
+#: The kind of result a run folder holds (its manifest says so; older ones are recognised by their contents).
+DEM_KIND = "tanglenet.dem.run"
+#: Files a run folder may hold before its manifest: the log of the worker process that runs it.
+_PRE_MANIFEST = ("worker.log",)
+#: Folder names of the runs of a batch (`tanglenet dem run` with several theta or replicas).
+_BATCH_RUN = re.compile(r"theta[0-9.e+-]+_r[0-9]+")
+#: Throughput assumed by :func:`run_estimate`: atom-steps per second on one core (docs/dem.md measured
+#: 1.2e6 to 6.7e6 for N = 500 on this package's inputs), and LAMMPS's memory per atom (sphere atoms with
+#: rigid bodies, granular contact history and neighbour lists; a generous figure).
+ATOM_STEPS_PER_CORE_S = 3.0e6
+BYTES_PER_ATOM = 4096
+#: Settling steps assumed by the estimate (a settled N = 500 packing took ~50 000; the bound is settle_max).
+SETTLE_STEPS_TYPICAL = 50_000
+
+
+def check_run_folder(out) -> dict | None:
+    """May a run be written into (or resumed from) ``out``?  Refused: a file, a folder holding another
+    kind of result, a non-empty folder without a manifest (:func:`tanglenet.io.check_output_folder`), and
+    a path LAMMPS could not read literally (:func:`tanglenet.dem.inputs.lammps_path`).  Creates nothing."""
+    lammps_path(Path(out) / "log.lammps")
+    return check_output_folder(out, DEM_KIND, own=lambda p: p.name in _PRE_MANIFEST, force_option=None)
+
+
+def check_batch_folder(out) -> None:
+    """May the runs of a batch (``theta<th>_r<r>`` folders) go into ``out``?  It must be new, empty or hold
+    only such folders (each then checked by :func:`check_run_folder`)."""
+    out = Path(out)
+    lammps_path(out / "log.lammps")
+    if (out / "manifest.json").exists():
+        raise OutputRefused(f"--out {out} holds a single result (it has a manifest.json); a batch of runs "
+                            "(several --theta or --replicas) needs a folder of its own")
+    check_output_folder(out, "tanglenet.dem.batch", own=lambda p: p.is_dir() and bool(_BATCH_RUN.fullmatch(p.name)),
+                        force_option=None)
+
+
+def run_estimate(cfg: DemConfig, layout: Layout, *, cores: int = 1) -> dict:
+    """What a run will cost, before LAMMPS starts: atoms, steps (settling assumed typical, bounded by
+    ``settle_max``), wall time at :data:`ATOM_STEPS_PER_CORE_S` per core, and memory at
+    :data:`BYTES_PER_ATOM`.  Rough (a factor of 2 either way), for refusing absurd requests."""
+    atoms = int(cfg.n) * int(layout.template.num_spheres)
+    settle = min(SETTLE_STEPS_TYPICAL, int(cfg.settle_max / cfg.timestep))
+    shake = cfg.steps_for(max(cfg.times))
+    seconds = atoms * (settle + shake) / (ATOM_STEPS_PER_CORE_S * max(1, int(cores)))
+    return {"atoms": atoms, "settle_steps": settle, "shake_steps": shake, "wall_s": seconds,
+            "memory_bytes": atoms * BYTES_PER_ATOM, "cores": int(cores)}
+
+
+def format_estimate(est: dict) -> str:
+    """One line: 'N atoms, S steps, about H h on C core(s), M of memory'."""
+    hours = est["wall_s"] / 3600
+    wall = f"{est['wall_s'] / 60:.1f} min" if hours < 1 else (f"{hours:.1f} h" if hours < 48 else f"{hours / 24:.0f} days")
+    return (f"{est['atoms']} atoms, about {est['settle_steps']} settling + {est['shake_steps']} shaking steps: "
+            f"about {wall} on {est['cores']} core(s) and {format_bytes(est['memory_bytes'])} of memory")
+
+
+def check_estimate(est: dict, *, max_wall_s: float, confirmed: bool) -> None:
+    """Refuse a run that cannot fit in memory, or (unless ``confirmed``) would take longer than ``max_wall_s``."""
+    require_memory(est["memory_bytes"], f"a DEM run of {est['atoms']} atoms", "lower --n")
+    if est["wall_s"] > max_wall_s and not confirmed:
+        raise ValueError(f"this run would take {format_estimate(est)}, more than {max_wall_s / 86400:g} days; "
+                         "lower --n or the last of --times, or pass --yes to run it anyway")
 
 
 
@@ -203,6 +268,7 @@ class DemRun:
         self.resume = resume
         self.stop_after = stop_after
         self.placements = None if placements is None else validate_placements(placements, cfg.n)
+        lammps_path(self.out / "log.lammps")  # a folder name LAMMPS cannot read is refused before anything
         self.layout: Layout = build_layout(self._stored_geometry(cfg))
         check_stiffness(cfg, self.layout)
         self.entropy = resolve_entropy(cfg.seed if cfg.seed is not None else self._stored_entropy())
@@ -411,7 +477,7 @@ class DemRun:
         tmp = path.with_name(path.name + ".tmp")
         if self.rank == 0:
             path.parent.mkdir(parents=True, exist_ok=True)
-        self.cmd(f"write_restart {tmp}")
+        self.cmd(f"write_restart {lammps_path(tmp)}")
         if self.rank == 0:
             os.replace(tmp, path)
         return rel
@@ -423,12 +489,13 @@ class DemRun:
         tmp = path.with_name(path.name + ".tmp")
         if self.rank == 0:
             path.parent.mkdir(parents=True, exist_ok=True)
-        self.cmd(f"write_dump all custom {tmp} id mol type x y z radius modify sort id")
+        self.cmd(f"write_dump all custom {lammps_path(tmp)} id mol type x y z radius modify sort id")
         if self.rank == 0:
             os.replace(tmp, path)
 
     # ------------------------------------------------------------------ stages
     def _check_folder(self) -> dict | None:
+        check_run_folder(self.out)
         try:
             self.out.mkdir(parents=True, exist_ok=True)
             probe = self.out / f".write-probe-{os.getpid()}"
@@ -461,7 +528,7 @@ class DemRun:
 
         self.lmp = new_lammps()
         self.rank = int(self.lmp.extract_setting("world_rank"))
-        self.cmd(f"log {self.out / 'log.lammps'} append")
+        self.cmd(f"log {lammps_path(self.out / 'log.lammps')} append")
 
     def _new_run(self) -> dict:
         cfg, lay = self.cfg, self.layout
@@ -470,7 +537,7 @@ class DemRun:
         params["seed"] = self.entropy
         from .engine import import_lammps
 
-        self._write(write_manifest, self.out, params, self.entropy)
+        self._write(write_manifest, self.out, params, self.entropy, kind=DEM_KIND)
         manifest = json.loads((self.out / "manifest.json").read_text()) if self.rank == 0 else {}
         if self.rank == 0:
             manifest.update({"derived": cfg.derived(), "layout": lay.to_dict(), "lammps_seeds": list(seeds),
