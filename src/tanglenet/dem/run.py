@@ -464,9 +464,9 @@ class DemRun:
             self.lmp = None
 
     # ------------------------------------------------------------------ files
-    def _write(self, fn, *args):
+    def _write(self, fn, *args, **kwargs):
         if self.rank == 0:
-            fn(*args)
+            fn(*args, **kwargs)
 
     def _commit_state(self, state: dict) -> None:
         self._write(write_json, self.out / "state.json", state)
