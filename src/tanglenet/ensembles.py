@@ -33,6 +33,7 @@ import hashlib
 import itertools
 import json
 import os
+import threading
 import time
 import uuid
 from dataclasses import asdict, dataclass
@@ -42,15 +43,16 @@ import numba
 import numpy as np
 import pandas as pd
 
-from .io import read_manifest, write_manifest, write_table
-from .models import MODELS, draw_configuration, links_of, model_names, sample
-from .observables import compute_observables
+from .io import check_output_folder, read_manifest, write_manifest, write_table
+from .models import MODELS, box_for, configuration_memory, draw_configuration, links_of, model_names, sample
+from .observables import _parse_names, compute_observables
+from .resources import format_bytes, require_memory
 from .random import resolve_entropy, seed_sequence
 from .spanning import face_bits, first_spanning
 from .shapes import get_shape, shape_names
 from .sweep import box_for_sweep, sample_sweep, sweep_configuration, wrapping_of
 
-__all__ = ["SweepSpec", "NZSpec", "parse_range", "grid_points", "run_trial", "run_sweep", "load_trials",
+__all__ = ["SweepSpec", "NZSpec", "check_sweep", "check_nz", "parse_range", "grid_points", "run_trial", "run_sweep", "load_trials",
            "load_arrays", "summarize", "summarize_arrays", "run_nz", "load_nz", "dask_client", "SCALARS"]
 
 SWEEP_KIND = "tanglenet.sweep"
@@ -62,6 +64,10 @@ MODELS = MODELS
 SCALARS = ("S1", "S2", "chi", "mean_degree", "num_links", "num_clusters")
 WRAP_COLUMNS = ("wrap_any", "wrap_x", "wrap_y", "wrap_z", "wrap_all", "wrap_one")
 KEY_COLUMNS = ("point", "trial", "model", "n", "eta", "periodic")
+#: The most densities a grid may have (a finer one is a typo, or a single-pass sweep's job).
+MAX_DENSITIES = 100_000
+#: Bytes of one stored row (a trial of a grid sweep; one density of a single-pass curve), in memory.
+ROW_BYTES = 256
 
 
 def parse_range(text: str, what: str = "--eta") -> list[float]:
@@ -82,6 +88,9 @@ def parse_range(text: str, what: str = "--eta") -> list[float]:
         if stop < start:
             raise ValueError(f"{what}: stop {stop} is smaller than start {start}")
         k = int(np.floor((stop - start) / step + 1e-9))
+        if k + 1 > MAX_DENSITIES:
+            raise ValueError(f"{what}: {text!r} gives {k + 1:.3g} densities, more than {MAX_DENSITIES}; "
+                             "use a larger step")
         values = [round(start + i * step, 12) for i in range(k + 1)]
     else:
         try:
@@ -90,10 +99,20 @@ def parse_range(text: str, what: str = "--eta") -> list[float]:
             raise ValueError(f"{what}: {text!r} is not a comma list of numbers") from None
         if not values:
             raise ValueError(f"{what}: empty list")
+        if len(values) > MAX_DENSITIES:
+            raise ValueError(f"{what}: {len(values)} densities, more than {MAX_DENSITIES}")
     for v in values:
         if not np.isfinite(v) or v <= 0:
             raise ValueError(f"{what}: densities must be finite and > 0, got {v}")
+    _check_unique(values, what)
     return values
+
+
+def _check_unique(values, what: str) -> None:
+    rounded = [round(float(v), 12) for v in values]
+    if len(set(rounded)) != len(rounded):
+        dup = sorted({v for v in rounded if rounded.count(v) > 1})
+        raise ValueError(f"{what}: duplicate densities {dup}")
 
 
 def _check_model(model: str) -> None:
@@ -141,12 +160,17 @@ class SweepSpec:
         dens = tuple(round(float(x), 12) for x in self.densities)
         if not dens or any(not np.isfinite(x) or x <= 0 for x in dens):
             raise ValueError(f"densities must be finite and > 0, got {self.densities!r}")
+        if len(dens) > MAX_DENSITIES:
+            raise ValueError(f"{len(dens)} densities, more than {MAX_DENSITIES}")
+        _check_unique(dens, "densities")
         object.__setattr__(self, "densities", dens)
         if isinstance(self.trials, bool) or int(self.trials) != self.trials or int(self.trials) <= 0:
             raise ValueError(f"trials must be a positive integer, got {self.trials!r}")
         object.__setattr__(self, "trials", int(self.trials))
         object.__setattr__(self, "boundaries", tuple(bool(b) for b in self.boundaries))
         object.__setattr__(self, "observables", tuple(self.observables))
+        if self.observables:
+            _parse_names(list(self.observables))  # an unknown name is refused before the folder is made
         for m in models:
             if m == "er":
                 for n in self.ns:
@@ -246,32 +270,49 @@ def _run_batch(points, keys, entropy, observables, diameter):
     return [run_trial(points[p], p, r, entropy, observables=observables, diameter=diameter) for p, r in keys]
 
 
-def _worker_init():
+def _watch_parent(ppid: int, every_s: float = 0.5) -> None:
+    """Exit this worker as soon as the process that started it is gone (killed, even by SIGKILL):
+    a pool worker must not outlive the sweep it works for."""
+    while True:
+        time.sleep(every_s)
+        if os.getppid() != ppid:
+            os._exit(1)
+
+
+def _worker_init(ppid: int | None = None):
     numba.set_num_threads(1)
+    if ppid is not None:
+        threading.Thread(target=_watch_parent, args=(ppid,), daemon=True, name="tanglenet-parent-watch").start()
 
 
 def dask_client(address: str):
-    """A ``dask.distributed.Client`` for a scheduler at ``address`` (tcp://host:port); imported lazily."""
+    """A ``dask.distributed.Client`` for a scheduler at ``address`` (tcp://host:port); imported lazily.
+
+    An unreachable scheduler is a ``ValueError`` naming the address (after the 10 s timeout)."""
     try:
         from dask.distributed import Client
     except ImportError as exc:  # pragma: no cover
         raise ValueError("--dask-scheduler needs the dask extra: pip install 'tanglenet[dask]'") from exc
     if not str(address).startswith(("tcp://", "tls://", "inproc://", "ucx://")):
         raise ValueError(f"a Dask scheduler address looks like tcp://host:port, got {address!r}")
-    return Client(address, timeout="10s")
+    try:
+        return Client(address, timeout="10s")
+    except (OSError, TimeoutError) as exc:
+        raise ValueError(f"cannot reach the Dask scheduler at {address} ({exc})") from exc
 
 
-def _as_completed(executor, futures):
+def _is_dask(executor) -> bool:
     mod = type(executor).__module__
-    if mod.startswith("distributed") or mod.startswith("dask"):
-        from dask.distributed import as_completed
-
-        return as_completed(futures)
-    return cf.as_completed(futures)
+    return mod.startswith("distributed") or mod.startswith("dask")
 
 
-def _execute(tasks, fn, *, executor, workers):
-    """Yield fn(*task) results in completion order, through one code path for every executor."""
+def _execute(tasks, fn, *, executor, workers, window: int | None = None):
+    """Yield fn(*task) results in completion order, through one code path for every executor.
+
+    ``tasks`` may be a generator: at most ``window`` (default 2 per worker, 64 for Dask) are
+    submitted at a time, so a long task list is never held in memory.  Local pool workers exit
+    when this process dies (:func:`_watch_parent`)."""
+    tasks = iter(tasks)
     if executor is None and workers <= 1:
         for t in tasks:
             yield fn(*t)
@@ -281,12 +322,29 @@ def _execute(tasks, fn, *, executor, workers):
         import multiprocessing as mp
 
         own = cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
-                                     initializer=_worker_init)
+                                     initializer=_worker_init, initargs=(os.getpid(),))
         executor = own
+    window = int(window or (64 if _is_dask(executor) else 2 * max(1, int(workers))))
     try:
-        futures = [executor.submit(fn, *t) for t in tasks]
-        for fut in _as_completed(executor, futures):
-            yield fut.result()
+        first = [executor.submit(fn, *t) for t in itertools.islice(tasks, window)]
+        if _is_dask(executor):
+            from dask.distributed import as_completed
+
+            queue = as_completed(first)
+            for fut in queue:
+                nxt = next(tasks, None)
+                if nxt is not None:
+                    queue.add(executor.submit(fn, *nxt))
+                yield fut.result()
+            return
+        pending = set(first)
+        while pending:
+            done, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+            for fut in done:
+                nxt = next(tasks, None)
+                if nxt is not None:
+                    pending.add(executor.submit(fn, *nxt))
+                yield fut.result()
     finally:
         if own is not None:
             own.shutdown(wait=True, cancel_futures=True)
@@ -304,11 +362,8 @@ def _signature(kind: str, identity: dict, entropy: int) -> str:
 def _open_store(folder: Path, kind: str, identity: dict, seed: int | None, params: dict) -> int:
     """Create the folder's manifest or check it against this sweep; return the root entropy."""
     folder = Path(folder)
-    mpath = folder / "manifest.json"
-    if mpath.exists():
-        man = read_manifest(folder)
-        if man.get("kind") != kind:
-            raise ValueError(f"{folder} holds a {man.get('kind')!r} result, not a {kind!r} one; use another --out")
+    man = check_output_folder(folder, kind, force_option=None)
+    if man is not None:
         old = man.get("identity", {})
         if old != json.loads(json.dumps(identity)):
             diff = sorted(k for k in set(old) | set(identity) if old.get(k) != json.loads(json.dumps(identity)).get(k))
@@ -319,17 +374,29 @@ def _open_store(folder: Path, kind: str, identity: dict, seed: int | None, param
             raise ValueError(f"{folder} was written with seed {entropy}, not {seed}; use another --out")
         runs = man.get("runs", [])
         runs.append({"started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "resumed": True})
-        write_manifest(folder, params, entropy, kind=kind, identity=identity,
+        # the parameters a rerun may change (trials, samples) only grow: fewer than stored keeps the stored
+        kept = dict(params)
+        for key in ("trials", "samples"):
+            if key in kept and key in man.get("params", {}):
+                kept[key] = _larger(man["params"][key], kept[key])
+        write_manifest(folder, kept, entropy, kind=kind, identity=identity,
                        signature=_signature(kind, identity, entropy), runs=runs)
         return entropy
-    if folder.exists() and any(p for p in folder.iterdir() if not p.name.startswith(".")):
-        raise ValueError(f"{folder} exists, is not empty and has no manifest.json; use another --out")
     entropy = resolve_entropy(seed)
     folder.mkdir(parents=True, exist_ok=True)
     write_manifest(folder, params, entropy, kind=kind, identity=identity,
                    signature=_signature(kind, identity, entropy),
                    runs=[{"started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "resumed": False}])
     return entropy
+
+
+def _larger(old, new):
+    """The element-wise larger of two counts (ints, or lists of ints per size)."""
+    if isinstance(old, list) and isinstance(new, (list, tuple)) and len(old) == len(new):
+        return [max(int(a), int(b)) for a, b in zip(old, new)]
+    if isinstance(old, (int, float)) and isinstance(new, (int, float)):
+        return max(int(old), int(new))
+    return new
 
 
 def _read_chunks(folder: Path) -> pd.DataFrame | None:
@@ -387,29 +454,32 @@ def run_sweep(spec: SweepSpec, folder, *, seed: int | None = None, workers: int 
     folder = Path(folder)
     if seed is None and spec.entropy is not None:
         seed = spec.entropy
+    if workers is None:
+        workers = os.cpu_count() or 1
+    check_sweep(spec, workers=1 if executor is not None else workers)  # before the folder is made
     params = asdict(spec)
     params.pop("entropy")
     entropy = _open_store(folder, SWEEP_KIND, spec.identity(), seed, params)
     points = grid_points(spec)
     done = load_trials(folder)
     have = set(zip(done["point"].astype(int), done["trial"].astype(int))) if len(done) else set()
-    todo = [(p, r) for p in range(len(points)) for r in range(spec.trials) if (p, r) not in have]
+    del done
+    # tasks: runs of replicas of one point, sized to ~2e5 objects of work each, interleaved over
+    # the points (first run of every point, then the second, ...) so a stopped sweep is balanced;
+    # made as they are submitted, never as one list
+    sizes = [batch or int(np.clip(200_000 // max(pt[2], 1), 1, 100)) for pt in points]
     if max_trials is not None:
         # the first max_trials trials in replica-major order (every point's replica 0, then 1, ...)
-        keep = set(sorted(todo, key=lambda k: (k[1], k[0]))[:max(0, int(max_trials))])
-        todo = [k for k in todo if k in keep]
-    if workers is None:
-        workers = os.cpu_count() or 1
-    # tasks: runs of replicas of one point, sized to ~2e5 objects of work each, interleaved over
-    # the points (first run of every point, then the second, ...) so a stopped sweep is balanced
-    per_point = []
-    for p, grp in itertools.groupby(todo, key=lambda k: k[0]):
-        keys = list(grp)
-        n = points[p][2]
-        size = batch or int(np.clip(200_000 // max(n, 1), 1, 100))
-        per_point.append([(points, keys[i:i + size], entropy, spec.observables, spec.diameter)
-                          for i in range(0, len(keys), size)])
-    tasks = [t for runs in itertools.zip_longest(*per_point) for t in runs if t is not None]
+        todo = list(itertools.islice(((p, r) for r in range(spec.trials) for p in range(len(points))
+                                      if (p, r) not in have), max(0, int(max_trials))))
+        by_point: dict = {}
+        for p, r in sorted(todo):
+            by_point.setdefault(p, []).append((p, r))
+        per_point = [[(points, keys[i:i + sizes[p]], entropy, spec.observables, spec.diameter)
+                      for i in range(0, len(keys), sizes[p])] for p, keys in sorted(by_point.items())]
+        tasks = (t for runs in itertools.zip_longest(*per_point) for t in runs if t is not None)
+    else:
+        tasks = _sweep_tasks(points, sizes, spec, have, entropy)
     total = len(points) * spec.trials
     bar = None
     if progress:
@@ -437,6 +507,41 @@ def run_sweep(spec: SweepSpec, folder, *, seed: int | None = None, workers: int 
         if bar is not None:
             bar.close()
     return load_trials(folder)
+
+
+def _sweep_tasks(points, sizes, spec: SweepSpec, have: set, entropy: int):
+    """The batches of unfinished trials, round by round: batch k of every point, then k + 1."""
+    for k in itertools.count():
+        left = False
+        for p, size in enumerate(sizes):
+            lo = k * size
+            if lo >= spec.trials:
+                continue
+            left = True
+            keys = [(p, r) for r in range(lo, min(lo + size, spec.trials)) if (p, r) not in have]
+            if keys:
+                yield (points, keys, entropy, spec.observables, spec.diameter)
+        if not left:
+            return
+
+
+def check_sweep(spec: SweepSpec, *, workers: int = 1) -> None:
+    """Refuse, before anything is made, a sweep that cannot run: a periodic box smaller than twice
+    the link range, a trial that needs more memory than there is (``workers`` trials at once), or
+    a result table that would not fit in memory."""
+    worst = 0.0
+    for model, periodic, n, eta in grid_points(spec):
+        if model != "er":
+            box = box_for(model, n, eta, periodic=periodic, diameter=spec.diameter)
+            reach = get_shape(model).cutoff(spec.diameter)
+            if periodic and min(box.lengths) < 2 * reach:
+                raise ValueError(f"periodic box of N = {n} at eta = {eta:g} has edge {min(box.lengths):.3g}, less "
+                                 f"than twice the link range {reach:g}: use more objects or a lower density")
+        worst = max(worst, configuration_memory(n, eta))
+    require_memory(worst * max(1, int(workers)), f"{max(1, int(workers))} trial(s) at once of the largest "
+                   f"grid point", "lower --n (or --workers)")
+    rows = float(len(grid_points(spec))) * spec.trials
+    require_memory(rows * ROW_BYTES, f"the table of {rows:.3g} trials", "lower --trials or the grid")
 
 
 # ---------------------------------------------------------------------------------------
@@ -557,10 +662,17 @@ class NZSpec:
         object.__setattr__(self, "max_density", eta_max)
         dens = self.densities
         if not dens:
+            count = (0.6 * eta_max) / 0.002 + 1
+            if count > MAX_DENSITIES:
+                raise ValueError(f"the default density grid up to {eta_max:g} in steps of 0.002 has {count:.3g} "
+                                 f"points, more than {MAX_DENSITIES}; give --eta start:stop:step")
             dens = tuple(np.round(np.arange(0.4 * eta_max, eta_max + 1e-9, 0.002), 12))
+        if len(dens) > MAX_DENSITIES:
+            raise ValueError(f"{len(dens)} densities, more than {MAX_DENSITIES}")
         dens = tuple(round(float(x), 12) for x in dens)
         if any(x <= 0 or x > eta_max + 1e-12 for x in dens):
             raise ValueError(f"densities must lie in (0, {eta_max}] (the largest density)")
+        _check_unique(dens, "densities")
         object.__setattr__(self, "densities", dens)
 
     def identity(self) -> dict:
@@ -612,16 +724,23 @@ def run_nz(spec: NZSpec, folder, *, seed: int | None = None, progress: bool = Tr
     finished sample writes ``curves/chunk-p-r.parquet`` and ``samples/chunk-p-r.parquet``.
     """
     folder = Path(folder)
+    check_nz(spec)  # before the folder is made
     params = asdict(spec)
     entropy = _open_store(folder, NZ_KIND, spec.identity(), seed, params)
-    # round-robin over sizes (replica r of every size, then r + 1), so a stopped run stays balanced
-    todo = [(p, r) for r in range(max(spec.samples)) for p in range(len(spec.ns))
-            if r < spec.samples[p] and not (folder / "samples" / f"chunk-{p:04d}-{r:06d}.parquet").exists()]
+
+    def finished(p, r):
+        return (folder / "samples" / f"chunk-{p:04d}-{r:06d}.parquet").exists()
+
+    # round-robin over sizes (replica r of every size, then r + 1), so a stopped run stays balanced;
+    # the list is walked, never built
+    todo = ((p, r) for r in range(max(spec.samples)) for p in range(len(spec.ns))
+            if r < spec.samples[p] and not finished(p, r))
     bar = None
     if progress:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=sum(spec.samples), initial=sum(spec.samples) - len(todo),
+        done = sum(1 for f in (folder / "samples").glob("chunk-*.parquet")) if (folder / "samples").exists() else 0
+        bar = tqdm(total=sum(spec.samples), initial=min(done, sum(spec.samples)),
                    unit="sweep", desc="nz", dynamic_ncols=True)
     try:
         for p, r in todo:
@@ -634,6 +753,23 @@ def run_nz(spec: NZSpec, folder, *, seed: int | None = None, progress: bool = Tr
         if bar is not None:
             bar.close()
     return load_nz(folder)
+
+
+def check_nz(spec: NZSpec) -> None:
+    """Refuse, before anything is made, single-pass sweeps that cannot run: a periodic box smaller
+    than twice the link range, a sweep whose links do not fit in memory, or stored curves that
+    would not."""
+    reach = get_shape(spec.model).cutoff(spec.diameter)
+    for n in spec.ns:
+        box = box_for_sweep(spec.model, n, spec.max_density, periodic=spec.periodic, diameter=spec.diameter)
+        if spec.periodic and min(box.lengths) < 2 * reach:
+            raise ValueError(f"periodic box of N = {n} at the largest density {spec.max_density:g} has edge "
+                             f"{min(box.lengths):.3g}, less than twice the link range {reach:g}: use a larger N")
+        require_memory(2 * configuration_memory(n, spec.max_density), f"a single-pass sweep of N = {n} up to "
+                       f"eta = {spec.max_density:g}", "lower --n or --max-eta")
+    rows = 2.0 * len(spec.densities) * sum(spec.samples)
+    require_memory(rows * ROW_BYTES, f"the curves of {sum(spec.samples)} sweeps on {len(spec.densities)} densities",
+                   "lower --samples or use a coarser --eta")
 
 
 def load_nz(folder) -> dict:

@@ -30,10 +30,17 @@ from .clusters import label_clusters
 from .geometry import Box
 from .observables import ClusterSummary, cluster_summary
 from .random import make_rng
+from .resources import require_memory
 from .shapes import Shape, get_shape, shape_names
 
 __all__ = ["MODELS", "model_names", "excluded_volume", "box_for", "Sample", "sample", "draw_configuration", "sample_configuration",
-           "links_of"]
+           "links_of", "expected_links", "configuration_memory", "BYTES_PER_OBJECT", "BYTES_PER_LINK"]
+
+#: Memory of a sample, per object (centres, normals, their cell-sorted copies, cell keys, labels) and
+#: per link (the link buffer with its slack, the sorted edge list, the cluster pass): the estimate
+#: :func:`configuration_memory` refuses before anything is allocated.
+BYTES_PER_OBJECT = 200
+BYTES_PER_LINK = 48
 
 #: Every model name: the registered shapes (:mod:`tanglenet.shapes`) and ``er``.  Read it through
 #: :func:`model_names` where shapes may be registered later (a tuple taken at import is fixed).
@@ -255,7 +262,18 @@ def links_of(model: str | Shape, positions, normals, *, box: Box, diameter: floa
     shape = get_shape(model)
     n = len(positions)
     density = n * shape.excluded_volume(diameter) / box.volume
-    return shape.links(positions, normals, box=box, diameter=diameter, expected_links=int(n * density / 2) + 16)
+    return shape.links(positions, normals, box=box, diameter=diameter, expected_links=expected_links(n, density) + 16)
+
+
+def expected_links(n: int, density: float) -> int:
+    """The expected number of links of ``n`` objects at ``density`` (<k> = eta): N eta / 2, but never more
+    than the N(N-1)/2 pairs there are."""
+    return int(min(float(n) * float(density) / 2.0, float(n) * (float(n) - 1.0) / 2.0))
+
+
+def configuration_memory(n: int, density: float) -> float:
+    """Bytes a sample of ``n`` objects at ``density`` needs (:data:`BYTES_PER_OBJECT`, :data:`BYTES_PER_LINK`)."""
+    return float(n) * BYTES_PER_OBJECT + float(expected_links(n, density)) * BYTES_PER_LINK
 
 
 def _er_edges(n: int, mean_degree: float, rng: np.random.Generator) -> np.ndarray:
@@ -332,6 +350,7 @@ def sample(model: str, n: int, density: float, *, periodic: bool = False, rng=No
     1500
     """
     _check(model, n, density)
+    require_memory(configuration_memory(n, density), f"a sample of N = {n} at density {density:g}", "lower --n")
     t0 = time.perf_counter()
     rng = make_rng(rng)
     if model == "er":

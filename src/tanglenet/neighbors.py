@@ -382,6 +382,7 @@ def _rows_links(spos, snrm, srad, start, m, lengths, periodic, kind_code, radius
     # capacity per chunk in proportion to its particles
     parts = np.diff(start[chunk_cells]).astype(np.float64)
     if expected_links:
+        expected_links = min(int(expected_links), n * (n - 1) // 2)  # a hint above the number of pairs
         per = np.ceil(parts / max(n, 1) * expected_links * 1.15 + 64).astype(np.int64)
     else:
         per = np.zeros(nchunk, dtype=np.int64)
@@ -422,9 +423,16 @@ def _rows_links(spos, snrm, srad, start, m, lengths, periodic, kind_code, radius
     return out
 
 
-def _grid(box: Box, cutoff: float) -> np.ndarray:
-    lengths = np.asarray(box.lengths)
-    return np.maximum(1, np.floor(lengths / cutoff)).astype(np.int64)
+def _grid(box: Box, cutoff: float, n: int) -> np.ndarray:
+    """Cells per axis, each at least ``cutoff`` wide, at most about 4 n + 64 in all (a dilute or
+    elongated box gets coarser cells along its long axes: the same links, bounded memory)."""
+    m = np.maximum(1.0, np.floor(np.asarray(box.lengths, dtype=np.float64) / cutoff))
+    limit = 4.0 * n + 64.0
+    while float(np.prod(m)) > limit:  # float product: 1e12 cells per axis must not overflow
+        big = m > 1
+        f = (float(np.prod(m)) / limit) ** (1.0 / int(big.sum()))
+        m[big] = np.maximum(1.0, np.floor(m[big] / f))
+    return m.astype(np.int64)
 
 
 def find_links(positions, normals=None, *, box: Box, kind: str | int = "ring", radius: float = 0.5,
@@ -474,12 +482,8 @@ def find_links(positions, normals=None, *, box: Box, kind: str | int = "ring", r
     if box.periodic and np.any(lengths < 2.0 * cutoff):
         raise ValueError(f"periodic box {box.lengths} is smaller than twice the link range {cutoff}: "
                          "the minimum-image convention would miss links; use more particles")
-    m = _grid(box, cutoff)
+    m = _grid(box, cutoff, n)
     ncell = int(np.prod(m))
-    if ncell > 4 * n + 64:  # very dilute: coarser cells, same result
-        f = (ncell / (4 * n + 64)) ** (1 / 3)
-        m = np.maximum(1, np.floor(m / f)).astype(np.int64)
-        ncell = int(np.prod(m))
     index_dtype = np.int32 if n < 2**31 - 1 else np.int64
     tol = 1e-9 * np.maximum(1.0, lengths)
     rows = _row_order(int(m[1]), int(m[2]))

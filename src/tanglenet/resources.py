@@ -31,8 +31,8 @@ def available_memory() -> int:
 
 
 def format_bytes(nbytes: float) -> str:
-    """'149.0 GiB', '3.2 MiB'."""
-    for unit, scale in (("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+    """'149.0 GiB', '3.2 MiB', '7.3 TiB'."""
+    for unit, scale in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
         if nbytes >= scale:
             return f"{nbytes / scale:.1f} {unit}"
     return f"{int(nbytes)} B"
