@@ -10,7 +10,7 @@ import pandas as pd
 import typer
 
 from ..geometry import Box, validate_configuration
-from ..io import read_configuration, write_table
+from ..io import check_output_file, read_configuration, write_table
 from ..models import sample as sample_model
 from ..neighbors import find_links, sort_edges
 from ..observables import _parse_names, compute_observables
@@ -62,6 +62,18 @@ def sample(
             typer.echo(f"{k:>14}: {v}")
 
 
+def _refuse_duplicate_rows(values: np.ndarray, path, what: str) -> None:
+    """Two identical rows are one object counted twice: refused, naming the first pair."""
+    df = pd.DataFrame(values)
+    dup = df.duplicated(keep=False).to_numpy()
+    if dup.any():
+        rows = np.flatnonzero(dup)
+        first = rows[0]
+        twin = next(int(j) for j in rows[1:] if np.array_equal(values[j], values[first]))
+        raise ValueError(f"{path}: rows {int(first)} and {twin} are the same {what} ({int(dup.sum())} duplicated rows "
+                         "in all); remove the duplicates")
+
+
 @app.command()
 def links(
     config: Path = typer.Argument(..., help="Configuration table (CSV or Parquet) with columns x, y, z, nx, ny, nz and optional r (ring radius per row)."),
@@ -72,7 +84,9 @@ def links(
     json_out: bool = typer.Option(False, "--json", help="Print a JSON summary."),
 ):
     """Hopf links between real ring-like particles (e.g. C-particle centreline circles)."""
+    check_output_file(out, inputs=[config])
     pos, nrm, rad = read_configuration(config)
+    _refuse_duplicate_rows(np.column_stack([pos, nrm] + ([rad] if rad is not None else [])), config, "ring")
     if radius is not None:
         if not (np.isfinite(radius) and radius > 0):
             raise ValueError(f"--radius must be > 0, got {radius}")
@@ -82,6 +96,10 @@ def links(
         raise ValueError("--periodic needs --box L")
     if box is not None:
         geom = Box.cube(box, periodic=periodic)
+        if periodic and (pos.min() < 0 or pos.max() >= box):
+            i = int(np.argmax((pos < 0).any(axis=1) | (pos >= box).any(axis=1)))
+            raise ValueError(f"{config}: row {i} at {pos[i].tolist()} lies outside the periodic box [0, {box:g})^3; "
+                             "wrap the positions into the box (or give the right --box)")
     else:
         lo, hi = pos.min(axis=0), pos.max(axis=0)
         geom = Box(tuple(np.maximum(hi - lo, 1e-9) * (1 + 1e-12) + 1e-12), periodic=False, origin=tuple(lo))

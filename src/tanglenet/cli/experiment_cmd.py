@@ -12,15 +12,26 @@ from ..experiment.evolution import fit_log_growth_table
 from ..experiment.simulated import simulate_cluster_weights, write_simulated
 from ..experiment.volume import packing_table, sphere_union_volume, torus_segment_volume
 from ..experiment.weights import summarize_weights
-from ..io import atomic_write_bytes, read_table, write_manifest, write_table
+from ..io import atomic_write_bytes, check_output_folder, read_table, write_manifest, write_table
 from ..plotting import experiment as figs
 from ..io import jsonable
+from ..resources import require_memory
 from .app import app, echo_json
 
 experiment = typer.Typer(help="Measured data: cluster weights (S1, chi), Eq. 2 fits of <k>(t), alpha-shape volume "
                               "and packing fraction.  See docs/experiment.md.",
                          no_args_is_help=True, pretty_exceptions_enable=False)
 app.add_typer(experiment, name="experiment")
+
+FORCE_HELP = "Write into --out even if it holds other files (never over an input, never over another kind of result)."
+
+
+SUMMARIZE_KIND = "tanglenet.experiment.summarize"
+FIT_KIND = "tanglenet.experiment.fit-evolution"
+VOLUME_KIND = "tanglenet.experiment.volume"
+SIMULATED_KIND = "tanglenet.experiment.simulated"
+#: memory per simulated ring and trial (a ring-model sample at the example's densities, several (theta, t))
+SIMULATED_BYTES = 4_000
 
 
 def _per_dataset(text: Optional[str], what: str, integer: bool = False):
@@ -94,11 +105,14 @@ def summarize(
     out: Optional[Path] = typer.Option(None, "--out", help="Folder for the tables, manifest.json and figures."),
     fmt: str = typer.Option("csv", "--format", help="Table format in --out: csv or parquet."),
     figures: bool = typer.Option(True, "--figures/--no-figures", help="Write PNG figures into --out (needs matplotlib)."),
+    force: bool = typer.Option(False, "--force", help=FORCE_HELP),
     json_out: bool = typer.Option(False, "--json", help="Print a JSON list, one object per (theta, t)."),
 ):
     """S1, chi per trial and their ensemble mean, standard error and bimodality per (theta, t)."""
     if fmt not in ("csv", "parquet"):
         raise ValueError(f"--format must be csv or parquet, got {fmt!r}")
+    if out is not None:
+        check_output_folder(out, SUMMARIZE_KIND, inputs=[table], force=force)
     res = summarize_weights(table, particle_mass_g=_per_dataset(particle_mass, "--particle-mass"),
                             n_particles=_per_dataset(n_particles, "--n-particles", integer=True),
                             min_mass_g=min_mass, mass_tolerance=mass_tolerance)
@@ -114,7 +128,7 @@ def summarize(
                 ax = func(res)
                 written.append(_save(ax.figure, out / f"{name}.png"))
         write_manifest(out, {"command": "experiment summarize", "table": str(table), **res.params, "format": fmt},
-                       entropy=None, files=written, mass_dropped_g=res.mass_dropped_g,
+                       entropy=None, kind=SUMMARIZE_KIND, files=written, mass_dropped_g=res.mass_dropped_g,
                        num_trials=int(len(res.trials)), num_rows=int(len(res.clusters)))
     if json_out:
         echo_json(res.records())
@@ -142,11 +156,14 @@ def fit_evolution(
                                    "instead of the per-time means weighted by their standard errors."),
     out: Optional[Path] = typer.Option(None, "--out", help="Folder for fits.csv, manifest.json and figures."),
     figures: bool = typer.Option(True, "--figures/--no-figures", help="Write a fit-and-residuals PNG per group."),
+    force: bool = typer.Option(False, "--force", help=FORCE_HELP),
     json_out: bool = typer.Option(False, "--json", help="Print a JSON list, one object per fit."),
 ):
     """Fit Eq. 2, y(t) = k0 + alpha ln(1 + t/t0), with parameter errors and goodness of fit."""
     import pandas as pd
 
+    if out is not None:
+        check_output_folder(out, FIT_KIND, inputs=[table], force=force)
     df = read_table(table)
     fits = fit_log_growth_table(df, value=value, time=time, group=None if group.lower() == "none" else group,
                                 sigma=sigma, average=not per_trial)
@@ -160,7 +177,7 @@ def fit_evolution(
                 written.append(_save(ax.figure, out / f"fit_{i}_{f.label.replace('=', '_') or value}.png"))
         write_manifest(out, {"command": "experiment fit-evolution", "table": str(table), "value": value,
                              "time": time, "group": group, "sigma": sigma, "per_trial": per_trial},
-                       entropy=None, files=written)
+                       entropy=None, kind=FIT_KIND, files=written)
     if json_out:
         echo_json(rows)
         return
@@ -189,9 +206,12 @@ def volume(
     by: Optional[str] = typer.Option(None, "--by", help="Comma list of columns that label configurations (e.g. "
                                      "t_s,trial): one result per configuration."),
     out: Optional[Path] = typer.Option(None, "--out", help="Folder for packing.csv and manifest.json."),
+    force: bool = typer.Option(False, "--force", help=FORCE_HELP),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object (a list with --by)."),
 ):
     """Alpha-shape volume V, n = N/V, eta = n pi D^3/3 and packing fraction phi = n v_p."""
+    if out is not None:
+        check_output_folder(out, VOLUME_KIND, inputs=[config], force=force)
     df = read_table(config)
     vp, vp_kind = None, None
     if spheres is not None:
@@ -215,7 +235,7 @@ def volume(
                              "alpha": alpha if alpha is not None else diameter, "thickness": thickness,
                              "opening_deg": opening_deg, "end_caps": end_caps, "spheres": spheres, "by": cols,
                              "particle_volume": vp, "particle_volume_kind": vp_kind},
-                       entropy=None, files=["packing.csv"])
+                       entropy=None, kind=VOLUME_KIND, files=["packing.csv"])
     if json_out:
         echo_json(rows if cols else rows[0])
     elif cols:
@@ -232,13 +252,21 @@ def simulate_weights(
     n_particles: int = typer.Option(300, "--n-particles", help="Rings per trial."),
     trials: int = typer.Option(6, "--trials", help="Trials per (theta, t)."),
     seed: int = typer.Option(20260101, "--seed", help="Root SeedSequence entropy (the shipped example uses 20260101)."),
+    force: bool = typer.Option(False, "--force", help="Replace a simulated table made with other parameters, or "
+                                                      "write into a folder that holds other files."),
     json_out: bool = typer.Option(False, "--json", help="Print the metadata as JSON."),
 ):
     """Write a SIMULATED cluster-weight table from ring-model samples (the shipped example; not measured data)."""
     if n_particles < 1 or trials < 1:
         raise ValueError("--n-particles and --trials must be >= 1")
+    require_memory(float(n_particles) * trials * SIMULATED_BYTES, f"{trials} trials of {n_particles} rings",
+                   "lower --n-particles or --trials")
+    params = {"command": "experiment simulate-weights", "n_particles": n_particles, "trials": trials, "seed": seed}
+    check_output_folder(out, SIMULATED_KIND, params=params, force=force,
+                        own=lambda p: p.name.startswith("SIMULATED_"))  # a folder written before manifests
     sim = simulate_cluster_weights(n_particles=n_particles, trials=trials, rng=seed)
     paths = write_simulated(out, sim)
+    write_manifest(out, params, entropy=seed, kind=SIMULATED_KIND, files=[p.name for p in paths])
     if json_out:
         echo_json({**sim.meta, "files": [str(p) for p in paths]})
     else:

@@ -297,6 +297,11 @@ def packing_table(table, *, diameter: float, by=("t_s", "trial"), alpha: float |
     bad = ~np.isfinite(pos_all).all(axis=1)
     if bad.any():
         raise ValueError(f"row {int(np.flatnonzero(bad)[0]) + 1}: x, y, z must be finite numbers")
+    dup = table[["x", "y", "z", *by]].duplicated(keep=False).to_numpy()
+    if dup.any():  # one particle counted twice would raise n = N / V
+        rows_dup = np.flatnonzero(dup)
+        raise ValueError(f"{int(dup.sum())} rows repeat a particle centre of their configuration (the first is row "
+                         f"{int(rows_dup[0]) + 1}); remove the duplicates")
     groups = [((), np.arange(len(table)))] if not by else list(table.groupby(by, sort=True).indices.items())
     rows = []
     for key, idx in groups:
