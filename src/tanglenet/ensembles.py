@@ -46,7 +46,7 @@ import pandas as pd
 from .io import check_output_folder, read_manifest, write_manifest, write_table
 from .models import MODELS, box_for, configuration_memory, draw_configuration, links_of, model_names, sample
 from .observables import _parse_names, compute_observables
-from .resources import format_bytes, require_memory
+from .resources import require_memory
 from .random import resolve_entropy, seed_sequence
 from .spanning import face_bits, first_spanning
 from .shapes import get_shape, shape_names

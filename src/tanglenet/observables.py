@@ -950,8 +950,16 @@ def _centred_bins(lmax: float, bin_width: float) -> np.ndarray:
         raise ValueError(f"bin_width must be > 0, got {bin_width}")
     # centres j*w for |j| <= k; k jumps only where lmax sits ~1e-6 bins below a bin edge, so that
     # round-off in eigenvalues on a bin centre (integers, +-sqrt 2, ...) never changes the grid
-    k = int(math.floor(lmax / bin_width + 0.5 + 1e-6)) + 1
+    kf = math.floor(lmax / bin_width + 0.5 + 1e-6) + 1
+    if 2 * kf + 2 > MAX_BINS:
+        raise ValueError(f"bin width {bin_width:g} gives {2 * kf + 2:.3g} histogram bins for eigenvalues up to "
+                         f"{lmax:.3g}, more than {MAX_BINS}; use a larger --bin-width")
+    k = int(kf)
     return bin_width * (np.arange(-k, k + 2) - 0.5)
+
+
+#: The most bins an eigenvalue histogram may have (a finer one is a typo: 1e-12 would ask for terabytes).
+MAX_BINS = 1_000_000
 
 
 def spectral_density(eigenvalues, *, bin_width: float = 0.2, bins=None) -> SpectralDensity:

@@ -11,7 +11,11 @@ import typer
 from ..io import read_edges
 from ..observables import _parse_names, build_graph, compute_observables
 from ..random import resolve_entropy
+from ..resources import require_memory
 from .app import app, echo_json
+
+#: Memory per node of the graph and its observables (CSR, labels, BFS arrays), for the up-front check.
+BYTES_PER_NODE = 200
 
 
 @app.command()
@@ -34,6 +38,9 @@ def analyze(
 ):
     """Network observables (S1, S2, chi, P(k), n_s, clustering, eccentricity, spectrum) of an edge list."""
     names = _parse_names(observables)
+    if n < 1:
+        raise ValueError(f"--n must be >= 1, got {n}")
+    require_memory(float(n) * BYTES_PER_NODE, f"a graph of N = {n} nodes", "check --n")
     e = read_edges(edges)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # the count is reported in the output instead

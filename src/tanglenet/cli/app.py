@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 
 import typer
@@ -65,3 +66,15 @@ def parse_int_list(text: str, what: str) -> list[int]:
         if value <= 0:
             raise ValueError(f"{what}: {value} must be > 0")
     return out
+
+
+def check_workers(workers: int | None, what: str = "--workers") -> None:
+    """Local worker processes: at least 1, at most the cores of this machine (more only share them
+    and multiply the memory)."""
+    if workers is None:
+        return
+    cores = os.cpu_count() or 1
+    if workers < 1:
+        raise ValueError(f"{what} must be >= 1, got {workers}")
+    if workers > cores:
+        raise ValueError(f"{what} {workers} is more than the {cores} cores of this machine; use at most {cores}")

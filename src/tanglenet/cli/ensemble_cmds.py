@@ -15,7 +15,12 @@ from ..fss import excluded_volume_mc
 from ..io import jsonable, read_manifest, write_table
 from ..random import resolve_entropy
 from ..stats import mean_sem
-from .app import app, echo_json, parse_int_list
+from .app import app, check_workers, echo_json, parse_int_list
+
+#: More bootstrap resamplings than this do not change a quoted error (its own error is 1/sqrt(2 B)).
+MAX_BOOTSTRAP = 100_000
+#: Monte Carlo pairs of `excluded-volume` (drawn in blocks; beyond this the run takes hours).
+MAX_MC_SAMPLES = 10**10
 
 MODEL_HELP = "ring, sphere, disk (continuum models) or er (Erdos-Renyi; eta is then <k>)"
 
@@ -50,8 +55,7 @@ def sweep(
     models = _models(model)
     ns = parse_int_list(n, "--n")
     dens = parse_range(eta, "--eta")
-    if workers is not None and workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {workers}")
+    check_workers(workers)
     obs = ()
     if observables:
         obs = tuple(o.strip() for o in observables.split(",") if o.strip())
@@ -218,8 +222,8 @@ def threshold(
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ):
     """Percolation thresholds: for each method eta_c and eta_c_err (eta = n v_ex), and the fit parameters."""
-    if n_boot < 10:
-        raise ValueError(f"--bootstrap must be >= 10, got {n_boot}")
+    if not 10 <= n_boot <= MAX_BOOTSTRAP:
+        raise ValueError(f"--bootstrap must be between 10 and {MAX_BOOTSTRAP}, got {n_boot}")
     win = None
     if window:
         try:
@@ -248,6 +252,8 @@ def excluded_volume_cmd(
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ):
     """Monte Carlo excluded volume of a model with its standard error (units of D^3)."""
+    if not 1 <= samples <= MAX_MC_SAMPLES:
+        raise ValueError(f"--samples must be between 1 and {MAX_MC_SAMPLES}, got {samples}")
     entropy = resolve_entropy(seed)
     r = excluded_volume_mc(model, samples=samples, rng=entropy)
     r["seed"] = entropy

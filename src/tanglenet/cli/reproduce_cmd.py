@@ -9,7 +9,7 @@ from typing import Optional
 import typer
 
 from ..study.reproduce import run_reproduce
-from .app import app, echo_json
+from .app import app, check_workers, echo_json
 
 
 @app.command()
@@ -27,8 +27,7 @@ def reproduce(
     """Run the ring/sphere/ER Monte Carlo study, write every figure (PNG, PDF) and report.md / report.html."""
     if sum([quick, full, tiny]) > 1:
         raise ValueError("choose one of --quick, --full (and the hidden --tiny)")
-    if workers is not None and workers <= 0:
-        raise ValueError(f"--workers must be >= 1, got {workers}")
+    check_workers(workers)
     scale = "full" if full else ("tiny" if tiny else "quick")
     t0 = time.monotonic()
     res = run_reproduce(out, scale=scale, workers=workers, seed=seed, progress=progress,

@@ -211,6 +211,12 @@ def fit_log_growth(t, y, *, sigma=None, absolute_sigma: bool | None = None, p0=N
     dof = int(t.size - 3)
     p_value = float(stats.chi2.sf(chi2, dof)) if (sigma is not None and absolute_sigma and dof > 0) else float("nan")
     pcov = np.where(np.isfinite(pcov), pcov, np.inf)
+    scale = max(float(np.max(np.abs(y))), 1e-300)
+    if abs(popt[1]) <= 1e-9 * scale:
+        # no growth (alpha = 0, e.g. constant data): y does not depend on t0 at all, so t0 is not
+        # determined, whatever the covariance (zero for data without scatter) says
+        pcov = pcov.copy()
+        pcov[2, :] = pcov[:, 2] = np.inf
     err = np.sqrt(np.clip(np.diag(pcov), 0, np.inf))
     at_bound = bool(popt[2] <= lower_t0 * 1.01 or popt[2] >= upper_t0 / 1.01)
     return LogGrowthFit(k0=float(popt[0]), alpha=float(popt[1]), t0=float(popt[2]), k0_err=float(err[0]),

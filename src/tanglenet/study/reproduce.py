@@ -51,7 +51,7 @@ from tqdm.auto import tqdm
 from ..ensembles import NZSpec, SweepSpec, load_trials, run_nz, run_sweep, summarize
 from ..fss import (collapse, excluded_volume_mc, fit_collapse, fit_density_vs_degree, nz_ratio_threshold,
                    ratio_threshold, spanning_threshold, wrapping_threshold)
-from ..io import jsonable, read_manifest, write_json, write_manifest, write_npz, write_table
+from ..io import check_output_folder, jsonable, write_json, write_manifest, write_npz, write_table
 from ..models import sample
 from ..observables import adjacency_eigenvalues, fit_cluster_exponent, spectral_density
 from ..random import resolve_entropy
@@ -659,19 +659,14 @@ def run_reproduce(out, *, scale: str | Scale = "quick", workers: int | None = No
     if unknown:
         raise ValueError(f"unknown stage(s) {', '.join(sorted(unknown))}; the stages are "
                          f"{', '.join(s[0] for s in STAGES)}")
-    man_path = out / "manifest.json"
-    if man_path.exists():
-        man = read_manifest(out)
-        if man.get("kind") != "tanglenet.reproduce":
-            raise ValueError(f"{out} holds a {man.get('kind')!r} result, not a reproduce run; use another --out")
+    man = check_output_folder(out, "tanglenet.reproduce", force_option=None)
+    if man is not None:
         if man["params"].get("scale") != sc.name:
             raise ValueError(f"{out} holds a {man['params'].get('scale')!r} run, not {sc.name!r}; use another --out")
         root = int(man["entropy"])
         if seed is not None and int(seed) != root:
             raise ValueError(f"{out} was run with seed {root}, not {seed}; use another --out")
     else:
-        if out.exists() and any(p for p in out.iterdir() if not p.name.startswith(".")):
-            raise ValueError(f"{out} exists, is not empty and has no manifest.json; use another --out")
         root = resolve_entropy(seed)
         out.mkdir(parents=True, exist_ok=True)
         write_manifest(out, {"scale": sc.name, "scale_params": asdict(sc)}, root, kind="tanglenet.reproduce",
