@@ -100,12 +100,12 @@ def run(
         thetas = _float_list(theta, "--theta")
     else:
         thetas = [base.get("theta", DemConfig.theta)]
-    t_list = _float_list(times, "--times") if times is not None else list(base.get("times", DemConfig.times))
+    t_list = _float_list(times, "--times") if times is not None else base.get("times", list(DemConfig.times))
     if n is None:
         n = base.get("n", DemConfig.n)
-    if len(set(thetas)) != len(thetas):
+    if theta is not None and len(set(thetas)) != len(thetas):
         raise ValueError(f"--theta has duplicates: {theta}")
-    if len(set(t_list)) != len(t_list):
+    if times is not None and len(set(t_list)) != len(t_list):
         raise ValueError(f"--times has duplicates: {times}")
     if replicas < 1:
         raise ValueError(f"--replicas must be >= 1, got {replicas}")
@@ -147,9 +147,9 @@ def run(
 
         check_run_folder(folder)
         layout = build_layout(cfg)
-        check_stiffness(cfg, layout)
         est = run_estimate(cfg, layout, cores=(mpi or 1) * threads)
         check_estimate(est, max_wall_s=MAX_DAYS * 86400, confirmed=yes)
+        check_stiffness(cfg, layout)
     # the estimate, on stderr (stdout stays the JSON summary)
     typer.echo(f"dem run: theta = {specs[-1][0].theta:g}, N = {specs[-1][0].n}: {format_estimate(est)}"
                + (f" (each of {len(specs)} runs)" if len(specs) > 1 else ""), err=True)
