@@ -304,7 +304,8 @@ def check_output_folder(folder, kind: str, *, params: dict | None = None, inputs
     if not (folder / "manifest.json").exists():
         if entries and not force and not (own is not None and all(own(p) for p in entries)):
             names = ", ".join(p.name for p in entries[:3]) + (", ..." if len(entries) > 3 else "")
-            raise OutputRefused(f"{what} {folder} is not empty ({names}) and holds no result of this command; "
+            raise OutputRefused(f"{what} {folder} is not empty ({names}) and has no manifest.json (no result of this "
+                                "command); "
                                 f"use another folder{hint}")
         return None
     man = read_manifest(folder)
