@@ -541,8 +541,11 @@ class NZSpec:
 
     def __post_init__(self):
         if self.model not in shape_names():
-            raise ValueError(f"unknown model {self.model!r} for a single-pass sweep; choose one of "
-                             f"{', '.join(shape_names())}")
+            try:
+                get_shape(self.model)  # a parametrised shape (carc-a-72) is built on first use by name
+            except ValueError:
+                raise ValueError(f"unknown model {self.model!r} for a single-pass sweep; choose one of "
+                                 f"{', '.join(shape_names())}") from None
         object.__setattr__(self, "ns", _check_ns(self.ns))
         samples = self.samples
         if isinstance(samples, (int, np.integer)) and not isinstance(samples, bool):

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import carc  # noqa: F401  (registers the carc-* family of shapes: C-arc models by name)
 from .clusters import label_clusters
 from .geometry import Box
 from .observables import ClusterSummary, cluster_summary
@@ -88,6 +89,8 @@ def excluded_volume(model: str | Shape, diameter: float = 1.0) -> float:
 
 
 def _check(model: str, n, density) -> None:
+    if model != "er" and isinstance(model, str) and model.startswith(carc.CARC_PREFIX + "-"):
+        get_shape(model)  # a C-arc model is built on first use by name (its own error if it is malformed)
     if model not in model_names():
         raise ValueError(f"unknown model {model!r}; choose one of {', '.join(model_names())}")
     if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n <= 0:

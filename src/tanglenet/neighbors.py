@@ -20,18 +20,21 @@ import types
 import numba
 import numpy as np
 
-from .geometry import (Box, are_disks_intersecting, are_rings_linked, disks_intersect, hopf_chords, hopf_eq5,
-                       is_hopf_linked, validate_configuration)
+from .geometry import (Box, are_arcs_linked, are_disks_intersecting, are_rings_linked, arc_link, disks_intersect,
+                       hopf_chords, hopf_eq5, is_hopf_linked, project_openings, validate_configuration)
 
-__all__ = ["KIND_RING", "KIND_RING_RADII", "KIND_DISK", "KIND_SPHERE", "find_links", "find_links_brute_force",
+__all__ = ["KIND_RING", "KIND_RING_RADII", "KIND_DISK", "KIND_SPHERE", "KIND_ARC", "find_links",
+           "find_links_brute_force", "find_arc_links", "find_arc_links_brute_force", "arc_orientations",
            "candidate_pairs", "cutoff_for", "sort_edges"]
 
 KIND_RING = 0        # Eq. 5, common radius
 KIND_RING_RADII = 1  # chord-interleaving test, per-particle radii
 KIND_DISK = 2        # thin-disk intersection
 KIND_SPHERE = 3      # centre distance < D
+KIND_ARC = 4         # open C-particles: Eq. 5 and both piercing points on the material (geometry.arc_link)
 
-_KINDS = {"ring": KIND_RING, "ring_radii": KIND_RING_RADII, "disk": KIND_DISK, "sphere": KIND_SPHERE}
+_KINDS = {"ring": KIND_RING, "ring_radii": KIND_RING_RADII, "disk": KIND_DISK, "sphere": KIND_SPHERE,
+          "arc": KIND_ARC}
 
 
 def cutoff_for(radius: float, radii: np.ndarray | None = None) -> float:
@@ -52,6 +55,9 @@ def _pair(kind, rx, ry, rz, pos_n, a, b, rad, radius):
         return hopf_eq5(rx, ry, rz, nix, niy, niz, njx, njy, njz, radius)
     if kind == KIND_RING_RADII:
         return hopf_chords(rx, ry, rz, nix, niy, niz, njx, njy, njz, rad[a], rad[b])
+    if kind == KIND_ARC:  # rows of pos_n: normal, opening direction, cos of the open half-angle
+        return arc_link(rx, ry, rz, nix, niy, niz, njx, njy, njz, pos_n[a, 3], pos_n[a, 4], pos_n[a, 5],
+                        pos_n[b, 3], pos_n[b, 4], pos_n[b, 5], radius, pos_n[a, 6], pos_n[b, 6])
     return disks_intersect(rx, ry, rz, nix, niy, niz, njx, njy, njz, radius, radius)
 
 
@@ -537,6 +543,43 @@ def find_links_brute_force(positions, normals=None, *, box: Box, kind: str | int
         ok = are_rings_linked(pos[i], nrm[i], pos[j], nrm[j], radius_i=rad[i], radius_j=rad[j], box=box)
     else:
         ok = are_disks_intersecting(pos[i], nrm[i], pos[j], nrm[j], radius_i=radius, radius_j=radius, box=box)
+    return np.column_stack([i[ok], j[ok]]).astype(np.int64)
+
+
+def arc_orientations(normals, openings, gap_cos) -> np.ndarray:
+    """The ``(n, 7)`` rows the arc kernel reads: unit normal, unit opening direction (projected onto
+    the ring plane, :func:`tanglenet.geometry.project_openings`), cos of the open half-angle."""
+    _, nrm, _ = validate_configuration(np.zeros((len(normals), 3)), normals)
+    u, _ = project_openings(nrm, openings)
+    ca = np.broadcast_to(np.asarray(gap_cos, dtype=np.float64), (len(nrm),))
+    if not np.all(np.isfinite(ca)):
+        raise ValueError("cos of the open half-angle must be finite")
+    return np.ascontiguousarray(np.column_stack([nrm, u, ca]))
+
+
+def find_arc_links(positions, orientations, *, box: Box, radius: float = 0.5,
+                   expected_links: int | None = None) -> np.ndarray:
+    """Arc-aware links of open C-particles (:func:`tanglenet.geometry.arc_link`) by the fused
+    cell-list pass of :func:`find_links` (same cutoff 2R: arc links are Hopf links).
+
+    ``orientations``: ``(n, 7)`` rows of :func:`arc_orientations`.  Returns edges ``i < j`` in cell order.
+    """
+    pos, _, _ = validate_configuration(positions)
+    ori = np.ascontiguousarray(orientations, dtype=np.float64)
+    if ori.shape != (len(pos), 7):
+        raise ValueError(f"arc orientations must have shape ({len(pos)}, 7) (normal, opening, cos alpha), "
+                         f"got {ori.shape}")
+    return find_links(pos, ori, box=box, kind=KIND_ARC, radius=radius, validate=False,
+                      expected_links=expected_links)
+
+
+def find_arc_links_brute_force(positions, orientations, *, box: Box, radius: float = 0.5) -> np.ndarray:
+    """O(N^2) reference of :func:`find_arc_links`: every pair through the pairwise kernel; sorted."""
+    pos, _, _ = validate_configuration(positions)
+    ori = np.asarray(orientations, dtype=np.float64)
+    i, j = np.triu_indices(len(pos), k=1)
+    ok = are_arcs_linked(pos[i], ori[i, :3], ori[i, 3:6], pos[j], ori[j, :3], ori[j, 3:6], gap_cos_i=ori[i, 6],
+                         gap_cos_j=ori[j, 6], radius=radius, box=box)
     return np.column_stack([i[ok], j[ok]]).astype(np.int64)
 
 

@@ -37,7 +37,7 @@ import numpy as np
 from .geometry import Box, are_disks_intersecting, is_hopf_linked, random_unit_vectors
 from .neighbors import KIND_DISK, KIND_RING, KIND_SPHERE, candidate_pairs, find_links
 
-__all__ = ["Shape", "register", "get_shape", "shape_names", "SHAPES"]
+__all__ = ["Shape", "register", "register_family", "get_shape", "shape_names", "SHAPES"]
 
 
 @dataclass(frozen=True)
@@ -111,6 +111,17 @@ def register(shape: Shape, *, replace: bool = False) -> Shape:
     return shape
 
 
+#: families of parametrised shapes: name prefix -> builder of a shape from its full name
+FAMILIES: dict[str, Callable[[str], Shape]] = {}
+
+
+def register_family(prefix: str, build: Callable[[str], Shape]) -> None:
+    """Shapes named ``prefix-...`` are built (and registered) on first use by ``build(name)``: a
+    parametrised shape (e.g. ``carc-a-72``, open C-particles of opening 72 deg) is then known by name
+    in every process that imported the module defining it."""
+    FAMILIES[str(prefix)] = build
+
+
 def get_shape(name) -> Shape:
     """The registered shape ``name`` (a Shape passes through); ``ValueError`` naming the known ones."""
     if isinstance(name, Shape):
@@ -118,6 +129,9 @@ def get_shape(name) -> Shape:
     try:
         return SHAPES[name]
     except (KeyError, TypeError):
+        for prefix, build in FAMILIES.items():
+            if isinstance(name, str) and name.startswith(prefix + "-"):
+                return build(name)  # registers it; its own error if the parameters are bad
         raise ValueError(f"unknown continuum model {name!r}; choose one of {', '.join(SHAPES)}") from None
 
 
