@@ -426,7 +426,8 @@ def gap_half_angle(theta, criterion: str = "a", *, thickness_ratio: float = PAPE
     t = np.asarray(theta, dtype=np.float64)
     bad = ~(np.isfinite(t) & (t >= 0.0) & (t < 180.0))
     if bad.any():
-        raise ValueError(f"opening angle theta must be in [0, 180) degrees, got {t[bad].ravel()[0]!r}")
+        where = f" in row {int(np.argmax(bad.ravel()))}" if t.ndim else ""
+        raise ValueError(f"opening angle theta must be in [0, 180) degrees, got {float(t[bad].ravel()[0])!r}{where}")
     ratio = float(thickness_ratio)
     if not (np.isfinite(ratio) and 0.0 <= ratio < 1.0):
         raise ValueError(f"thickness ratio d/D must be in [0, 1), got {thickness_ratio!r}")
