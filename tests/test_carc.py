@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from tanglenet.carc import ArcShape, carc_name, carc_shape, parse_carc_name
-from tanglenet.dem.particles import build_c_particle
+from tanglenet.dem.particles import build_c_particle, opening_directions, ring_frames
 from tanglenet.fss import excluded_volume_mc
 from tanglenet.geometry import (Box, OpenCParticle, are_arcs_linked, are_arcs_linked_reference, gap_cosines,
                                 gap_half_angle, is_hopf_linked, project_openings, random_openings,
@@ -231,3 +231,22 @@ def test_excluded_volume_closed_form_against_monte_carlo():
         assert abs(mc["excluded_volume"] - mc["exact"]) < 4 * mc["error"]
     assert carc_shape(0).excluded_volume() == np.pi / 3
     assert carc_shape(180 - 1e-9).survival == pytest.approx(0.25)
+
+
+@pytest.mark.parametrize("theta", [20.0, 112.0, 151.0])
+def test_dem_opening_direction_from_the_centre_of_mass(theta):
+    """A rotated, translated template: ring_frames + opening_directions give back R @ (+x) (the gap)."""
+    tpl = build_c_particle(theta)
+    rng = np.random.default_rng(int(theta))
+    q = np.stack([_rotation(*rng.random(3) * [2 * np.pi, np.pi, 2 * np.pi]) for _ in range(50)])
+    t = rng.random((50, 3)) * 30
+    sph = np.einsum("pab,mb->pma", q, tpl.positions) + t[:, None, :]
+    centres, normals = ring_frames(sph, tpl)
+    u = opening_directions(centres, normals, sph.mean(axis=1))
+    np.testing.assert_allclose(u, q[:, :, 0], atol=1e-9)
+    np.testing.assert_allclose(normals, q[:, :, 2], atol=1e-9)
+    # every sphere centre is on the material of the open particle built from them
+    for k in range(5):
+        part = OpenCParticle(centres[k], normals[k], u[k], diameter=tpl.ring_diameter, theta=theta,
+                             thickness=tpl.sphere_diameter)
+        assert all(part.is_on_material(p) for p in sph[k])

@@ -32,10 +32,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry import circle_through_points
+from ..geometry import circle_through_points, project_openings
 
 __all__ = ["PAPER_SPHERE_COUNTS", "CParticle", "build_c_particle", "default_num_spheres",
-           "ring_frames"]
+           "ring_frames", "opening_directions"]
 
 #: opening angle (degrees) -> number of spheres, from the paper's Methods / Table S1.
 PAPER_SPHERE_COUNTS: dict[float, int] = {20.0: 26, 33.0: 25, 46.0: 24, 59.0: 23, 72.0: 22,
@@ -180,3 +180,18 @@ def ring_frames(sphere_positions, template: CParticle) -> tuple[np.ndarray, np.n
     # p2 = middle, p3 = last that is the body frame's +z.
     centre, normal, _ = circle_through_points(x[:, a], x[:, b], x[:, c])
     return centre, normal
+
+
+def opening_directions(centres, normals, centres_of_mass) -> np.ndarray:
+    """Unit opening directions (ring plane, centre -> middle of the gap) of rigid C-particles.
+
+    The spheres fill the arc except the gap, so the centre of mass is displaced from the ring
+    centre away from the gap (template: on the -x axis, gap on +x): the opening direction is the
+    in-plane unit vector along ``centre - centre_of_mass`` (exact for a rigid template, whose
+    centre of mass lies on the gap's symmetry axis).  ``(n, 3)`` arrays in, ``(n, 3)`` out;
+    ``ValueError`` if a centre of mass coincides with its ring centre (no opening to find).
+    """
+    c = np.atleast_2d(np.asarray(centres, dtype=np.float64))
+    com = np.atleast_2d(np.asarray(centres_of_mass, dtype=np.float64))
+    u, _ = project_openings(normals, c - com)
+    return u

@@ -8,7 +8,8 @@ One run lives in one output folder::
     cpart.mol              the molecule template
     log.lammps             the LAMMPS log (appended on resume)
     restart/               settled.restart, t<seconds>.restart (one per snapshot)
-    snapshots/t<s>.parquet particle, mol, x, y, z (ring centre), nx, ny, nz (ring normal), com_x..z
+    snapshots/t<s>.parquet particle, mol, x, y, z (ring centre), nx, ny, nz (ring normal), com_x..z,
+                           ux, uy, uz (opening direction, dem.particles.opening_directions)
     networks/t<s>.parquet  in-container Hopf links: i, j (rows of the snapshot table)
     spheres/t<s>.parquet   sphere positions (if ``sphere_positions``)
     dump/dump.<step>.lammpstrj  LAMMPS dump (id mol type x y z radius) that OVITO opens
@@ -38,7 +39,7 @@ from .config import LEGACY_PARAMS, SPEED_ONLY, TIME_UNIT_S, DemConfig, stored_co
 from .inputs import (NEVER, Layout, build_layout, contact_commands, interaction_commands, molecule_file_text,
                      near_wall_commands, placement_commands, pour_commands, resume_commands, sequential_pour,
                      setup_commands, shake_start_commands, wall_fix_args, check_stiffness)
-from .particles import ring_frames
+from .particles import opening_directions, ring_frames
 
 __all__ = ["DemError", "DemResult", "DemRun", "run_dem", "lammps_seeds", "snapshot_name", "read_state",
            "in_container_network", "snapshot_packing", "particle_volume"]
@@ -573,6 +574,7 @@ class DemRun:
         mols, sph, vel = self.sphere_array("v")
         centres, normals = ring_frames(sph, lay.template)
         com = sph.mean(axis=1)
+        opening = opening_directions(centres, normals, com)
         n = len(mols)
         edges = in_container_network(centres, normals, ring_radius=lay.template.ring_radius)
         from ..clusters import label_clusters
@@ -604,7 +606,8 @@ class DemRun:
             table = pd.DataFrame({"particle": np.arange(n), "mol": mols,
                                   "x": centres[:, 0], "y": centres[:, 1], "z": centres[:, 2],
                                   "nx": normals[:, 0], "ny": normals[:, 1], "nz": normals[:, 2],
-                                  "com_x": com[:, 0], "com_y": com[:, 1], "com_z": com[:, 2]})
+                                  "com_x": com[:, 0], "com_y": com[:, 1], "com_z": com[:, 2],
+                                  "ux": opening[:, 0], "uy": opening[:, 1], "uz": opening[:, 2]})
             write_table(self.out / "snapshots" / f"{name}.parquet", table)
             write_table(self.out / "networks" / f"{name}.parquet",
                         pd.DataFrame({"i": edges[:, 0], "j": edges[:, 1]}))
