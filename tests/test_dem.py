@@ -172,6 +172,12 @@ def test_ring_frames_match_rigid_bodies(interrupted_and_resumed):
     snap = pd.read_parquet(ra.out / "snapshots" / "t0.040000.parquet")
     assert body["mol"].tolist() == snap["mol"].tolist()
     np.testing.assert_allclose(body["com"], snap[["com_x", "com_y", "com_z"]], atol=1e-6)
+    # the opening direction: unit, in the ring plane, from the centre away from the centre of mass
+    u = snap[["ux", "uy", "uz"]].to_numpy()
+    away = snap[["x", "y", "z"]].to_numpy() - snap[["com_x", "com_y", "com_z"]].to_numpy()
+    np.testing.assert_allclose(np.linalg.norm(u, axis=1), 1.0, atol=1e-12)
+    assert np.abs(np.einsum("ij,ij->i", u, snap[["nx", "ny", "nz"]].to_numpy())).max() < 1e-9
+    assert (np.einsum("ij,ij->i", u, away) > 0).all()
     q = body["quat"]
     rot = Rotation.from_quat(np.column_stack([q[:, 1], q[:, 2], q[:, 3], q[:, 0]]))
     axes = rot.as_matrix()  # columns: body principal axes in space

@@ -27,6 +27,7 @@ from tanglenet.shapes import get_shape
 from tanglenet.sweep import sample_sweep
 
 ENTROPY = 20260419
+N_BOOT = 60  # bootstrap resamples of the crossing errors
 ANGLES = (0.0, 20.0, 33.0, 46.0, 59.0, 72.0, 98.0, 112.0, 125.0, 138.0, 151.0)
 
 
@@ -51,7 +52,7 @@ def run(out: Path, criterion: str, ns, samples) -> pd.DataFrame:
             write_table(path, pd.DataFrame(rows))
             print(f"{model}: {len(rows)} sweeps in {time.perf_counter() - t0:.0f} s", flush=True)
         df = pd.read_parquet(path)
-        w = wrapping_threshold(df, kind="one", n_boot=200, seed=a, censored="beyond")
+        w = wrapping_threshold(df, kind="one", n_boot=N_BOOT, seed=a, censored="beyond")
         shape = get_shape(model)
         row = {"theta": theta, "criterion": criterion, "survival": shape.survival,
                "v_ex": shape.excluded_volume(), "eta_c_cross": w["crossing"]["eta_c"],
