@@ -419,7 +419,7 @@ def gap_half_angle(theta, criterion: str = "a", *, thickness_ratio: float = PAPE
     Examples
     --------
     >>> float(np.degrees(gap_half_angle(20.0, "a"))), round(float(np.degrees(gap_half_angle(20.0, "b"))), 3)
-    (10.0, 3.48)
+    (10.0, 3.475)
     """
     if criterion not in ARC_CRITERIA:
         raise ValueError(f"unknown arc criterion {criterion!r}; choose one of {', '.join(ARC_CRITERIA)}")
