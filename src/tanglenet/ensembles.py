@@ -42,7 +42,8 @@ import numba
 import numpy as np
 import pandas as pd
 
-from .io import read_manifest, write_manifest, write_table
+from . import fss
+from .io import jsonable, read_manifest, write_manifest, write_table
 from .models import MODELS, draw_configuration, links_of, model_names, sample
 from .observables import compute_observables
 from .random import resolve_entropy, seed_sequence
@@ -51,7 +52,8 @@ from .shapes import get_shape, shape_names
 from .sweep import box_for_sweep, sample_sweep, sweep_configuration, wrapping_of
 
 __all__ = ["SweepSpec", "NZSpec", "parse_range", "grid_points", "run_trial", "run_sweep", "load_trials",
-           "load_arrays", "summarize", "summarize_arrays", "run_nz", "load_nz", "dask_client", "SCALARS"]
+           "load_arrays", "summarize", "summarize_arrays", "run_nz", "load_nz", "dask_client", "SCALARS",
+           "threshold_report"]
 
 SWEEP_KIND = "tanglenet.sweep"
 NZ_KIND = "tanglenet.nz"
@@ -657,3 +659,86 @@ def load_nz(folder) -> dict:
     curves = curves.sort_values(["size", "sample", "ensemble", "eta"], kind="stable").reset_index(drop=True)
     samples = samples.sort_values(["size", "sample"], kind="stable").reset_index(drop=True)
     return {"manifest": man, "curves": curves, "samples": samples}
+
+
+# ---------------------------------------------------------------------------------------
+# Thresholds of a result folder
+# ---------------------------------------------------------------------------------------
+
+def threshold_report(folder, *, n_boot: int = 400, seed: int = 0, collapse_fit: bool = True, window=None) -> dict:
+    """Every threshold estimate of a result folder (the `tanglenet threshold` report; :func:`tanglenet.threshold`).
+
+    ``window`` = (lo, hi) restricts the S2/S1 crossing search (default: all densities; for
+    periodic single-pass folders, the extrapolated mean wrapping density +- 0.1).
+    """
+
+    man = read_manifest(folder)
+    groups = []
+    if man.get("kind") == NZ_KIND:
+        data = load_nz(folder)
+        params = man["params"]
+        methods = {}
+        if params.get("periodic"):
+            for kind in ("any", "one", "all"):
+                w = fss.wrapping_threshold(data["samples"], kind=kind, n_boot=max(50, n_boot // 4), seed=seed)
+                methods[f"wrap_{kind}_crossing"] = w["crossing"]
+                methods[f"wrap_{kind}_mean"] = w["mean"]
+            if window is None and np.isfinite(methods["wrap_any_mean"]["eta_c"]):
+                # S2/S1 curves of periodic boxes also cross (noisily) far below eta_c: look near it
+                c = methods["wrap_any_mean"]["eta_c"]
+                window = (c - 0.1, c + 0.1)
+        elif "first_span_x" in data["samples"].columns:
+            for kind in ("x", "one", "any", "all"):
+                try:
+                    w = fss.spanning_threshold(data["samples"], kind=kind, n_boot=max(50, n_boot // 4), seed=seed)
+                except ValueError as exc:  # e.g. some sweeps never spanned
+                    methods[f"span_{kind}_mean"] = {"error": str(exc)}
+                    continue
+                methods[f"span_{kind}_crossing"] = w["crossing"]
+                methods[f"span_{kind}_mean"] = w["mean"]
+        for ens in ("poisson", "fixed_m"):
+            r = fss.nz_ratio_threshold(data["curves"], ensemble=ens, n_boot=n_boot, seed=seed, window=window)
+            r["window"] = list(window) if window is not None else None
+            methods[f"S2_S1_crossing_{ens}"] = r
+        groups.append({"model": params["model"], "periodic": bool(params.get("periodic")), "methods": methods})
+    else:
+        trials = load_trials(folder)
+        if len(trials) == 0:
+            raise ValueError(f"{folder} has no finished trials yet")
+        for (model, periodic), t in trials.groupby(["model", "periodic"], sort=True):
+            if t["n"].nunique() < 2:
+                raise ValueError(f"{folder}: thresholds from crossings need at least two N (model {model})")
+            methods = {"S2_S1_crossing": fss.ratio_threshold(t, n_boot=n_boot, seed=seed, window=window)}
+            if periodic and model != "er":
+                t = t.assign(one=1.0)
+                for kind in ("any", "one", "all"):
+                    r = fss.ratio_threshold(t, numerator=f"wrap_{kind}", denominator="one", n_boot=n_boot, seed=seed)
+                    r["method"] = f"wrap_{kind} crossing"
+                    methods[f"wrap_{kind}_crossing"] = r
+            summ = summarize(t)
+            eta_c = methods["S2_S1_crossing"]["eta_c"]
+            if collapse_fit and np.isfinite(eta_c):
+                for q in ("S1", "S2", "chi"):
+                    fixed = fss.collapse(summ, q, eta_c=eta_c, xrange=(-1.5, 1.5))
+                    entry = {"quality_at_crossing": fixed["quality"], "terms": fixed["terms"]}
+                    try:
+                        fit = fss.fit_collapse(summ, q, eta_c=eta_c, xrange=(-1.5, 1.5), n_boot=20, seed=seed)
+                        entry.update(fit)
+                    except (ValueError, np.linalg.LinAlgError) as exc:
+                        entry["error"] = str(exc)
+                    methods[f"collapse_{q}"] = entry
+            try:
+                methods["degree_fit"] = {"fits": {str(k): v for k, v in fss.fit_density_vs_degree(summ).items()},
+                                         "model": "eta = p1 <k> + p2 <k>^p3"}
+            except ValueError as exc:
+                methods["degree_fit"] = {"error": str(exc)}
+            groups.append({"model": model, "periodic": bool(periodic), "methods": methods})
+    out = {"folder": str(folder), "kind": man.get("kind"), "groups": jsonable(groups)}
+    if len(groups) == 1:
+        out["model"] = groups[0]["model"]
+        out["periodic"] = groups[0]["periodic"]
+        out["methods"] = out["groups"][0]["methods"]
+    lit = fss.LITERATURE.get(out.get("model", ""), None)
+    if lit:
+        out["literature"] = lit
+    return out
