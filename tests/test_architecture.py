@@ -27,7 +27,12 @@ FROZEN_LOCAL_IMPORTS = {"dem/run.py": 11, "dem/worker.py": 5, "dem/lift.py": 1, 
 
 CORE = ("geometry", "neighbors", "clusters", "shapes", "models", "observables", "sweep", "spanning", "ensembles",
         "fss", "experiment", "io", "random", "reference", "stats")
-EXTRAS = ("matplotlib", "mpl_toolkits", "dask", "distributed", "lammps", "networkx")
+EXTRAS = ("matplotlib", "mpl_toolkits", "dask", "distributed", "lammps", "networkx", "plotly", "igraph")
+
+#: Modules whose name is also a function of the public API, bound over the module attribute
+#: (``tn.sweep``, ``tn.dem.run``, ``tn.dem.lift``): ``import tanglenet.sweep as m`` and
+#: ``from tanglenet import sweep`` would give the function; import from them by name instead.
+SHADOWED = {"tanglenet.sweep": "sweep", "tanglenet.dem.run": "run", "tanglenet.dem.lift": "lift"}
 
 
 def _module_name(path: Path) -> str:
@@ -138,6 +143,25 @@ def test_internal_imports_are_at_module_level():
         if n:
             local[str(path.relative_to(SRC))] = n
     assert local == FROZEN_LOCAL_IMPORTS
+
+
+def test_no_import_takes_a_shadowed_module_as_an_attribute():
+    """``import tanglenet.sweep as m`` / ``from tanglenet import sweep`` would bind the API function, not the module."""
+    bad = []
+    for path in list(_files()) + sorted((SRC.parents[1] / "tests").glob("*.py")):
+        in_src = SRC in path.parents
+        mod = _module_name(path) if in_src else ""
+        package = (mod.split(".") if path.name == "__init__.py" else mod.split(".")[:-1]) if in_src else []
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                bad += [f"{path.name}:{node.lineno} import {a.name} as {a.asname}" for a in node.names
+                        if a.name in SHADOWED and a.asname]
+            elif isinstance(node, ast.ImportFrom):
+                base = (".".join(package[:len(package) - node.level + 1] + ([node.module] if node.module else []))
+                        if node.level else (node.module or ""))
+                bad += [f"{path.name}:{node.lineno} from {base} import {a.name}" for a in node.names
+                        if f"{base}.{a.name}" in SHADOWED and not path.name == "__init__.py"]
+    assert not bad, "a shadowed module taken as an attribute (import from it by name): " + "; ".join(bad)
 
 
 def test_importing_the_core_loads_no_optional_extra():

@@ -1,5 +1,6 @@
 """Lifting clusters out of the container (issue 6): the gap criterion (pure) and small LAMMPS runs."""
 
+import importlib
 import json
 import re
 
@@ -90,7 +91,7 @@ def test_a_pull_that_never_completes_stops_at_the_physical_bound(tmp_path, monke
     fault; the hook of the linked pair (D = 8.8 d, d = 1) then rises 12 x 9.8 d plus its height,
     no more, and the error says so."""
     _lammps()
-    import tanglenet.dem.lift as lift_mod
+    lift_mod = importlib.import_module("tanglenet.dem.lift")  # tanglenet.dem.lift is the function tn.dem.lift
     from tanglenet.dem import DemError
 
     run = _settled_pair(tmp_path, True)
@@ -432,7 +433,7 @@ def test_box_grows_when_the_hook_nears_its_top(spread_run, tmp_path, monkeypatch
     ``change_box``) and the lift goes on: forced here on every face at the first stretch by a huge
     margin; the clusters are the ones of a lift without growth, the box ends wider and taller by
     box_growth D, and the growths are counted in lift_state.json."""
-    from tanglenet.dem import lift as lift_mod
+    lift_mod = importlib.import_module("tanglenet.dem.lift")  # tanglenet.dem.lift is the function tn.dem.lift
     from tanglenet.dem.lift import lift_clusters
 
     ref = lift_clusters(_copy_run(spread_run, tmp_path / "ref"), progress=False)
@@ -468,7 +469,7 @@ def test_a_particle_that_falls_out_is_recorded_alone(spread_run, tmp_path, monke
     it (a real run lost atoms through the box bottom this way): once it is entirely below the floor
     it is deleted and recorded as a cluster of one (``spilled``), and the lift goes on; sizes still
     sum to N.  Staged here by moving a floor particle below the floor after the relax."""
-    from tanglenet.dem import lift as lift_mod
+    lift_mod = importlib.import_module("tanglenet.dem.lift")  # tanglenet.dem.lift is the function tn.dem.lift
     from tanglenet.dem.lift import lift_clusters
 
     relax = lift_mod._Lift._relax
@@ -578,7 +579,7 @@ def test_cli_warns_when_frozen_particles_were_pushed_hard(tmp_path, capsys, monk
     particle weight before its thaw (the freeze distance was too small), and not otherwise."""
     from tanglenet.cli import dem_cmd
     from tanglenet.cli.main import main
-    from tanglenet.dem import lift as lift_mod
+    lift_mod = importlib.import_module("tanglenet.dem.lift")  # tanglenet.dem.lift is the function tn.dem.lift
 
     summary = {"t": 0.0, "n": 2, "cluster_sizes": [1, 1], "S1": 0.5, "S2": 0.5, "chi": 0.5, "mean_degree": 0.0,
                "num_links": 0, "in_container": {"S1": 1.0, "chi": 0.0, "mean_degree": 1.0}, "num_frozen": 3,

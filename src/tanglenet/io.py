@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import __version__
+from ._version import __version__
 
 __all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text", "jsonable", "to_json", "write_json", "write_npz", "write_table", "read_table",
            "read_configuration", "read_edges", "git_revision", "write_manifest", "read_manifest"]

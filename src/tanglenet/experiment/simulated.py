@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .. import __version__
+from .._version import __version__
 from ..io import write_json, write_table
 from ..models import sample
 from ..random import make_rng, resolve_entropy, seed_sequence

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .. import __version__
+from .._version import __version__
 from ..io import atomic_write_text, git_revision, write_table
 from ..reference import PAPER_ETA_C_EFF, PAPER_EXPONENTS, PAPER_TAU, report_references
 from ..stats import weighted_least_squares
