@@ -72,7 +72,7 @@ def cluster_colours(labels, *, num_coloured: int = len(PALETTE)) -> list[str]:
 
     Examples
     --------
-    >>> cluster_colours([0, 1, 1, 12])
+    >>> cluster_colours([0, 1, 1, 12], num_coloured=2)
     ['#d62728', '#1f77b4', '#b0b0b0']
     """
     num = int(np.max(labels)) + 1 if len(labels) else 0
