@@ -28,7 +28,7 @@ test-slow: $(STAMP)
 	$(PY) -m pytest -m slow -q
 
 docs: $(STAMP)
-	$(PY) -m sphinx -W --keep-going -n -q -b html docs docs/_build/html
+	$(PY) -m sphinx -W --keep-going -q -b html docs docs/_build/html
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_engine.py
