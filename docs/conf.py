@@ -10,7 +10,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
-os.environ.setdefault("MPLBACKEND", "Agg")
+# the kernels draw matplotlib figures inline (an inherited MPLBACKEND=Agg would leave the pages without them)
+os.environ["MPLBACKEND"] = "module://matplotlib_inline.backend_inline"
 # the tutorials' kernels import the same source tree
 os.environ["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)
 
