@@ -1156,3 +1156,8 @@ def load_nz(folder) -> dict:
     curves = curves.sort_values(["size", "sample", "ensemble", "eta"], kind="stable").reset_index(drop=True)
     samples = samples.sort_values(["size", "sample"], kind="stable").reset_index(drop=True)
     return {"manifest": man, "curves": curves, "samples": samples}
+
+
+# ---------------------------------------------------------------------------------------
+# Thresholds of a result folder
+# ---------------------------------------------------------------------------------------
