@@ -762,7 +762,21 @@ def _sweep_tasks(points, sizes, spec: SweepSpec, have: set, entropy: int):
 def check_sweep(spec: SweepSpec, *, workers: int = 1) -> None:
     """Refuse, before anything is made, a sweep that cannot run: a periodic box smaller than twice
     the link range, a trial that needs more memory than there is (``workers`` trials at once), or
-    a result table that would not fit in memory."""
+    a result table that would not fit in memory.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep to check.
+    workers : int
+        Trials that run at once (each needs its own configuration in memory).
+
+    Raises
+    ------
+    ValueError
+        A periodic box smaller than twice the link range, naming N and eta; not enough memory
+        (:func:`tanglenet.resources.require_memory`, with the estimate and the option to lower).
+    """
     worst = 0.0
     for model, periodic, n, eta in grid_points(spec):
         if model != "er":
@@ -1092,7 +1106,19 @@ def run_nz(spec: NZSpec, folder, *, seed: int | None = None, progress: bool = Tr
 def check_nz(spec: NZSpec) -> None:
     """Refuse, before anything is made, single-pass sweeps that cannot run: a periodic box smaller
     than twice the link range, a sweep whose links do not fit in memory, or stored curves that
-    would not."""
+    would not.
+
+    Parameters
+    ----------
+    spec : NZSpec
+        The single-pass sweeps to check.
+
+    Raises
+    ------
+    ValueError
+        A periodic box smaller than twice the link range at the largest density; not enough
+        memory for one sweep's links or for the stored curves (with the estimate).
+    """
     reach = get_shape(spec.model).cutoff(spec.diameter)
     for n in spec.ns:
         box = box_for_sweep(spec.model, n, spec.max_density, periodic=spec.periodic, diameter=spec.diameter)

@@ -286,12 +286,38 @@ def links_of(model: str | Shape, positions, normals, *, box: Box, diameter: floa
 
 def expected_links(n: int, density: float) -> int:
     """The expected number of links of ``n`` objects at ``density`` (<k> = eta): N eta / 2, but never more
-    than the N(N-1)/2 pairs there are."""
+    than the N(N-1)/2 pairs there are.
+
+    Parameters
+    ----------
+    n : int
+        Number of objects N.
+    density : float
+        Reduced density eta = n v_ex (the mean degree for large N).
+
+    Returns
+    -------
+    int
+        min(N eta / 2, N (N - 1) / 2), rounded down.
+    """
     return int(min(float(n) * float(density) / 2.0, float(n) * (float(n) - 1.0) / 2.0))
 
 
 def configuration_memory(n: int, density: float) -> float:
-    """Bytes a sample of ``n`` objects at ``density`` needs (:data:`BYTES_PER_OBJECT`, :data:`BYTES_PER_LINK`)."""
+    """Bytes a sample of ``n`` objects at ``density`` needs (:data:`BYTES_PER_OBJECT`, :data:`BYTES_PER_LINK`).
+
+    Parameters
+    ----------
+    n : int
+        Number of objects N.
+    density : float
+        Reduced density eta (sets the expected links, :func:`expected_links`).
+
+    Returns
+    -------
+    float
+        N x BYTES_PER_OBJECT + expected links x BYTES_PER_LINK.
+    """
     return float(n) * BYTES_PER_OBJECT + float(expected_links(n, density)) * BYTES_PER_LINK
 
 
