@@ -91,16 +91,17 @@ def _cli(args, capsys):
     return code, out.out + out.err
 
 
+TOO_MANY = str((os.cpu_count() or 1) + 1)  # one more than this machine has, whatever it has
+
+
 @pytest.mark.parametrize("extra,match", [
-    (["--threads", "3"], "cores"),
-    (["--mpi", "4"], "cores"),
+    (["--threads", TOO_MANY], "cores"),
+    (["--mpi", TOO_MANY], "cores"),
     (["--threads", "0"], "--threads"),
     (["--jobs", "0"], "--jobs"),
     (["--launcher", " "], "--launcher"),
 ])
 def test_cli_refuses_bad_speed_options(tmp_path, capsys, extra, match):
-    if os.cpu_count() and os.cpu_count() >= 3 and match == "cores":
-        pytest.skip("needs a machine with fewer cores than asked for")
     out = tmp_path / "run"
     code, text = _cli(["dem", "run", "--n", "10", "--times", "0", "--out", str(out), *extra], capsys)
     assert code == 2, text

@@ -86,8 +86,8 @@ def _die_with_parent() -> None:  # pragma: no cover - runs in the child between 
     killed ``tanglenet dem run`` leaves no worker writing on in its folders."""
     try:
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # 1 = PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
+    except (OSError, AttributeError):  # no glibc prctl (musl, another libc name): the child runs without
+        return                          # it; the folder lock (io.folder_lock) still keeps one writer per run
 
 
 def run_workers(specs: list[dict], *, jobs: int = 1, ranks: int = 1, poll_s: float = 0.2,
