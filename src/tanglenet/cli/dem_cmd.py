@@ -89,7 +89,7 @@ def run(
     json_out: bool = typer.Option(False, "--json", help="Print a JSON summary."),
 ):
     """Pour N C-particles into the funnel, let them settle, shake, and write snapshots and networks."""
-    from ..dem.config import DemConfig, load_config
+    from ..dem.config import DemConfig, load_config, replica_configs
     from ..random import resolve_entropy
     from ..dem.run import (DemError, check_batch_folder, check_estimate, check_run_folder, format_estimate, run_dem,
                            run_estimate)
@@ -130,16 +130,10 @@ def run(
         base = dict(base, accelerator="omp", threads=threads)
     given = seed if seed is not None else base.get("seed")
     entropy = resolve_entropy(given if given is not None else _stored_entropy(out))
-    specs = []
     single = len(thetas) == 1 and replicas == 1
-    for p, th in enumerate(thetas):
-        for r in range(replicas):
-            d = dict(base, theta=th, n=n, times=t_list, seed=entropy)
-            if not single:
-                d["spawn_key"] = [p, r]
-            cfg = DemConfig.from_dict(d)  # validates before anything starts
-            folder = out if single else out / f"theta{cfg.theta:g}_r{r}"
-            specs.append((cfg, folder))
+    specs = [(cfg, out if single else out / name)
+             for cfg, name in replica_configs(base, thetas, n=n, times=t_list, seed=entropy, replicas=replicas,
+                                              spawn_keys=not single)]
     if not single:
         check_batch_folder(out)
     for cfg, folder in specs:  # refusals before any run starts: the folder, the geometry, the cost

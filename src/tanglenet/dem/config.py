@@ -59,7 +59,7 @@ from ..observables import _parse_names
 from .particles import default_num_spheres
 
 __all__ = ["DemConfig", "TIME_UNIT_S", "G_SI", "D_SI", "load_config", "CONTACT_STYLES", "ACCELERATORS",
-           "SPEED_ONLY", "LEGACY_PARAMS", "stored_config"]
+           "SPEED_ONLY", "LEGACY_PARAMS", "stored_config", "replica_configs", "replica_folder"]
 
 CONTACT_STYLES = ("hooke/history", "granular")
 ACCELERATORS = (None, "omp")
@@ -323,6 +323,85 @@ def _check_types(cfg: "DemConfig") -> None:
 
 #: what a run folder made before these parameters existed was made with (its manifest lacks them)
 LEGACY_PARAMS = {"contact_style": "granular", "max_overlap": 0.01, "pour_method": "lammps"}
+
+
+def replica_folder(theta: float, replica: int) -> str:
+    """The folder name of one run of a batch: ``theta<theta:g>_r<replica>`` (e.g. ``theta20_r0``).
+
+    Parameters
+    ----------
+    theta : float
+        Opening angle in degrees.
+    replica : int
+        Replica index.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> replica_folder(20.0, 0), replica_folder(112.5, 3)
+    ('theta20_r0', 'theta112.5_r3')
+    """
+    return f"theta{theta:g}_r{int(replica)}"
+
+
+def replica_configs(base: dict, thetas, *, n: int, times, seed: int, replicas: int = 1,
+                    spawn_keys: bool = True) -> list[tuple[DemConfig, str]]:
+    """The theta x replica runs of a batch: one validated :class:`DemConfig` per (angle, replica).
+
+    The one place where a batch's runs get their seeds: every run has the root entropy ``seed``
+    and, with ``spawn_keys``, the spawn key (theta index, replica) (``tanglenet dem run --theta
+    20,112 --replicas R`` and the DEM stage of ``tanglenet reproduce``, which uses replica 0).
+
+    Parameters
+    ----------
+    base : dict
+        Any other DemConfig parameters (``theta``, ``n``, ``times`` and ``seed`` in it are
+        overridden, and ``spawn_key`` with ``spawn_keys``).
+    thetas : sequence of float
+        Opening angles in degrees, in (0, 180); the theta index of the spawn key is the position here.
+    n : int
+        Number of C-particles N of every run.
+    times : sequence of float
+        Snapshot times in seconds of shaking.
+    seed : int
+        Root ``SeedSequence`` entropy of every run.
+    replicas : int
+        Replicas per angle (>= 1).
+    spawn_keys : bool
+        Give each run the spawn key (theta index, replica); False (a single run, ``tanglenet dem
+        run`` with one angle and one replica) keeps the spawn key of ``base`` (default empty).
+
+    Returns
+    -------
+    list of (DemConfig, str)
+        Theta-major, then replica: each run's config and its folder name (:func:`replica_folder`).
+
+    Raises
+    ------
+    ValueError
+        For ``replicas < 1`` or a parameter DemConfig refuses (before any run starts).
+
+    Examples
+    --------
+    >>> runs = replica_configs({}, [20.0, 112.0], n=50, times=[0.0, 0.5], seed=7, replicas=2)
+    >>> [(c.theta, c.spawn_key, name) for c, name in runs]  # doctest: +NORMALIZE_WHITESPACE
+    [(20.0, (0, 0), 'theta20_r0'), (20.0, (0, 1), 'theta20_r1'),
+     (112.0, (1, 0), 'theta112_r0'), (112.0, (1, 1), 'theta112_r1')]
+    """
+    if isinstance(replicas, bool) or int(replicas) != replicas or replicas < 1:
+        raise ValueError(f"replicas must be >= 1, got {replicas!r}")
+    out = []
+    for p, theta in enumerate(thetas):
+        for r in range(int(replicas)):
+            d = dict(base, theta=theta, n=n, times=times, seed=seed)
+            if spawn_keys:
+                d["spawn_key"] = [p, r]
+            cfg = DemConfig.from_dict(d)  # validates before anything starts
+            out.append((cfg, replica_folder(cfg.theta, r)))
+    return out
 
 
 def _default_spheres(theta: float, ring_diameter: float) -> int:

@@ -44,7 +44,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..dem.config import DemConfig
+from ..dem.config import replica_configs
 from ..dem.results import effective_density_points, load_lifts
 from ..dem.run import snapshot_name
 from ..dem.shipped import shipped_runs
@@ -109,12 +109,9 @@ def reproduce_stage(out_dir, *, scale: str, seed: int, jobs: int | None = None) 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    specs = []
-    for p, theta in enumerate(sc.thetas):
-        cfg = DemConfig.from_dict(dict(sc.config, theta=theta, n=sc.n, times=sc.times, seed=int(seed),
-                                       spawn_key=[p, 0]))
-        specs.append({"config": cfg.to_dict(), "out": str(out / f"theta{theta:g}_r0"), "ranks": 1,
-                      "progress": scale == "full", "lift_times": list(sc.lift_times)})
+    specs = [{"config": cfg.to_dict(), "out": str(out / name), "ranks": 1, "progress": scale == "full",
+              "lift_times": list(sc.lift_times)}
+             for cfg, name in replica_configs(sc.config, sc.thetas, n=sc.n, times=sc.times, seed=int(seed))]
     jobs = jobs or max(1, min(len(specs), os.cpu_count() or 1))
     done = run_workers(specs, jobs=jobs)
     failed = [d for d in done if d["returncode"] != 0]
