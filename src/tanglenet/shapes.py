@@ -59,20 +59,102 @@ class Shape:
     description: str = ""
 
     def excluded_volume(self, diameter: float = 1.0) -> float:
-        """Orientation-averaged excluded volume of two objects of diameter D."""
+        r"""Orientation-averaged excluded volume :math:`v_{\rm ex}` of two objects of diameter D.
+
+        Parameters
+        ----------
+        diameter : float
+            The objects' diameter D.
+
+        Returns
+        -------
+        float
+            :math:`v_{\rm ex}(D)`; the box of N objects at density :math:`\eta` has
+            :math:`L^3 = N v_{\rm ex}/\eta`.
+
+        References
+        ----------
+        Kim, Wu & Han, Nat. Commun. (2025), doi:10.1038/s41467-025-66228-3, Methods (rings:
+        :math:`v_{\rm ex} = \pi D^3/3`).
+
+        Examples
+        --------
+        >>> round(get_shape("sphere").excluded_volume(0.5), 6)   # 4 pi D^3 / 3
+        0.523599
+        """
         return self.volume_of_cube(float(diameter) ** 3)
 
     def cutoff(self, diameter: float = 1.0) -> float:
-        """The link range: every linked pair has centre distance below it."""
+        """The link range: every linked pair has centre distance below it.
+
+        Parameters
+        ----------
+        diameter : float
+            The objects' diameter D.
+
+        Returns
+        -------
+        float
+            ``cutoff_factor * D``.
+
+        Examples
+        --------
+        >>> get_shape("ring").cutoff(2.0)
+        2.0
+        """
         return self.cutoff_factor * float(diameter)
 
     def sample_orientations(self, n: int, *, rng: np.random.Generator) -> np.ndarray | None:
-        """``n`` unit normals uniform on the sphere (None for a shape without orientation)."""
+        """``n`` unit normals uniform on the sphere (None for a shape without orientation).
+
+        Parameters
+        ----------
+        n : int
+            Number of objects.
+        rng : numpy.random.Generator
+            The draw's generator (:func:`tanglenet.geometry.random_unit_vectors`).
+
+        Returns
+        -------
+        (n, 3) array or None
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> u = get_shape("disk").sample_orientations(4, rng=np.random.default_rng(0))
+        >>> u.shape, bool(np.allclose(np.linalg.norm(u, axis=1), 1.0))
+        ((4, 3), True)
+        >>> get_shape("sphere").sample_orientations(4, rng=np.random.default_rng(0)) is None
+        True
+        """
         return random_unit_vectors(int(n), rng=rng) if self.oriented else None
 
     def half_extents(self, normals, n: int, diameter: float = 1.0) -> np.ndarray:
         """``(n, 3)`` half-extents along x, y, z: D/2 for a sphere; :math:`(D/2)\\sqrt{1 - n_a^2}` for a
-        thin circle or disk with unit normal n."""
+        thin circle or disk with unit normal n.
+
+        Parameters
+        ----------
+        normals : (n, 3) array or None
+            Unit normals (ignored for a shape without orientation).
+        n : int
+            Number of objects.
+        diameter : float
+            The objects' diameter D.
+
+        Returns
+        -------
+        (n, 3) array
+            How far each object reaches from its centre along each axis (which walls it touches,
+            :mod:`tanglenet.spanning`).
+
+        Examples
+        --------
+        >>> get_shape("ring").half_extents([[0.0, 0.0, 1.0]], 1).tolist()   # a ring in the xy plane
+        [[0.5, 0.5, 0.0]]
+        >>> get_shape("sphere").half_extents(None, 1, 2.0).tolist()
+        [[1.0, 1.0, 1.0]]
+        """
         r = 0.5 * float(diameter)
         if not self.oriented:
             return np.full((int(n), 3), r)
@@ -81,7 +163,35 @@ class Shape:
 
     def links(self, positions, normals, *, box: Box, diameter: float = 1.0,
               expected_links: int | None = None) -> np.ndarray:
-        """Edges ``(M, 2)``, i < j, of a configuration of this shape (the compiled kernel if it has one)."""
+        """Edges ``(M, 2)``, i < j, of a configuration of this shape (the compiled kernel if it has one).
+
+        Parameters
+        ----------
+        positions : (n, 3) array
+            Object centres in ``box``.
+        normals : (n, 3) array or None
+            Unit normals (None for a shape without orientation).
+        box : tanglenet.geometry.Box
+            The box (periodic or walls).
+        diameter : float
+            The objects' diameter D.
+        expected_links : int, optional
+            A guess of the number of links, to size the compiled kernel's output.
+
+        Returns
+        -------
+        (M, 2) int array
+            Linked pairs, i < j.
+
+        Examples
+        --------
+        Two spheres of diameter 1 at distance 0.9 overlap; the third is far away:
+
+        >>> from tanglenet.geometry import Box
+        >>> e = get_shape("sphere").links([[1, 1, 1], [1.9, 1, 1], [4, 4, 4]], None, box=Box.cube(5.0))
+        >>> e.tolist()
+        [[0, 1]]
+        """
         if self.kernel is not None:
             return find_links(positions, normals, box=box, kind=self.kernel, radius=diameter / 2.0, validate=False,
                               expected_links=expected_links)
@@ -100,7 +210,45 @@ SHAPES: dict[str, Shape] = {}
 
 
 def register(shape: Shape, *, replace: bool = False) -> Shape:
-    """Add ``shape`` to the registry under ``shape.name`` (``replace`` to overwrite one); returns it."""
+    """Add ``shape`` to the registry under ``shape.name``: every model name of the package then knows it.
+
+    Parameters
+    ----------
+    shape : Shape
+        The shape; its ``name`` becomes a model name (``tanglenet sample --model NAME``, sweeps,
+        spanning, the excluded-volume Monte Carlo).
+    replace : bool
+        Overwrite a shape registered under the same name (else refused).
+
+    Returns
+    -------
+    Shape
+        ``shape`` itself.
+
+    Raises
+    ------
+    TypeError
+        For anything but a :class:`Shape`.
+    ValueError
+        For a name registered already (without ``replace``), or ``er`` (the Erdős–Rényi graph model).
+
+    Examples
+    --------
+    Spheres of twice the link range, as a new model (removed again afterwards):
+
+    >>> import numpy as np
+    >>> sphere = get_shape("sphere")
+    >>> big = register(Shape("test_wide_sphere", lambda d3: 4.0 * np.pi * 8.0 * d3 / 3.0,
+    ...                      lambda r, ni, nj, d: np.einsum("ij,ij->i", r, r) < 4 * d * d, oriented=False,
+    ...                      max_density=3.8, cutoff_factor=2.0))
+    >>> get_shape("test_wide_sphere") is big, "test_wide_sphere" in shape_names()
+    (True, True)
+    >>> register(sphere)
+    Traceback (most recent call last):
+    ...
+    ValueError: a shape named 'sphere' is registered already
+    >>> del SHAPES["test_wide_sphere"]
+    """
     if not isinstance(shape, Shape):
         raise TypeError(f"register() takes a Shape, got {type(shape).__name__}")
     if shape.name in SHAPES and not replace:
@@ -118,12 +266,66 @@ FAMILIES: dict[str, Callable[[str], Shape]] = {}
 def register_family(prefix: str, build: Callable[[str], Shape]) -> None:
     """Shapes named ``prefix-...`` are built (and registered) on first use by ``build(name)``: a
     parametrised shape (e.g. ``carc-a-72``, open C-particles of opening 72 deg) is then known by name
-    in every process that imported the module defining it."""
+    in every process that imported the module defining it.
+
+    Parameters
+    ----------
+    prefix : str
+        The family's name; :func:`get_shape` hands every unknown name ``prefix-...`` to ``build``.
+    build : callable
+        ``build(name) -> Shape``: parses the parameters out of the full name, registers the
+        shape (:func:`register`) and returns it; raises ``ValueError`` for bad parameters.
+
+    Returns
+    -------
+    None
+
+    Examples
+    --------
+    Spheres of any diameter, named ``test_ball-<D>`` (removed again afterwards):
+
+    >>> import numpy as np
+    >>> def ball(name):
+    ...     d = float(name.split("-", 1)[1])
+    ...     return register(Shape(name, lambda d3: 4.0 * np.pi * d**3 * d3 / 3.0,
+    ...                           lambda r, ni, nj, x: np.einsum("ij,ij->i", r, r) < (d * x) ** 2,
+    ...                           oriented=False, max_density=3.8, cutoff_factor=d))
+    >>> register_family("test_ball", ball)
+    >>> get_shape("test_ball-2").cutoff(), "test_ball-2" in shape_names()
+    (2.0, True)
+    >>> del SHAPES["test_ball-2"], FAMILIES["test_ball"]
+    """
     FAMILIES[str(prefix)] = build
 
 
 def get_shape(name) -> Shape:
-    """The registered shape ``name`` (a Shape passes through); ``ValueError`` naming the known ones."""
+    """The registered shape ``name`` (a Shape passes through).
+
+    Parameters
+    ----------
+    name : str or Shape
+        A registered name (``ring``, ``sphere``, ``disk``, ...), a name of a registered family
+        (:func:`register_family`, e.g. ``carc-a-72`` once :mod:`tanglenet.carc` is imported), or a
+        Shape (returned as it is).
+
+    Returns
+    -------
+    Shape
+
+    Raises
+    ------
+    ValueError
+        For an unknown name, naming the registered ones (a family's own error for bad parameters).
+
+    Examples
+    --------
+    >>> get_shape("ring").oriented, get_shape(get_shape("disk")).name
+    (True, 'disk')
+    >>> get_shape("cube")
+    Traceback (most recent call last):
+    ...
+    ValueError: unknown continuum model 'cube'; choose one of ring, sphere, disk...
+    """
     if isinstance(name, Shape):
         return name
     try:
@@ -136,7 +338,19 @@ def get_shape(name) -> Shape:
 
 
 def shape_names() -> tuple[str, ...]:
-    """Names of the registered shapes, in registration order."""
+    """Names of the registered shapes, in registration order (no parameters).
+
+    Returns
+    -------
+    tuple of str
+        The built-in ``ring``, ``sphere``, ``disk`` first, then every shape registered since
+        (members of a family once they have been used).
+
+    Examples
+    --------
+    >>> shape_names()[:3]
+    ('ring', 'sphere', 'disk')
+    """
     return tuple(SHAPES)
 
 
