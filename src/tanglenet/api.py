@@ -38,14 +38,17 @@ import pandas as pd
 
 from ._version import __version__
 from .clusters import label_clusters
-from .ensembles import (NZ_KIND, SweepSpec, dask_client, load_trials, parse_range, run_sweep,
-                        summarize as summarize_trials)
-from .geometry import Box, validate_configuration
-from .io import atomic_write_text, read_configuration, read_edges, read_manifest, write_manifest, write_table
+from .ensembles import (NZ_KIND, SweepSpec, dask_client, load_nz, load_trials, parse_range, run_sweep,
+                        summarize as summarize_trials, summarize_nz)
+from .geometry import (ARC_CRITERIA, PAPER_THICKNESS_RATIO, Box, gap_cosines, gap_half_angle,
+                       validate_configuration)
+from .io import (atomic_write_text, read_configuration, read_edges, read_manifest, read_table, write_manifest,
+                 write_table)
 from .models import sample as sample_model
-from .neighbors import find_links, sort_edges
+from .neighbors import arc_orientations, find_arc_links, find_links, sort_edges
 from .observables import ClusterSummary, _parse_names, build_graph, cluster_summary, compute_observables
 from .random import resolve_entropy, seed_sequence
+from .resources import require_memory
 from .view import rings_figure
 from .thresholds import threshold_report
 
@@ -54,6 +57,8 @@ __all__ = ["Network", "Clusters", "sample", "links", "analyze", "read", "sweep",
 NETWORK_KIND = "tanglenet.network"
 #: the spawn key of the observables' own random stream of a sampled network (as ``tanglenet sample``)
 OBSERVABLES_SPAWN_KEY = (2,)
+#: memory per node of a graph and its observables (CSR, labels, BFS arrays), for the up-front check of :func:`analyze`
+BYTES_PER_NODE = 200
 
 
 def _observable_options(spectrum_method: str, ecc_budget: float | None, ecc_sources: int) -> dict:
@@ -408,14 +413,17 @@ def sample(model: str = "ring", *, n: int, eta: float, periodic: bool = False, s
 
 
 def links(config, normals=None, *, radius: float | None = None, radii=None, box: float | Box | None = None,
-          periodic: bool = False) -> Network:
-    """Hopf links between real ring-like particles (e.g. fitted C-particle circles): ``tanglenet links``.
+          periodic: bool = False, criterion: str = "hopf", theta=None, openings=None,
+          thickness: float = PAPER_THICKNESS_RATIO) -> Network:
+    """Hopf links (or arc-aware links) between real ring-like particles (e.g. fitted C-particle circles):
+    ``tanglenet links``.
 
     Parameters
     ----------
     config : path or (n, 3) array
-        A configuration table (CSV or Parquet; columns x, y, z, nx, ny, nz and optional r), or the
-        ring centres (then ``normals`` too).
+        A configuration table (CSV or Parquet; columns x, y, z, nx, ny, nz and optional r; for
+        the arc criteria also ux, uy, uz and optional theta), or the ring centres (then
+        ``normals`` too).
     normals : (n, 3) array, optional
         Ring normals (normalised here); with a table, its columns.
     radius : float, optional
@@ -426,11 +434,29 @@ def links(config, normals=None, *, radius: float | None = None, radii=None, box:
         Cube edge L of the box [0, L)^3, or a Box; default: the bounding region of the centres (walls).
     periodic : bool
         Periodic box (needs ``box``).
+    criterion : str
+        ``hopf`` (full circles, Eq. 5), ``a`` (Hopf and each circle pierces the other's disk on its
+        material) or ``b`` (``a``, with the gap narrowed by the thickness): open C-particles, which
+        need their opening directions (``openings`` or columns ux, uy, uz; projected onto each ring
+        plane and renormalised), their opening angle ``theta`` and a common radius.
+    theta : float or (n,) array, optional
+        Opening angle(s) in degrees, [0, 180) (criteria a, b); overrides a theta column.
+    openings : (n, 3) array, optional
+        Opening directions (criteria a, b) with array input; with a table, its columns.
+    thickness : float
+        d/D, thickness over centreline diameter (criterion b); default 1/8.8, the paper's DEM particles.
 
     Returns
     -------
     Network
         The rings and their links (``provenance["source"] == "links"``).
+
+    Raises
+    ------
+    ValueError
+        For a bad configuration (naming the row), two identical rows, a periodic box without
+        ``box`` or with centres outside it, a radius <= 0, an unknown criterion, or arc criteria
+        without openings, theta or a common radius.
 
     Examples
     --------
@@ -440,31 +466,47 @@ def links(config, normals=None, *, radius: float | None = None, radii=None, box:
     >>> net = tn.links([[0, 0, 0], [0.5, 0, 0], [5, 5, 5]], [[0, 0, 1], [0, 1, 0], [0, 0, 1]])
     >>> net.edges.tolist(), net.clusters().sizes.tolist()
     ([[0, 1]], [2, 1])
+
+    The same pair as open C-particles of opening 72 degrees whose gaps face away from each other:
+
+    >>> tn.links([[0, 0, 0], [0.5, 0, 0]], [[0, 0, 1], [0, 1, 0]], criterion="a", theta=72,
+    ...          openings=[[-1, 0, 0], [1, 0, 0]]).edges.tolist()
+    [[0, 1]]
     """
-    source = None
+    if criterion not in ARC_CRITERIA:
+        raise ValueError(f"criterion must be one of {', '.join(ARC_CRITERIA)}, got {criterion!r}")
+    source = table = None
     if isinstance(config, (str, Path)):
         if normals is not None:
             raise ValueError("give normals either in the table or as an argument, not both")
-        source = str(config)
+        source = name = str(config)
         pos, nrm, rad = read_configuration(config)
+        if criterion != "hopf":
+            table = read_table(config)
     else:
         if normals is None:
             raise ValueError("links of rings need their normals (an (n, 3) array)")
+        name = "the configuration"
         pos, nrm, rad = config, normals, radii
+    if criterion != "hopf":
+        return _arc_links(pos, nrm, rad, table, name, source, radius=radius, box=box, periodic=periodic,
+                          criterion=criterion, theta=theta, openings=openings, thickness=thickness)
+    _refuse_duplicate_rows(pos, nrm, rad, name)
     if radius is not None:
         if not (np.isfinite(radius) and radius > 0):
             raise ValueError(f"radius must be > 0, got {radius}")
         rad = None
     pos, nrm, rad = validate_configuration(pos, nrm, rad)
-    if periodic and box is None:
-        raise ValueError("periodic=True needs box=L")
-    if isinstance(box, Box):
-        geom = Box(box.lengths, periodic=True, origin=box.origin) if periodic else box
-    elif box is not None:
-        geom = Box.cube(float(box), periodic=periodic)
-    else:
-        lo, hi = pos.min(axis=0), pos.max(axis=0)
-        geom = Box(tuple(np.maximum(hi - lo, 1e-9) * (1 + 1e-12) + 1e-12), periodic=False, origin=tuple(lo))
+    geom = _links_box(pos, box, periodic)
+    if geom.periodic:
+        lo, hi = np.asarray(geom.origin), np.asarray(geom.origin) + np.asarray(geom.lengths)
+        out = (pos < lo).any(axis=1) | (pos >= hi).any(axis=1)
+        if out.any():
+            i = int(np.argmax(out))
+            where = (f"[0, {geom.lengths[0]:g})^3" if not lo.any() and len(set(geom.lengths)) == 1
+                     else f"from {lo.tolist()} to {hi.tolist()}")
+            raise ValueError(f"{name}: row {i} at {pos[i].tolist()} lies outside the periodic box {where}; "
+                             "wrap the positions into the box (or give the right box)")
     if rad is not None and np.ptp(rad) > 0:
         edges = find_links(pos, nrm, box=geom, kind="ring_radii", radii=rad)
         common = None
@@ -478,6 +520,79 @@ def links(config, normals=None, *, radius: float | None = None, radii=None, box:
         prov["radius"] = float(common)
     return Network(n=int(len(pos)), edges=sort_edges(edges).astype(np.int64), positions=pos, normals=nrm, radii=rad,
                    box=geom, provenance=prov)
+
+
+def _refuse_duplicate_rows(pos, nrm, rad, name) -> None:
+    """Two identical rows are one ring counted twice: refused, naming the first pair (input with a
+    malformed shape is left to :func:`tanglenet.geometry.validate_configuration` to name)."""
+    try:
+        cols = [np.asarray(pos, dtype=np.float64), np.asarray(nrm, dtype=np.float64)]
+        if rad is not None and np.ndim(rad) == 1:
+            cols.append(np.asarray(rad, dtype=np.float64))
+        values = np.column_stack(cols)
+    except (TypeError, ValueError):
+        return
+    dup = pd.DataFrame(values).duplicated(keep=False).to_numpy()
+    if dup.any():
+        rows = np.flatnonzero(dup)
+        first = rows[0]
+        twin = next(int(j) for j in rows[1:] if np.array_equal(values[j], values[first]))
+        raise ValueError(f"{name}: rows {int(first)} and {twin} are the same ring ({int(dup.sum())} duplicated rows "
+                         "in all); remove the duplicates")
+
+
+def _links_box(pos, box, periodic: bool) -> Box:
+    """The box of :func:`links`: the one given (a Box, or a cube edge), else the centres' bounding region."""
+    if periodic and box is None:
+        raise ValueError("periodic=True needs box=L (--periodic needs --box L)")
+    if isinstance(box, Box):
+        return Box(box.lengths, periodic=True, origin=box.origin) if periodic else box
+    if box is not None:
+        return Box.cube(float(box), periodic=periodic)
+    lo, hi = pos.min(axis=0), pos.max(axis=0)
+    return Box(tuple(np.maximum(hi - lo, 1e-9) * (1 + 1e-12) + 1e-12), periodic=False, origin=tuple(lo))
+
+
+def _arc_links(pos, nrm, rad, table, name, source, *, radius, box, periodic, criterion, theta, openings,
+               thickness) -> Network:
+    """:func:`links` with ``criterion`` a or b: the arc-aware links of open C-particles (common radius)."""
+    n = len(pos)
+    if table is not None:
+        missing = [c for c in ("ux", "uy", "uz") if c not in table.columns]
+        if missing:
+            raise ValueError(f"criterion {criterion} needs the opening-direction columns ux, uy, uz; "
+                             f"{name} lacks {', '.join(missing)}")
+        if theta is None and "theta" not in table.columns:
+            raise ValueError(f"criterion {criterion} needs --theta DEG (Python: theta=) or a theta column in {name}")
+        try:
+            opening = table[["ux", "uy", "uz"]].to_numpy(dtype=np.float64)
+            angles = np.full(len(table), float(theta)) if theta is not None else table["theta"].to_numpy(
+                dtype=np.float64)
+        except (ValueError, TypeError) as exc:
+            raise ValueError(f"{name}: non-numeric opening columns ({exc})") from exc
+    else:
+        if openings is None or theta is None:
+            raise ValueError(f"criterion {criterion} needs openings (an (n, 3) array of opening directions) "
+                             "and theta (degrees)")
+        opening = np.asarray(openings, dtype=np.float64)
+        angles = np.broadcast_to(np.asarray(theta, dtype=np.float64), (n,)).copy() if np.ndim(theta) == 0 \
+            else np.asarray(theta, dtype=np.float64)
+    pos, nrm, rad = validate_configuration(pos, nrm, rad)
+    if radius is None and rad is not None and np.ptp(rad) > 0:
+        raise ValueError("the arc criteria need a common ring radius: give radius (--radius; column r varies)")
+    r = radius if radius is not None else (float(rad[0]) if rad is not None else 0.5)
+    if not (np.isfinite(r) and r > 0):
+        raise ValueError(f"radius must be > 0, got {r}")
+    cos_alpha = gap_cosines(gap_half_angle(angles, criterion, thickness_ratio=thickness))
+    rows = arc_orientations(nrm, opening, cos_alpha)
+    geom = _links_box(pos, box, periodic)
+    edges = sort_edges(find_arc_links(pos, rows, box=geom, radius=r))
+    prov = {"source": "links", "model": "carc", "criterion": criterion, "n": int(len(pos)),
+            "periodic": bool(geom.periodic), "config": source, "radius": float(r), "tanglenet_version": __version__}
+    if criterion == "b":
+        prov["thickness"] = float(thickness)
+    return Network(n=int(len(pos)), edges=edges.astype(np.int64), positions=pos, normals=nrm, box=geom,
+                   provenance=prov)
 
 
 def analyze(edges, n: int, observables="all", *, duplicates: str = "merge", seed: int | None = None,
@@ -514,6 +629,9 @@ def analyze(edges, n: int, observables="all", *, duplicates: str = "merge", seed
     (0.5, 0.3333333333333333, 0.8333333333333334, 3, 3)
     """
     names = _parse_names(observables)
+    if isinstance(n, bool) or int(n) != n or n < 1:
+        raise ValueError(f"n must be >= 1, got {n!r}")
+    require_memory(float(n) * BYTES_PER_NODE, f"a graph of N = {n} nodes", "check n (--n)")
     header = {}
     if isinstance(edges, (str, Path)):
         header["edges"] = str(edges)
@@ -661,8 +779,9 @@ def sweep(model="ring", *, n, eta, trials: int = 100, out, periodic: bool = Fals
 def summarize(folder) -> pd.DataFrame:
     """Mean and standard error of every scalar per grid point of a sweep folder (or per-trial table).
 
-    The table ``tanglenet summarize`` prints for a ``tanglenet sweep`` folder
-    (:func:`tanglenet.ensembles.summarize`); single-pass (``nz``) folders: use the command.
+    The table ``tanglenet summarize`` prints: for a ``tanglenet sweep`` folder per grid point
+    (:func:`tanglenet.ensembles.summarize`), for a single-pass ``tanglenet nz`` folder per (n,
+    ensemble, eta) over its sweeps (:func:`tanglenet.ensembles.summarize_nz`).
 
     Examples
     --------
@@ -677,7 +796,7 @@ def summarize(folder) -> pd.DataFrame:
         return summarize_trials(folder)
     man = read_manifest(folder)
     if man.get("kind") == NZ_KIND:
-        raise ValueError(f"{folder} is a single-pass (nz) folder: summarize it with `tanglenet summarize {folder}`")
+        return summarize_nz(load_nz(folder))
     trials = load_trials(folder)
     if len(trials) == 0:
         raise ValueError(f"{folder} has no finished trials yet")

@@ -2,20 +2,13 @@
 
 from __future__ import annotations
 
-import warnings
 from pathlib import Path
 from typing import Optional
 
 import typer
 
-from ..io import read_edges
-from ..observables import _parse_names, build_graph, compute_observables
-from ..random import resolve_entropy
-from ..resources import require_memory
+from .. import api
 from .app import app, echo_json
-
-#: Memory per node of the graph and its observables (CSR, labels, BFS arrays), for the up-front check.
-BYTES_PER_NODE = 200
 
 
 @app.command()
@@ -37,27 +30,9 @@ def analyze(
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ):
     """Network observables (S1, S2, chi, P(k), n_s, clustering, eccentricity, spectrum) of an edge list."""
-    names = _parse_names(observables)
-    if n < 1:
-        raise ValueError(f"--n must be >= 1, got {n}")
-    require_memory(float(n) * BYTES_PER_NODE, f"a graph of N = {n} nodes", "check --n")
-    e = read_edges(edges)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)  # the count is reported in the output instead
-        g = build_graph(n, e, duplicates=duplicates)
-    entropy = resolve_entropy(seed)
-    out = {"edges": str(edges), "n": g.n, "num_links": g.num_edges, "num_duplicate_edges": g.num_duplicates,
-           "seed": entropy}
-    if spectrum_method not in ("auto", "exact", "kpm"):
-        raise ValueError(f"--spectrum-method must be auto, exact or kpm, got {spectrum_method!r}")
-    out.update(compute_observables(g, observables=names, details=details, bin_width=bin_width, node=node,
-                                   s_min=s_min, s_max=s_max, rng=entropy, num_sources=ecc_sources,
-                                   spectrum_method=spectrum_method,
-                                   max_cluster_size=None if spectrum_method == "exact" else 20_000,
-                                   eccentricity_budget=None if ecc_budget is None or ecc_budget < 0 else ecc_budget,
-                                   methods=True, progress=show_progress))
-    for dup in ("num_nodes", "num_edges"):  # with --details: the same as n and num_links
-        out.pop(dup, None)
+    out = api.analyze(edges, n, observables, duplicates=duplicates, seed=seed, spectrum_method=spectrum_method,
+                      ecc_budget=ecc_budget, ecc_sources=ecc_sources, bin_width=bin_width, node=node, s_min=s_min,
+                      s_max=s_max, details=details, progress=show_progress)
     if json_out:
         echo_json(out)
     else:
