@@ -1,5 +1,7 @@
 """Finite-size scaling on synthetic data with known answers, excluded volumes, eta(<k>) fits."""
 
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -105,6 +107,19 @@ def test_density_vs_degree_fit_and_inverse():
     fits2 = {1000: {**p, "p1": 1.1}, 4000: p}
     mid = effective_density(2.0, 2000, fits2)
     assert effective_density(2.0, 4000, fits2) < mid < effective_density(2.0, 1000, fits2)
+
+
+@pytest.mark.parametrize("density, fits, needle", [
+    (1.5, {}, "no eta(<k>) fits given: <k> at eta = 1.5, N = 500"),          # used to be NaN, silently
+    (1.5, {500: {}}, "fit of N = 500 has no finite p1, p2, p3"),
+    (1.5, {500: {"p1": np.nan, "p2": 0.1, "p3": 1.5}}, "no finite p1 (got {'p1': nan})"),
+    (float("nan"), {500: {"p1": 1.0, "p2": 0.1, "p3": 1.5}}, "density must be finite, got nan"),
+    (-2.0, {500: {"p1": 1.0, "p2": 0.1, "p3": 1.5}}, "gives eta_eff = -2.0 at N = 500"),  # below eta_eff(0)
+    ([1.1, -2.0], {500: {"p1": 1.0, "p2": 0.1, "p3": 1.5}}, "gives eta_eff = -2.0"),  # one bad entry of many
+])
+def test_mean_degree_at_refuses_what_it_cannot_invert(density, fits, needle):
+    with pytest.raises(ValueError, match=re.escape(needle)):
+        mean_degree_at(density, 500, fits)
 
 
 @pytest.mark.parametrize("model", ["ring", "sphere", "disk"])

@@ -919,13 +919,12 @@ def mean_degree_at(density, n: int, fits: dict) -> np.ndarray:
     r"""The inverse: <k> at which :func:`effective_density` equals ``density`` (root finding).
 
     Solves :math:`\eta_{\rm eff}(\langle k\rangle; N) = \eta` by Brent's method on
-    :math:`\langle k\rangle \in [10^{-9}, 10\max(\eta, 1) + 10]`; NaN where there is no sign
-    change on that bracket.
+    :math:`\langle k\rangle \in [10^{-9}, 10\max(\eta, 1) + 10]`.
 
     Parameters
     ----------
     density : float or array_like
-        Ring-model densities :math:`\eta`.
+        Ring-model densities :math:`\eta` (finite).
     n : int
         System size N (selects or interpolates the fit, as in :func:`effective_density`).
     fits : dict
@@ -934,13 +933,14 @@ def mean_degree_at(density, n: int, fits: dict) -> np.ndarray:
     Returns
     -------
     float or array
-        A scalar for a scalar ``density``, else an array of its shape; NaN where no root was found.
+        A scalar for a scalar ``density``, else an array of its shape.
 
     Raises
     ------
-    None
-        Errors inside the root search, including those of :func:`effective_density` (e.g. no
-        fits at all), are caught and give NaN.
+    ValueError
+        Without fits (an empty ``fits``), for a fit without finite ``p1``, ``p2``, ``p3``, for a
+        non-finite density, or for a density no <k> on the bracket reaches (no sign change); the
+        message names the value and N.  (There is no NaN result: no caller needs one.)
 
     References
     ----------
@@ -951,15 +951,30 @@ def mean_degree_at(density, n: int, fits: dict) -> np.ndarray:
     >>> fits = {500: {"p1": 1.0, "p2": 0.1, "p3": 1.5}}
     >>> round(float(mean_degree_at(1.1, 500, fits)), 9)
     1.0
+    >>> mean_degree_at(1.1, 500, {})
+    Traceback (most recent call last):
+    ...
+    ValueError: no eta(<k>) fits given: <k> at eta = 1.1, N = 500 needs at least one
     """
+    if not fits:
+        raise ValueError(f"no eta(<k>) fits given: <k> at eta = {density!r}, N = {n} needs at least one")
+    for size, p in fits.items():
+        bad = [k for k in ("p1", "p2", "p3") if not (isinstance(p, dict) and k in p and np.isfinite(p[k]))]
+        if bad:
+            got = {k: p.get(k) for k in bad} if isinstance(p, dict) else p
+            raise ValueError(f"the eta(<k>) fit of N = {size} has no finite {', '.join(bad)} (got {got!r})")
     eta = np.atleast_1d(np.asarray(density, dtype=np.float64))
     out = np.empty_like(eta)
-    for i, e in enumerate(eta):
+    for i, e in enumerate(eta.tolist()):  # Python floats: the messages show 1.5, not np.float64(1.5)
+        if not np.isfinite(e):
+            raise ValueError(f"mean_degree_at: density must be finite, got {e!r}")
         g = lambda k: float(effective_density(k, n, fits)) - e  # noqa: E731
+        hi = 10.0 * max(e, 1.0) + 10.0
         try:
-            out[i] = optimize.brentq(g, 1e-9, 10.0 * max(e, 1.0) + 10.0)
-        except ValueError:
-            out[i] = np.nan
+            out[i] = optimize.brentq(g, 1e-9, hi)
+        except ValueError:  # no sign change on the bracket
+            raise ValueError(f"no <k> in [1e-9, {hi:g}] gives eta_eff = {e!r} at N = {n} (eta_eff there: "
+                             f"{g(1e-9) + e:.4g} ... {g(hi) + e:.4g})") from None
     return out if np.ndim(density) else out[0]
 
 
