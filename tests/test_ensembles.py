@@ -147,6 +147,33 @@ def test_arrays_are_stored_when_observables_requested(tmp_path):
     ns = avg["n_s"]["mean"]
     assert np.sum(np.arange(1, len(ns) + 1) * ns) == pytest.approx(1.0)
     assert len(avg["spectrum"]["centre_index"]) == len(avg["spectrum"]["mean"])
+    # the keys are Python values, not the NumPy scalars Parquet gives back
+    (key,) = summarize_arrays(load_trials(tmp_path / "o"), arrays)
+    assert [type(v) for v in key] == [str, bool, int, float]
+
+
+def test_summarize_arrays_keys_are_python_scalars_whatever_the_dtypes():
+    t = pd.DataFrame({"point": [0], "trial": [0], "model": np.array(["disk"], dtype=object),
+                      "n": np.array([10], dtype=np.int32), "eta": np.array([1.5], dtype=np.float32),
+                      "periodic": np.array([True])})
+    a = pd.DataFrame({"point": [0], "trial": [0], "name": ["P_k"], "values": [np.array([1.0])]})
+    (key,) = summarize_arrays(t, a)
+    assert key == ("disk", True, 10, 1.5) and [type(v) for v in key] == [str, bool, int, float]
+
+
+def test_load_arrays_reads_only_sweep_folders(tmp_path):
+    spec = NZSpec(model="ring", ns=(100,), samples=(1,), densities=(1.0, 2.0))
+    run_nz(spec, tmp_path / "nz", seed=3, progress=False)
+    with pytest.raises(ValueError, match="nz is not a sweep folder \\(kind 'tanglenet.nz'\\)"):
+        load_arrays(tmp_path / "nz")
+    (tmp_path / "plain").mkdir()
+    with pytest.raises(ValueError, match="plain has no manifest.json"):
+        load_arrays(tmp_path / "plain")
+    # a sweep without array observables: an empty table, as before
+    run_sweep(SweepSpec(models=("er",), ns=(20,), densities=(1.0,), trials=1), tmp_path / "s", seed=1, workers=1,
+              progress=False)
+    assert list(load_arrays(tmp_path / "s").columns) == ["point", "trial", "name", "values"]
+    assert len(load_arrays(tmp_path / "s")) == 0
 
 
 def test_nz_store_resumes_and_balances(tmp_path):

@@ -49,11 +49,13 @@ from .observables import _parse_names, compute_observables
 from .resources import require_memory
 from .random import resolve_entropy, seed_sequence
 from .spanning import face_bits, first_spanning
+from .stats import mean_sem
 from .shapes import get_shape, shape_names
 from .sweep import box_for_sweep, sample_sweep, sweep_configuration, wrapping_of
 
 __all__ = ["SweepSpec", "NZSpec", "check_sweep", "check_nz", "parse_range", "grid_points", "run_trial", "run_sweep", "load_trials",
-           "load_arrays", "summarize", "summarize_arrays", "run_nz", "load_nz", "dask_client", "SCALARS"]
+           "load_arrays", "summarize", "summarize_arrays", "run_nz", "load_nz", "summarize_nz", "dask_client",
+           "SCALARS"]
 
 SWEEP_KIND = "tanglenet.sweep"
 NZ_KIND = "tanglenet.nz"
@@ -532,6 +534,15 @@ def _read_chunks(folder: Path) -> pd.DataFrame | None:
     return pd.concat([pd.read_parquet(f) for f in files], ignore_index=True)
 
 
+def _sweep_folder(folder) -> Path:
+    """``folder`` as a Path, if its manifest says it holds a sweep (:func:`run_sweep`); else ``ValueError``."""
+    folder = Path(folder)
+    man = read_manifest(folder)
+    if man.get("kind") != SWEEP_KIND:
+        raise ValueError(f"{folder} is not a sweep folder (kind {man.get('kind')!r})")
+    return folder
+
+
 def load_trials(folder) -> pd.DataFrame:
     r"""Per-trial table of a sweep folder, sorted by (point, trial); duplicates dropped.
 
@@ -568,10 +579,7 @@ def load_trials(folder) -> pd.DataFrame:
     >>> list(again.columns[:6]), len(again)
     (['point', 'trial', 'model', 'n', 'eta', 'periodic'], 4)
     """
-    folder = Path(folder)
-    man = read_manifest(folder)
-    if man.get("kind") != SWEEP_KIND:
-        raise ValueError(f"{folder} is not a sweep folder (kind {man.get('kind')!r})")
+    folder = _sweep_folder(folder)
     df = _read_chunks(folder / "trials")
     if df is None:
         return pd.DataFrame(columns=list(KEY_COLUMNS) + list(SCALARS))
@@ -582,8 +590,8 @@ def load_trials(folder) -> pd.DataFrame:
 def load_arrays(folder) -> pd.DataFrame:
     r"""Per-trial arrays: columns point, trial, name, values (1-D float arrays).
 
-    Sorted by (point, trial, name), duplicates dropped.  Unlike :func:`load_trials` the manifest
-    is not read: a folder without arrays (or without anything) gives an empty table.
+    Sorted by (point, trial, name), duplicates dropped.  As :func:`load_trials`, only a sweep
+    folder is read (its manifest says so); one without array observables gives an empty table.
 
     Parameters
     ----------
@@ -596,7 +604,9 @@ def load_arrays(folder) -> pd.DataFrame:
 
     Raises
     ------
-    None
+    ValueError
+        For a folder without ``manifest.json`` or whose manifest is not a sweep's (e.g. a
+        single-pass ``nz`` folder).
 
     References
     ----------
@@ -613,7 +623,7 @@ def load_arrays(folder) -> pd.DataFrame:
     >>> list(arrays.columns)
     ['point', 'trial', 'name', 'values']
     """
-    df = _read_chunks(Path(folder) / "arrays")
+    df = _read_chunks(_sweep_folder(folder) / "arrays")
     if df is None:
         return pd.DataFrame(columns=["point", "trial", "name", "values"])
     df = df.drop_duplicates(["point", "trial", "name"]).sort_values(["point", "trial", "name"], kind="stable")
@@ -858,8 +868,8 @@ def summarize_arrays(trials: pd.DataFrame, arrays: pd.DataFrame) -> dict:
     P(k) is indexed by k, n_s by s - 1; spectra are aligned on their bin centres (key
     ``centre_index``; times the trial table's ``<name>_bin_width`` gives the eigenvalue).
     Returns ``{(model, periodic, n, eta): {name: {"mean": array, "sem": array, "trials": T}}}``
-    (``sem`` NaN for T = 1).  The key's entries are the table's values (NumPy scalars when read
-    from Parquet).
+    (``sem`` NaN for T = 1).  The key's entries are Python values (str, bool, int, float), whatever
+    the table's dtypes (NumPy scalars when read from Parquet).
 
     Parameters
     ----------
@@ -921,7 +931,8 @@ def summarize_arrays(trials: pd.DataFrame, arrays: pd.DataFrame) -> dict:
         mat = np.zeros((len(vals), width))
         for i, v in enumerate(vals):
             mat[i, :len(v)] = v
-        k = tuple(key.loc[(int(grp["point"].iloc[0]), int(grp["trial"].iloc[0]))])
+        model, periodic, n, eta = key.loc[(int(grp["point"].iloc[0]), int(grp["trial"].iloc[0]))]
+        k = (str(model), bool(periodic), int(n), float(eta))
         sem = mat.std(axis=0, ddof=1) / np.sqrt(len(vals)) if len(vals) > 1 else np.full(width, np.nan)
         entry = {"mean": mat.mean(axis=0), "sem": sem, "trials": len(vals)}
         if centres is not None:
@@ -1187,3 +1198,39 @@ def load_nz(folder) -> dict:
 # ---------------------------------------------------------------------------------------
 # Thresholds of a result folder
 # ---------------------------------------------------------------------------------------
+
+
+def summarize_nz(data: dict) -> pd.DataFrame:
+    r"""Mean and standard error over the sweeps of a single-pass folder, per (n, ensemble, eta).
+
+    The table ``tanglenet summarize`` writes for a ``tanglenet nz`` folder: columns n, ensemble,
+    eta, ``samples`` (sweeps), every curve column ``X`` (mean) and then every ``X_sem``
+    (std(ddof=1)/sqrt(samples), NaN for one sweep).
+
+    Parameters
+    ----------
+    data : dict
+        :func:`load_nz` output (its ``curves``).
+
+    Returns
+    -------
+    pandas.DataFrame
+
+    References
+    ----------
+    M. E. J. Newman & R. M. Ziff, Phys. Rev. E 64, 016706 (2001), doi:10.1103/PhysRevE.64.016706.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> c = pd.DataFrame({"size": 100, "sample": [0, 1], "n": 100, "ensemble": "poisson", "eta": 2.0,
+    ...                   "S1": [0.2, 0.4]})
+    >>> t = summarize_nz({"curves": c})
+    >>> t.columns.tolist(), t["S1"].round(6).tolist(), t["S1_sem"].round(6).tolist()
+    (['n', 'ensemble', 'eta', 'samples', 'S1', 'S1_sem'], [0.3], [0.1])
+    """
+    c = data["curves"].drop(columns=["sample", "size"])
+    keys = ["n", "ensemble", "eta"]
+    cols = [k for k in c.columns if k not in keys]
+    table = mean_sem(c, keys, cols, count="samples")
+    return table[keys + ["samples"] + cols + [f"{k}_sem" for k in cols]]
