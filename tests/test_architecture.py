@@ -21,7 +21,7 @@ PYPROJECT = SRC.parents[1] / "pyproject.toml"
 
 #: Files another engineer is changing now (the DEM engine); their function-local imports of the
 #: package are counted here and stay until that work lands.
-FROZEN_LOCAL_IMPORTS = {"dem/run.py": 11, "dem/worker.py": 5, "dem/lift.py": 1, "cli/dem_cmd.py": 12,
+FROZEN_LOCAL_IMPORTS = {"dem/run.py": 11, "dem/worker.py": 5, "dem/lift.py": 1,
                         # spectral and eccentricity import observables: kept out of its top level
                         "observables.py": 4}
 

@@ -118,7 +118,8 @@ CASES = [
     ("analyze-huge-n", ["analyze", "edges.csv", "--n", "1000000000000"], 2, "needs about"),
     ("analyze-bin-width", ["analyze", "edges.csv", "--n", "2", "--observables", "spectrum", "--bin-width", "1e-12",
                            "--no-progress"], 2, "histogram bins"),
-    ("threshold-bootstrap", ["threshold", "R/x", "--bootstrap", "1000000000000"], 2, "--bootstrap must be between"),
+    ("threshold-bootstrap", ["threshold", "R/x", "--bootstrap", "1000000000000"], 2,
+     "bootstrap must be an integer between 10 and 100000, got 1000000000000"),
     # 4. DEM: absurd sizes refused with the estimate
     ("dem-huge-n", ["dem", "run", "--n", "10000000", "--out", "big", "--no-progress"], 2, "needs about"),
     # 5. paths LAMMPS would read as syntax
@@ -213,7 +214,7 @@ def test_dem_config_values_are_not_overridden_by_defaults(tmp_path, monkeypatch)
         seen.append(cfg)
         raise ValueError("stop here")
 
-    monkeypatch.setattr("tanglenet.dem.inputs.check_stiffness", stop)
+    monkeypatch.setattr(dem_cmd, "check_stiffness", stop)
     conf = tmp_path / "c.json"
     conf.write_text(json.dumps({"n": 7, "theta": 46.0, "times": [0.0, 0.5], "seed": 3}))
     assert dem_cmd is not None

@@ -587,7 +587,7 @@ def test_cli_warns_when_frozen_particles_were_pushed_hard(tmp_path, capsys, monk
     monkeypatch.setattr(dem_cmd, "_lammps_or_fail", lambda: None)
     for push, warned in ((0.4, False), (5.0, True)):
         fake = lift_mod.LiftResult(out=tmp_path, clusters=pd.DataFrame(), summary=dict(summary, thaw_force_max=push))
-        monkeypatch.setattr(lift_mod, "lift_clusters", lambda *a, **k: fake)
+        monkeypatch.setattr(dem_cmd, "lift_clusters", lambda *a, **k: fake)
         assert main(["dem", "lift", str(tmp_path), "--efficient", "--no-progress"]) == 0
         out = capsys.readouterr()
         assert "largest force change at a thaw" in out.out

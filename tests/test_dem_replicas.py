@@ -3,8 +3,6 @@
 keys, folders) that their own loops built before (the loops are copied here from main at 9e99478).
 No LAMMPS needed: the runs are intercepted before they start."""
 
-import importlib
-
 import pytest
 
 from tanglenet.cli import dem_cmd
@@ -89,7 +87,7 @@ def test_dem_run_specs_are_unchanged(tmp_path, monkeypatch, capsys, extra):
 
     monkeypatch.setattr(dem_cmd, "_run_side_by_side", fake_side_by_side)
     monkeypatch.setattr(dem_cmd, "_lammps_or_fail", lambda: None)
-    monkeypatch.setattr(importlib.import_module("tanglenet.dem.run"), "run_dem", fake_run_dem)
+    monkeypatch.setattr(dem_cmd, "run_dem", fake_run_dem)
     out = tmp_path / "o"
     with pytest.raises(_Stop):
         main(["--debug", "dem", "run", "--n", "10", "--times", "0,0.1", "--seed", "77", "--no-progress", "--out",

@@ -7,8 +7,17 @@ import os
 from pathlib import Path
 from typing import Optional
 
+import pandas as pd
 import typer
 
+from ..dem.config import DemConfig, load_config, replica_configs
+from ..dem.engine import LammpsMissing, import_lammps, lammps_info, mpiexec_path
+from ..dem.inputs import build_layout, check_stiffness
+from ..dem.lift import LiftConfig, lift_clusters
+from ..dem.run import (DemError, check_batch_folder, check_estimate, check_run_folder, format_estimate, run_dem,
+                       run_estimate)
+from ..dem.worker import run_workers
+from ..random import resolve_entropy
 from .app import app, echo_json, fail, parse_float_list as _float_list
 
 dem_app = typer.Typer(name="dem", no_args_is_help=True, pretty_exceptions_enable=False,
@@ -32,8 +41,6 @@ def _stored_entropy(out: Path) -> int | None:
 
 
 def _lammps_or_fail():
-    from ..dem.engine import LammpsMissing, import_lammps
-
     try:
         import_lammps()
     except LammpsMissing as exc:
@@ -44,8 +51,6 @@ def _lammps_or_fail():
 def check(json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
           mpi: bool = typer.Option(True, "--mpi/--no-mpi", help="Also try `mpiexec -n 2 lmp`.")):
     """Report the LAMMPS version, the packages the DEM needs (GRANULAR, RIGID) and whether MPI runs."""
-    from ..dem.engine import LammpsMissing, lammps_info
-
     try:
         info = lammps_info(check_mpi=mpi)
     except LammpsMissing as exc:
@@ -89,11 +94,6 @@ def run(
     json_out: bool = typer.Option(False, "--json", help="Print a JSON summary."),
 ):
     """Pour N C-particles into the funnel, let them settle, shake, and write snapshots and networks."""
-    from ..dem.config import DemConfig, load_config, replica_configs
-    from ..random import resolve_entropy
-    from ..dem.run import (DemError, check_batch_folder, check_estimate, check_run_folder, format_estimate, run_dem,
-                           run_estimate)
-
     base = load_config(config) if config is not None else {}
     # the command line wins over --config, which wins over the defaults (72 degrees, N = 500, 0,1,2,4,8 s)
     if theta is not None:
@@ -137,8 +137,6 @@ def run(
     if not single:
         check_batch_folder(out)
     for cfg, folder in specs:  # refusals before any run starts: the folder, the geometry, the cost
-        from ..dem.inputs import build_layout, check_stiffness
-
         check_run_folder(folder)
         layout = build_layout(cfg)
         est = run_estimate(cfg, layout, cores=(mpi or 1) * threads)
@@ -161,9 +159,6 @@ def run(
         results = _run_side_by_side(specs, jobs=jobs, ranks=mpi or 1, progress=progress and single,
                                     launcher=launcher, threads=threads)
     if lift_after:
-        from ..dem.lift import lift_clusters
-        from ..dem.run import DemError
-
         for r in results:
             if "error" in r:
                 continue
@@ -193,11 +188,6 @@ def _run_side_by_side(specs, *, jobs: int | None, ranks: int, progress: bool, la
                       threads: int = 1) -> list[dict]:
     """Each run in its own process (`python -m tanglenet.dem.worker`, under the MPI launcher with
     ranks > 1), at most `jobs` at once (:func:`tanglenet.dem.worker.run_workers`)."""
-    import pandas as pd
-
-    from ..dem.engine import mpiexec_path
-    from ..dem.worker import run_workers
-
     if ranks > 1 and launcher is None and not mpiexec_path():
         fail("--mpi needs mpiexec (it comes with the mpich wheel of the tanglenet[dem] extra)")
     jobs = jobs or max(1, (os.cpu_count() or 1) // (ranks * threads))
@@ -250,9 +240,6 @@ def lift(
 ):
     """Lift the clusters one by one from the top of a shaken packing (restart-safe: resumes after the
     last completed cluster; resume with the same mode and parameters)."""
-    from ..dem.lift import LiftConfig, lift_clusters
-    from ..dem.run import DemError
-
     cfg = LiftConfig(speed=speed, gap=gap, mode="efficient" if efficient else "plain",
                      freeze_distance=freeze_distance, freeze_margin=freeze_margin, thaw_force=thaw_force,
                      exclude_frozen_pairs=exclude_frozen_pairs, wall_shell=wall_shell if wall_shell else None,
