@@ -160,3 +160,22 @@ def test_dem_figures(tmp_path):
     assert (tmp_path / "dem.png").exists() and len(fig.axes) == 3
     ax = lifted_vs_in_container({"a": [{"S1": 0.5, "in_container": {"S1": 0.9}}]})
     assert ax.get_xlabel().startswith("in-container")
+
+
+def test_dem_figures_take_tables_and_results_read_the_folders(tmp_path):
+    """plotting/ reads no run folder (issue 15): a folder is refused, tanglenet.dem.results reads it."""
+    pytest.importorskip("matplotlib")
+    from tanglenet.dem.results import observables_tables
+    from tanglenet.plotting.dem import observable_vs_time
+
+    obs = pd.DataFrame({"t": [0.0, 1.0], "S1": [0.1, 0.4], "chi": [2.0, 3.0], "mean_degree": [1.0, 1.2]})
+    for r in ("r0", "r1"):
+        (tmp_path / r).mkdir()
+        obs.assign(S1=obs["S1"] + (r == "r1") * 0.2).to_csv(tmp_path / r / "observables.csv", index=False)
+    with pytest.raises(TypeError, match="observables tables"):
+        observable_vs_time({"a": [tmp_path / "r0"]}, "S1")
+    tables = observables_tables({"a": [tmp_path / "r0", tmp_path / "r1"], "b": obs})
+    assert tables["b"] is obs and len(tables["a"]) == 2
+    np.testing.assert_allclose([t["S1"].to_numpy() for t in tables["a"]], [[0.1, 0.4], [0.3, 0.6]])
+    line = observable_vs_time(tables, "S1").get_lines()[0]  # mean of the two replicas
+    np.testing.assert_allclose(line.get_ydata(), [0.2, 0.5])

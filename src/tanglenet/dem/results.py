@@ -32,7 +32,7 @@ from .run import snapshot_name
 
 __all__ = ["Lift", "load_lift", "load_lifts", "runs_by_angle", "lift_table", "cluster_table", "degree_distributions",
            "time_series", "mean_degree_fits", "density_fits", "effective_density_points", "angle_label", "run_groups",
-           "run_observables"]
+           "run_observables", "observables_tables"]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -136,7 +136,18 @@ def run_groups(runs) -> dict:
 
 
 def run_observables(run: Path) -> pd.DataFrame:
-    return pd.read_csv(run / "observables.csv")
+    """The in-container observables of a run folder (its ``observables.csv``; one row per snapshot)."""
+    return pd.read_csv(Path(run) / "observables.csv")
+
+
+def observables_tables(runs: dict) -> dict:
+    """``{label: run folder or [run folders]}`` -> the same labels with their observables tables
+    (:func:`run_observables`; a DataFrame passes through), for the DEM figures of
+    :mod:`tanglenet.plotting.dem`, which take tables, not folders."""
+    def one(run):
+        return run if isinstance(run, pd.DataFrame) else run_observables(run)
+
+    return {label: [one(r) for r in rr] if isinstance(rr, (list, tuple)) else one(rr) for label, rr in runs.items()}
 
 
 def _at(obs: pd.DataFrame, t: float) -> pd.Series | None:

@@ -1,11 +1,10 @@
 """DEM figures: in-container S1(t), chi(t), <k>(t) of shaken runs (Figs. 1f,g,i and 2d style), and
-lifted vs in-container values.  Each ``f(runs, ax=None) -> Axes``; ``runs`` maps a label to a run
-folder, an observables table, or a list of them (replicas: mean and standard-error band).
+lifted vs in-container values.  Each ``f(runs, ax=None) -> Axes``; ``runs`` maps a label to an
+observables table (a run's ``observables.csv``) or a list of them (replicas: mean and standard-error
+band).  Tables, not run folders: :func:`tanglenet.dem.results.observables_tables` reads folders.
 """
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -19,8 +18,8 @@ __all__ = ["observable_vs_time", "s1_vs_time", "chi_vs_time", "mean_degree_vs_ti
 def _table(run) -> pd.DataFrame:
     if isinstance(run, pd.DataFrame):
         return run
-    path = Path(run)
-    return pd.read_csv(path / "observables.csv" if path.is_dir() else path)
+    raise TypeError(f"DEM figures take observables tables (DataFrames), got {type(run).__name__} {run!r}; read run "
+                    "folders with tanglenet.dem.results.observables_tables")
 
 
 def _stats(runs, column: str):

@@ -45,7 +45,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..dem.config import replica_configs
-from ..dem.results import effective_density_points, load_lifts
+from ..dem.results import effective_density_points, load_lifts, observables_tables
 from ..dem.run import snapshot_name
 from ..dem.shipped import shipped_runs
 from ..dem.worker import run_workers
@@ -327,7 +327,7 @@ def shipped_stage(out_dir, *, root=None) -> dict:
             return
         figs[stem] = f"figures/{stem}.png"
 
-    draw("dem_shipped_time", lambda p: dem_panel(groups, p))
+    draw("dem_shipped_time", lambda p: dem_panel(observables_tables(groups), p))
 
     def percolation(p):
         f = pl.percolation_panel(groups, ring=ring["ring"])
