@@ -82,6 +82,26 @@ def test_links_equals_the_command_line_and_brute_force(rng, tmp_path, capsys):
     assert np.array_equal(tn.links(pos, nrm).edges, pd.read_csv(tmp_path / "e.csv")[["i", "j"]].to_numpy())
 
 
+def test_summarize_and_threshold_equal_the_command_line(tmp_path, capsys):
+    """tn.summarize reads single-pass folders too (the table `tanglenet summarize` writes), and
+    tn.threshold (of a grid sweep) is what `tanglenet threshold --json` prints."""
+    from tanglenet.ensembles import NZSpec, run_nz
+    from tanglenet.io import to_json
+
+    folder = tmp_path / "nz"
+    run_nz(NZSpec(model="ring", ns=(200, 400), samples=(3, 2), periodic=True, densities=(1.5, 2.0, 2.5)), folder,
+           seed=2, progress=False)
+    d = cli_json(["summarize", str(folder)], capsys)
+    table = tn.summarize(folder)
+    assert len(table) == 2 * 2 * 3 and list(table["samples"].unique()) == [3, 2]
+    assert json.loads(to_json(table.to_dict(orient="records"), strict=True)) == d["rows"]
+    sweep = tmp_path / "sweep"
+    tn.sweep("er", n=[100, 400], eta="0.6:1.4:0.2", trials=4, out=sweep, workers=1, seed=3)
+    rep = cli_json(["threshold", str(sweep), "--bootstrap", "20", "--no-collapse-fit", "--window", "0.5:1.5"], capsys)
+    api = tn.threshold(sweep, bootstrap=20, collapse_fit=False, window="0.5:1.5")
+    assert json.loads(to_json(api, strict=True)) == rep and "S2_S1_crossing" in rep["methods"]
+
+
 def test_experiment_summarize_equals_the_command_line(capsys):
     from tanglenet.experiment.simulated import example_path
 
@@ -253,7 +273,7 @@ def test_a_fresh_seed_is_recorded_and_repeats_the_draw():
     (lambda: tn.analyze([[0, 1]], n=3, spectrum_method="fast"), "'fast'"),
     (lambda: tn.sweep(n=[10], eta=[1.0], out="/nonexistent/x", workers=0), "workers must be >= 1, got 0"),
     (lambda: tn.sweep(n="10,ten", eta=[1.0], out="/nonexistent/x"), "'ten'"),
-    (lambda: tn.threshold(".", bootstrap=5), "bootstrap must be an integer >= 10, got 5"),
+    (lambda: tn.threshold(".", bootstrap=5), "bootstrap must be an integer between 10 and 100000, got 5"),
     (lambda: tn.threshold(".", window="2:1"), "'2:1'"),
     (lambda: tn.Network.from_edges(3, [[0, 1]]).write("/tmp/x", format="hdf5"), "'hdf5'"),
 ])

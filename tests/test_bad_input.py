@@ -246,7 +246,7 @@ def test_internal_errors_are_one_line_with_a_debug_hint(capsys, monkeypatch):
     def boom(*a, **k):
         raise ZeroDivisionError("a bug")
 
-    monkeypatch.setattr(core, "sample_model", boom)
+    monkeypatch.setattr(core.api, "sample", boom)  # the command calls tanglenet.api.sample
     assert main(["sample", "--n", "10", "--eta", "1"]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "internal error: ZeroDivisionError: a bug" in err and "--debug" in err

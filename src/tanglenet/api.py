@@ -57,6 +57,8 @@ __all__ = ["Network", "Clusters", "sample", "links", "analyze", "read", "sweep",
 NETWORK_KIND = "tanglenet.network"
 #: the spawn key of the observables' own random stream of a sampled network (as ``tanglenet sample``)
 OBSERVABLES_SPAWN_KEY = (2,)
+#: more bootstrap resamplings than this do not change a quoted error (its own error is 1/sqrt(2 B))
+MAX_BOOTSTRAP = 100_000
 #: memory per node of a graph and its observables (CSR, labels, BFS arrays), for the up-front check of :func:`analyze`
 BYTES_PER_NODE = 200
 
@@ -811,7 +813,7 @@ def threshold(folder, *, bootstrap: int = 400, seed: int = 0, collapse_fit: bool
     folder : path
         A ``tanglenet sweep`` folder (at least two N) or a ``tanglenet nz`` folder.
     bootstrap : int
-        Bootstrap resamplings for the uncertainties (>= 10).
+        Bootstrap resamplings for the uncertainties (10 to :data:`MAX_BOOTSTRAP`).
     seed : int
         Seed of the bootstrap.
     collapse_fit : bool
@@ -836,8 +838,8 @@ def threshold(folder, *, bootstrap: int = 400, seed: int = 0, collapse_fit: bool
     >>> round(rep["methods"]["S2_S1_crossing"]["eta_c"], 3)   # far below <k>_c = 1 at N = 200, 800
     0.702
     """
-    if isinstance(bootstrap, bool) or int(bootstrap) != bootstrap or bootstrap < 10:
-        raise ValueError(f"bootstrap must be an integer >= 10, got {bootstrap!r}")
+    if isinstance(bootstrap, bool) or int(bootstrap) != bootstrap or not 10 <= bootstrap <= MAX_BOOTSTRAP:
+        raise ValueError(f"bootstrap must be an integer between 10 and {MAX_BOOTSTRAP}, got {bootstrap!r}")
     win = None
     if window is not None:
         try:

@@ -7,17 +7,13 @@ from typing import Optional
 
 import typer
 
-from ..ensembles import (MODELS, NZSpec, NZ_KIND, SweepSpec, dask_client, load_nz, load_trials, parse_range, run_nz,
-                         run_sweep, summarize as summarize_table)
+from .. import api
+from ..ensembles import MODELS, NZSpec, parse_range, run_nz
 from ..fss import excluded_volume_mc
 from ..io import read_manifest, write_table
 from ..random import resolve_entropy
-from ..stats import mean_sem
-from ..thresholds import threshold_report
 from .app import app, check_workers, echo_json, parse_int_list
 
-#: More bootstrap resamplings than this do not change a quoted error (its own error is 1/sqrt(2 B)).
-MAX_BOOTSTRAP = 100_000
 #: Monte Carlo pairs of `excluded-volume` (drawn in blocks; beyond this the run takes hours).
 MAX_MC_SAMPLES = 10**10
 
@@ -55,17 +51,9 @@ def sweep(
     ns = parse_int_list(n, "--n")
     dens = parse_range(eta, "--eta")
     check_workers(workers)
-    obs = ()
-    if observables:
-        obs = tuple(o.strip() for o in observables.split(",") if o.strip())
-    spec = SweepSpec(models=models, ns=tuple(ns), densities=tuple(dens), trials=trials,
-                     boundaries=(False, True) if both else (periodic,), observables=obs)
-    executor = dask_client(dask_scheduler) if dask_scheduler else None
-    try:
-        table = run_sweep(spec, out, seed=seed, workers=workers, executor=executor, progress=progress)
-    finally:
-        if executor is not None:
-            executor.close()
+    table = api.sweep(models, n=ns, eta=dens, trials=trials, out=out, periodic=periodic, both_boundaries=both,
+                      workers=workers, dask_scheduler=dask_scheduler, seed=seed, observables=observables,
+                      progress=progress)
     info = {"out": str(out), "trials": int(len(table)), "grid_points": int(table["point"].nunique()) if len(table) else 0,
             "entropy": read_manifest(out)["entropy"]}
     if json_out:
@@ -81,18 +69,7 @@ def summarize(
 ):
     """Means and standard errors per grid point (written to FOLDER/summary.csv)."""
     man = read_manifest(folder)
-    if man.get("kind") == NZ_KIND:
-        data = load_nz(folder)
-        c = data["curves"].drop(columns=["sample", "size"])
-        keys = ["n", "ensemble", "eta"]
-        cols = [k for k in c.columns if k not in keys]
-        table = mean_sem(c, keys, cols, count="samples")
-        table = table[keys + ["samples"] + cols + [f"{k}_sem" for k in cols]]
-    else:
-        trials = load_trials(folder)
-        if len(trials) == 0:
-            raise ValueError(f"{folder} has no finished trials yet")
-        table = summarize_table(trials)
+    table = api.summarize(folder)
     write_table(Path(folder) / "summary.csv", table)
     if json_out:
         echo_json({"folder": str(folder), "kind": man.get("kind"), "rows": table.to_dict(orient="records")})
@@ -142,18 +119,7 @@ def threshold(
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ):
     """Percolation thresholds: for each method eta_c and eta_c_err (eta = n v_ex), and the fit parameters."""
-    if not 10 <= n_boot <= MAX_BOOTSTRAP:
-        raise ValueError(f"--bootstrap must be between 10 and {MAX_BOOTSTRAP}, got {n_boot}")
-    win = None
-    if window:
-        try:
-            lo, hi = (float(x) for x in window.split(":"))
-        except ValueError:
-            raise ValueError(f"--window: expected lo:hi, got {window!r}") from None
-        if not hi > lo:
-            raise ValueError(f"--window: hi must exceed lo, got {window!r}")
-        win = (lo, hi)
-    rep = threshold_report(folder, n_boot=n_boot, seed=seed, collapse_fit=collapse_fit, window=win)
+    rep = api.threshold(folder, bootstrap=n_boot, seed=seed, collapse_fit=collapse_fit, window=window or None)
     if json_out:
         echo_json(rep)
         return
