@@ -90,12 +90,12 @@ class Shape:
         Parameters
         ----------
         diameter : float
-            The objects' diameter D.
+            D; the range is ``cutoff_factor`` times it.
 
         Returns
         -------
         float
-            ``cutoff_factor * D``.
+            The range, in the units of D (candidate pairs are searched within it).
 
         Examples
         --------
