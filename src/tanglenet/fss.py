@@ -35,7 +35,7 @@ from .spanning import SPAN_KINDS
 __all__ = ["EXPONENTS_3D", "LITERATURE", "curve_crossings", "ratio_threshold", "nz_ratio_threshold",
            "wrapping_threshold", "scaled", "collapse_quality", "collapse", "fit_collapse",
            "fit_density_vs_degree", "effective_density", "mean_degree_at", "excluded_volume_mc",
-           "extrapolate", "spanning_threshold"]
+           "extrapolate", "spanning_threshold", "fit_tau_corrected", "combine_pairs"]
 
 #: 3D percolation exponents and published thresholds (:mod:`tanglenet.reference`).
 EXPONENTS_3D = reference.EXPONENTS_3D
@@ -106,8 +106,71 @@ def _ratio_curves(mats: dict, idx: dict | None):
     return out
 
 
+def _fit_root(x, d, degree: int) -> float:
+    """Root of the least-squares polynomial of ``degree`` through d(x) inside [x.min(), x.max()]
+    (the one nearest the centre of the range; NaN when there is none)."""
+    ok = np.isfinite(d)
+    if ok.sum() < degree + 2:
+        return np.nan
+    xc = 0.5 * (x.min() + x.max())
+    coef = np.polyfit(x[ok] - xc, d[ok], degree)
+    r = np.roots(coef)
+    r = r[np.abs(r.imag) < 1e-12].real + xc
+    r = r[(r >= x.min()) & (r <= x.max())]
+    return float(r[np.argmin(np.abs(r - xc))]) if r.size else np.nan
+
+
+def combine_pairs(values, errors, boots=None) -> dict:
+    r"""Inverse-variance mean of the pair crossings, its error scaled by the Birge ratio.
+
+    The crossings of consecutive sizes scatter by more than their statistical errors where
+    corrections to scaling differ from pair to pair (walled cubes: 2.07-2.15 at 1000 trials per
+    point, docs/ensembles.md); the error of the mean is the larger of its statistical error (the
+    bootstrap spread of the mean when ``boots`` is given, which keeps the correlation of pairs
+    sharing a size) and that error times :math:`\sqrt{\chi^2/\mathrm{dof}}`.
+
+    Parameters
+    ----------
+    values, errors : (k,) arrays
+        Pair crossings and their standard deviations (non-finite entries dropped).
+    boots : (B, k) array, optional
+        Bootstrap replicas of the pair crossings.
+
+    Returns
+    -------
+    dict
+        ``eta_c``, ``eta_c_err``, ``eta_c_err_stat``, ``chi2``, ``dof``, ``birge`` and ``pairs_used``.
+
+    Examples
+    --------
+    >>> r = combine_pairs([2.0, 2.2], [0.01, 0.01])
+    >>> round(r["eta_c"], 6), round(r["eta_c_err"], 6), r["dof"]
+    (2.1, 0.1, 1)
+    """
+    v = np.asarray(values, dtype=np.float64)
+    e = np.asarray(errors, dtype=np.float64)
+    ok = np.isfinite(v) & np.isfinite(e) & (e > 0)
+    if not ok.any():
+        return {"eta_c": np.nan, "eta_c_err": np.nan, "eta_c_err_stat": np.nan, "chi2": np.nan, "dof": 0,
+                "birge": np.nan, "pairs_used": 0}
+    w = 1.0 / e[ok] ** 2
+    mean = float(np.sum(w * v[ok]) / w.sum())
+    stat = float(1.0 / np.sqrt(w.sum()))
+    if boots is not None:
+        b = np.asarray(boots, dtype=np.float64)[:, ok]
+        good = np.all(np.isfinite(b), axis=1)
+        if good.sum() >= 10:
+            bm = (b[good] * w).sum(axis=1) / w.sum()
+            stat = float(np.std(bm, ddof=1))
+    chi2 = float(np.sum(w * (v[ok] - mean) ** 2))
+    dof = int(ok.sum()) - 1
+    birge = float(np.sqrt(max(1.0, chi2 / dof))) if dof > 0 else 1.0
+    return {"eta_c": mean, "eta_c_err": stat * birge, "eta_c_err_stat": stat, "chi2": chi2, "dof": dof,
+            "birge": birge, "pairs_used": int(ok.sum())}
+
+
 def _crossing_analysis(x, mats: dict, *, n_boot: int, seed: int, window=None, correction: float = 1 / 3,
-                       halfwidth: float | None = None) -> dict:
+                       halfwidth: float | None = None, fit_degree: int | None = None) -> dict:
     sizes = sorted(mats)
     if len(sizes) < 2:
         raise ValueError("a crossing needs at least two sizes N")
@@ -115,6 +178,8 @@ def _crossing_analysis(x, mats: dict, *, n_boot: int, seed: int, window=None, co
     sel = np.ones(len(x), bool) if window is None else (x >= window[0]) & (x <= window[1])
     x = x[sel]
     mats = {n: (a[:, sel], b[:, sel]) for n, (a, b) in mats.items()}
+    if fit_degree is not None:
+        return _crossing_fit(x, mats, sizes, n_boot=n_boot, seed=seed, correction=correction, degree=int(fit_degree))
 
     def local_root(d, centre):
         """Root of the least-squares line through d within +-halfwidth of centre (noise-robust)."""
@@ -165,6 +230,43 @@ def _crossing_analysis(x, mats: dict, *, n_boot: int, seed: int, window=None, co
             "pairs": pairs, "n_boot": n_boot, "bootstrap_seed": seed, "sizes": [int(n) for n in sizes]}
 
 
+def _crossing_fit(x, mats: dict, sizes, *, n_boot: int, seed: int, correction: float, degree: int) -> dict:
+    """Pair crossings as roots of a polynomial fit of the ratio difference over the whole window;
+    every bootstrap replica (trials resampled per size) repeats the same fit, so its spread is the
+    error of the estimator as used (no pick near the point estimate)."""
+    def pairs_of(curves):
+        return np.array([_fit_root(x, curves[b] - curves[a], degree) for a, b in zip(sizes[:-1], sizes[1:])])
+
+    point = pairs_of(_ratio_curves(mats, None))
+    rng = np.random.default_rng(seed)
+    boots = np.full((n_boot, len(point)), np.nan)
+    for b in range(n_boot):
+        idx = {n: rng.integers(0, mats[n][0].shape[0], mats[n][0].shape[0]) for n in sizes}
+        boots[b] = pairs_of(_ratio_curves(mats, idx))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        # half the central 68 % interval: robust against the replicas whose root left the window
+        q16, q84 = np.nanpercentile(boots, [15.87, 84.13], axis=0) if n_boot >= 2 else (np.nan, np.nan)
+    perr = 0.5 * (np.asarray(q84) - np.asarray(q16))
+    lost = np.mean(~np.isfinite(boots), axis=0) if n_boot else np.zeros(len(point))
+    pairs = [{"n_small": int(a), "n_large": int(b), "eta_cross": float(c), "eta_cross_err": float(e),
+              "bootstrap_without_root": float(f)}
+             for a, b, c, e, f in zip(sizes[:-1], sizes[1:], point, perr, lost)]
+    comb = combine_pairs(point, perr, boots)
+    npair = np.array([np.sqrt(a * b) for a, b in zip(sizes[:-1], sizes[1:])], dtype=np.float64)
+    extra = extrapolate(npair, point, perr, exponent=correction) if len(sizes) >= 3 else None
+    return {"eta_c": pairs[-1]["eta_cross"], "eta_c_err": pairs[-1]["eta_cross_err"],
+            "estimate": "crossing of the two largest N",
+            "mean_of_pairs": {**comb, "model": "inverse-variance mean of the pair crossings, error scaled by the "
+                                               "Birge ratio sqrt(chi2/dof) when > 1"},
+            "extrapolated": None if extra is None else {
+                **extra, "model": f"eta_cross(N) = eta_c + b N^-{correction:.4g} (N: geometric mean of the pair)"},
+            "pairs": pairs, "n_boot": n_boot, "bootstrap_seed": seed, "sizes": [int(n) for n in sizes],
+            "fit_degree": degree, "window_points": int(len(x)),
+            "crossing_method": f"root of a degree-{degree} least-squares polynomial of the ratio difference over "
+                               "the window; bootstrap over trials repeats the fit"}
+
+
 def _matrices(trials: pd.DataFrame, num: str, den: str):
     mats = {}
     etas = np.sort(trials["eta"].unique())
@@ -177,7 +279,7 @@ def _matrices(trials: pd.DataFrame, num: str, den: str):
 
 def ratio_threshold(trials: pd.DataFrame, *, numerator: str = "S2", denominator: str = "S1", n_boot: int = 400,
                     seed: int = 0, window=None, correction: float | None = None,
-                    halfwidth: float | None = None) -> dict:
+                    halfwidth: float | None = None, fit_degree: int | None = None) -> dict:
     r"""eta_c from the crossings of :math:`\langle S_2\rangle/\langle S_1\rangle` for consecutive N (Fig. 4b).
 
     ``trials``: per-trial rows of one model and boundary (columns n, eta, trial, S1, S2).
@@ -204,6 +306,12 @@ def ratio_threshold(trials: pd.DataFrame, *, numerator: str = "S2", denominator:
         Densities where crossings are searched.
     correction : float, optional
     halfwidth : float, optional
+    fit_degree : int, optional
+        When given (needs ``window``), each crossing is the root of a least-squares polynomial of
+        this degree through the difference of the two ratio curves over the whole window, and every
+        bootstrap replica repeats that fit (error: half the central 68 % interval of the replicas);
+        ``mean_of_pairs`` is then the inverse-variance mean of the pairs with a Birge-scaled error
+        (:func:`combine_pairs`).  Noise crossings of sparse curves cannot capture this estimator.
 
     Returns
     -------
@@ -236,7 +344,7 @@ def ratio_threshold(trials: pd.DataFrame, *, numerator: str = "S2", denominator:
         periodic = bool(trials["periodic"].iloc[0]) if "periodic" in trials.columns else False
         correction = (1 / EXPONENTS_3D["nu"] + EXPONENTS_3D["omega"]) / 3 if periodic else 1 / 3
     out = _crossing_analysis(etas, mats, n_boot=n_boot, seed=seed, window=window, correction=correction,
-                             halfwidth=halfwidth)
+                             halfwidth=halfwidth, fit_degree=fit_degree)
     out["method"] = f"{numerator}/{denominator} crossing"
     out["halfwidth"] = halfwidth
     return out
@@ -250,7 +358,7 @@ def _single_group(trials: pd.DataFrame) -> None:
 
 def nz_ratio_threshold(curves: pd.DataFrame, *, ensemble: str = "poisson", numerator: str = "S2",
                        denominator: str = "S1", n_boot: int = 400, seed: int = 0, window=None,
-                       halfwidth: float | None = None) -> dict:
+                       halfwidth: float | None = None, fit_degree: int | None = None) -> dict:
     """S2/S1 crossings of single-pass curves (``load_nz(...)["curves"]``); bootstrap over whole sweeps.
 
     Parameters
@@ -262,6 +370,8 @@ def nz_ratio_threshold(curves: pd.DataFrame, *, ensemble: str = "poisson", numer
     n_boot, seed : int
     window : (lo, hi), optional
     halfwidth : float, optional
+    fit_degree : int, optional
+        As in :func:`ratio_threshold`.
 
     Returns
     -------
@@ -289,7 +399,7 @@ def nz_ratio_threshold(curves: pd.DataFrame, *, ensemble: str = "poisson", numer
     periodic = "wrap_any" in c.columns
     corr = (1 / EXPONENTS_3D["nu"] + EXPONENTS_3D["omega"]) / 3 if periodic else 1 / 3
     out = _crossing_analysis(etas, mats, n_boot=n_boot, seed=seed, window=window, correction=corr,
-                             halfwidth=halfwidth)
+                             halfwidth=halfwidth, fit_degree=fit_degree)
     out["halfwidth"] = halfwidth
     out["method"] = f"{numerator}/{denominator} crossing of single-pass {ensemble} curves"
     return out
@@ -407,8 +517,9 @@ def wrapping_threshold(samples: pd.DataFrame, *, kind: str = "any", n_boot: int 
     Returns
     -------
     dict
-        ``crossing`` and ``mean`` estimates (each with ``eta_c``, ``eta_c_err`` and its fit), ``nu``,
-        ``omega``.
+        ``crossing`` and ``mean`` estimates (each with ``eta_c``, ``eta_c_err`` and its fit),
+        ``pairs_mean`` (the pair crossings combined without extrapolation, :func:`combine_pairs`),
+        ``nu``, ``omega``.
 
     Raises
     ------
@@ -523,6 +634,9 @@ def wrapping_threshold(samples: pd.DataFrame, *, kind: str = "any", n_boot: int 
                  "fit_free_exponent": mean_free,
                  "per_size": per_size, "model": "<eta_wrap>(L) = eta_c + a L^(-1/nu)",
                  **({"error": mean_fit["error"]} if "error" in mean_fit else {})},
+        "pairs_mean": {**combine_pairs(point, perr, boots),
+                       "model": "inverse-variance mean of the pair crossings (bootstrap keeps the correlation of "
+                                "pairs sharing a size), error scaled by the Birge ratio when > 1"},
         "nu": nu, "omega": omega, "n_boot": n_boot, "bootstrap_seed": seed,
     }
 
@@ -1067,3 +1181,119 @@ def spanning_threshold(samples: pd.DataFrame, *, kind: str = "x", **kwargs) -> d
                          "censored='beyond'")
     table = samples.drop(columns=[c for c in samples.columns if c.startswith("first_wrap_")])
     return wrapping_threshold(table.rename(columns=cols), kind=kind, **kwargs)
+
+
+# ---------------------------------------------------------------------------------------
+# Cluster-size exponent with a correction to scaling (Fig. 3g)
+# ---------------------------------------------------------------------------------------
+
+def fit_tau_corrected(sizes, *, s_min: int = 5, s_max: int | None = None, omega: float = 0.64,
+                      exclude_largest: bool = True) -> dict:
+    r"""tau of :math:`n_s \propto s^{-\tau}(1 + b\,s^{-\Omega})` by maximum likelihood, b free, Omega fixed.
+
+    Each cluster with :math:`s_{min} \le s \le s_{max}` is a draw from
+    :math:`p(s) = s^{-\tau}(1 + b s^{-\Omega}) / Z(\tau, b)` (the sum over the window); the
+    likelihood is maximised in (tau, b) and the errors are the square roots of the diagonal of the
+    inverse observed Fisher information (numerical Hessian of the negative log-likelihood).  The
+    plain power law (b = 0, :func:`tanglenet.observables.fit_cluster_exponent`) is biased by the
+    correction term at small s (3D percolation: :math:`\tau_{\rm eff}` rises towards 2.189 with
+    s_min); with b free the small sizes constrain the correction instead of biasing tau.
+
+    Parameters
+    ----------
+    sizes : array_like of int, or list of such arrays
+        Cluster sizes, or one array per sample (pooled).
+    s_min, s_max : int
+        The window (s_max None: the largest size kept).
+    omega : float
+        Correction exponent :math:`\Omega` in s (3D percolation: 0.64(2), Lorenz & Ziff, PRE 57,
+        230 (1998); ER graphs: 1, from Stirling's series of the Borel distribution).
+    exclude_largest : bool
+        Drop each sample's largest cluster.
+
+    Returns
+    -------
+    dict
+        ``tau``, ``tau_err``, ``b``, ``b_err``, ``omega``, ``s_min``, ``s_max``, ``num_clusters``,
+        ``tau_plain`` / ``tau_plain_err`` (the b = 0 fit on the same window) and ``converged``.
+
+    Raises
+    ------
+    ValueError
+        For a window with fewer than three distinct sizes, or s_min < 1.
+
+    References
+    ----------
+    C. D. Lorenz & R. M. Ziff, Phys. Rev. E 57, 230 (1998); A. Clauset, C. R. Shalizi & M. E. J. Newman,
+    SIAM Rev. 51, 661 (2009).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> s = np.arange(1, 4001)
+    >>> p = s ** -2.5 * (1 - 0.3 / s); p /= p.sum()
+    >>> draws = np.random.default_rng(0).choice(s, size=200_000, p=p)
+    >>> f = fit_tau_corrected(draws, s_min=1, omega=1.0, exclude_largest=False)
+    >>> abs(f["tau"] - 2.5) < 3 * f["tau_err"], abs(f["b"] + 0.3) < 3 * f["b_err"]
+    (True, True)
+    """
+    from .observables import fit_cluster_exponent
+
+    if isinstance(sizes, (list, tuple)) and len(sizes) and np.ndim(sizes[0]) >= 1:
+        arrays = list(sizes)
+    else:
+        arrays = [sizes]
+    pooled = []
+    for a in arrays:
+        a = np.sort(np.asarray(a, dtype=np.int64))
+        if exclude_largest and a.size:
+            a = a[:-1]
+        pooled.append(a)
+    s = np.concatenate(pooled) if pooled else np.zeros(0, dtype=np.int64)
+    if s_min < 1:
+        raise ValueError(f"s_min must be >= 1, got {s_min}")
+    hi = int(s.max()) if s_max is None else int(s_max)
+    w = s[(s >= s_min) & (s <= hi)]
+    if np.unique(w).size < 3:
+        raise ValueError(f"fewer than three distinct cluster sizes in [{s_min}, {hi}]: cannot fit tau and b")
+    grid = np.arange(s_min, hi + 1, dtype=np.float64)
+    lg = np.log(grid)
+    corr = grid ** (-float(omega))
+    counts = np.bincount(w - s_min, minlength=grid.size).astype(np.float64)
+    K = counts.sum()
+    sum_log = float(counts @ lg)
+    bmin = -1.0 / corr.max() + 1e-9          # 1 + b s^-Omega > 0 on the window
+
+    def nll(v):
+        tau, b = v
+        if b <= bmin:
+            return 1e300
+        f = 1.0 + b * corr
+        x = -tau * lg + np.log(f)
+        m = x.max()
+        logz = m + np.log(np.exp(x - m).sum())
+        return -(-tau * sum_log + float(counts @ np.log(f)) - K * logz)
+
+    plain = fit_cluster_exponent(w, s_min=s_min, s_max=hi, exclude_largest=False)
+    best = None
+    for b0 in (0.0, -0.5 * abs(bmin), 1.0):
+        r = optimize.minimize(nll, [plain.tau, b0], method="Nelder-Mead",
+                              options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 4000})
+        if best is None or r.fun < best.fun:
+            best = r
+    v = best.x
+    h = np.array([1e-4, max(1e-4, 1e-3 * abs(v[1]))])
+    H = np.zeros((2, 2))
+    for i in range(2):
+        for j in range(i, 2):
+            ei, ej = np.eye(2)[i] * h[i], np.eye(2)[j] * h[j]
+            H[i, j] = H[j, i] = (nll(v + ei + ej) - nll(v + ei - ej) - nll(v - ei + ej) + nll(v - ei - ej)) / (4 * h[i] * h[j])
+    try:
+        cov = np.linalg.inv(H)
+        err = np.sqrt(np.abs(np.diag(cov)))
+    except np.linalg.LinAlgError:
+        err = np.full(2, np.nan)
+    return {"tau": float(v[0]), "tau_err": float(err[0]), "b": float(v[1]), "b_err": float(err[1]),
+            "omega": float(omega), "s_min": int(s_min), "s_max": hi, "num_clusters": int(K),
+            "tau_plain": plain.tau, "tau_plain_err": plain.stderr, "converged": bool(best.success),
+            "model": f"n_s ~ s^-tau (1 + b s^-{omega:g}), ML on {s_min} <= s <= {hi}"}

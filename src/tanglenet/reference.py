@@ -84,6 +84,8 @@ REFERENCES: dict[str, Reference] = {
     "lit.nu_bar": Reference(3 * _NU, None, "literature", "3 nu, nu = 0.876 (Ballesteros et al. 1999)"),
     "lit.tau": Reference(2.189, None, "literature", _LZ98),
     "lit.omega": Reference(1.6, None, "literature", "correction-to-scaling exponent, " + _LZ98),
+    "lit.Omega_s": Reference(0.64, 0.02, "literature",
+                             "correction-to-scaling exponent of n_s ~ s^-tau (1 + b s^-Omega), " + _LZ98),
     # --- literature: thresholds (reduced density eta_c = n_c v_ex = <k>_c) ---
     "lit.eta_c_sphere": Reference(2.7351, 0.0002, "literature",
                                   "Lorenz & Ziff, J. Chem. Phys. 114, 3659 (2001): eta_c = 0.34189(2), <k>_c = 8 eta_c"),

@@ -138,7 +138,9 @@ def figure_4(out, results) -> "Figure":
     fits = results.get("ring_fss", {}).get("fits", {})
     fits = {int(n): (f["p1"], f["p2"], f["p3"]) for n, f in fits.items()}
     percolation.mean_degree_vs_density(fss, ax[0], fits=fits)
+    # the panels print the report's estimates: the mean of the pair crossings (Birge-scaled error)
     thr = results.get("ring_fss", {}).get("threshold", {})
+    thr = thr.get("mean_of_pairs", thr)
     ec = thr.get("eta_c", PAPER_ETA_C_RING)
     ec = ec if ec is not None and np.isfinite(ec) else PAPER_ETA_C_RING
     percolation.ratio_crossing(fss, ax[1], eta_c=thr.get("eta_c"), eta_c_err=thr.get("eta_c_err"),
@@ -147,6 +149,7 @@ def figure_4(out, results) -> "Figure":
                     fontsize="small")
     nz = _csv(out, "nz_ring_ratio.csv")
     nthr = results.get("nz_ring", {}).get("threshold", {})
+    nthr = nthr.get("mean_of_pairs", nthr)
     nzs = nz[(nz["eta"] >= 1.6) & (nz["eta"] <= 2.8)]
     percolation.ratio_crossing(nzs, ax[2], eta_c=nthr.get("eta_c"), eta_c_err=nthr.get("eta_c_err"),
                                zoom=(nthr.get("eta_c", 2.1) - 0.06, nthr.get("eta_c", 2.1) + 0.06))
@@ -169,8 +172,9 @@ def figure_4(out, results) -> "Figure":
     wr = _csv(out, "nz_periodic_ring.csv")
     percolation.curves(wr.rename(columns={"wrap_any": "wrap"}).assign(wrap_sem=wr["wrap_any_sem"]), "wrap", ax[5],
                        x="eta", by="n", marker=False)
-    w = results.get("nz_periodic", {}).get("ring", {}).get("crossing", {})
-    if w:
+    w = results.get("nz_periodic", {}).get("ring", {})
+    w = w.get("pairs_mean", w.get("crossing", {}))
+    if w and np.isfinite(w.get("eta_c", np.nan)):
         ax[5].axvline(w["eta_c"], color="0.3", ls=":", lw=1)
     ax[5].set_ylabel(r"wrapping probability $R_{\rm any}$")
     ax[5].set_title(rf"periodic: $\eta_c$ = {w.get('eta_c', np.nan):.4f} ± {w.get('eta_c_err', np.nan):.4f}",

@@ -20,7 +20,8 @@ import pandas as pd
 
 from .._version import __version__
 from ..io import atomic_write_text, git_revision, write_table
-from ..reference import PAPER_ETA_C_EFF, PAPER_EXPONENTS, PAPER_TAU, report_references
+from ..reference import (DISK_ETA_C_MEASURED, PAPER_ETA_C_EFF, PAPER_EXPONENTS, PAPER_TAU, RING_ETA_C_MEASURED,
+                         report_references)
 from ..stats import weighted_least_squares
 
 #: Reference values of the comparison table: (paper, literature, literature source).
@@ -40,12 +41,55 @@ def _f(x):
     return x
 
 
-def _row(quantity, value, err, *, paper=None, literature=None, source="", method="", unit_note=""):
+#: A headline row is reproduced when it lies within this many combined standard deviations of its reference.
+PULL_LIMIT = 2.0
+
+
+def _row(quantity, value, err, *, paper=None, literature=None, source="", method="", unit_note="",
+         reference=None, reference_err=None, reference_label=None, limitation="", max_abs_diff=None):
+    """One row of the table.  ``reference`` (default: the literature value, else the paper's) is what
+    the pull :math:`(t - r)/\sqrt{\sigma_t^2 + \sigma_r^2}` and the status compare with;
+    ``limitation`` is why the estimator may miss it at this scale (printed only when it does);
+    ``max_abs_diff``: for a value without an error (a collapse quality), the largest |t - r| that
+    counts as reproduced."""
     value, err = _f(value), _f(err)
     d_paper = (value - paper) / err if paper is not None and err and np.isfinite(err) and err > 0 else math.nan
     d_lit = (value - literature) / err if literature is not None and err and np.isfinite(err) and err > 0 else math.nan
-    return {"quantity": quantity, "paper": paper, "literature": literature, "value": value, "error": err,
-            "diff_paper_sigma": d_paper, "diff_literature_sigma": d_lit, "source": source, "method": method}
+    if reference is None:
+        reference, label = (literature, "literature") if literature is not None else (paper, "paper")
+        if reference is None:
+            label = ""
+    else:
+        label = reference_label or ""
+    rerr = _f(reference_err) if reference_err is not None else 0.0
+    rerr = rerr if np.isfinite(rerr) else 0.0
+    pull = math.nan
+    if reference is not None and np.isfinite(value) and np.isfinite(err) and err > 0:
+        pull = (value - reference) / math.hypot(err, rerr)
+    row = {"quantity": quantity, "paper": paper, "literature": literature, "value": value, "error": err,
+           "diff_paper_sigma": d_paper, "diff_literature_sigma": d_lit, "source": source, "method": method,
+           "reference": reference, "reference_err": rerr, "reference_label": label, "pull": pull,
+           "limitation": limitation}
+    row["status"] = _status(row, max_abs_diff)
+    return row
+
+
+def _status(row, max_abs_diff=None) -> str:
+    """``reproduced``, ``not reproduced at this scale: <reason>``, or why there is no comparison."""
+    v, ref = row["value"], row["reference"]
+    if not np.isfinite(v):
+        return "not available"
+    if ref is None:
+        return "no reference value"
+    if np.isfinite(row["pull"]):
+        ok = abs(row["pull"]) <= PULL_LIMIT
+    elif max_abs_diff is not None:
+        ok = abs(v - ref) <= max_abs_diff
+    else:
+        return "no uncertainty: not compared"
+    if ok:
+        return "reproduced"
+    return "not reproduced at this scale: " + (row["limitation"] or "cause not known")
 
 
 def _mean_of_pairs_row(rows: list, threshold: dict, quantity: str, paper, source: str, method: str) -> None:
@@ -72,73 +116,120 @@ def report_rows(out, results: dict) -> list[dict]:
     rows.append(_row("v_ex ring", v.get("excluded_volume"), v.get("error"), paper=p, literature=lit, source=src,
                      method=f"MC, {v.get('samples', 0):,} random pairs in [-D, D]^3 (D = 1)"))
     p = PAPER["eta_c_ring"][0]
-    t = r.get("nz_ring", {}).get("threshold", {})
-    sizes = ", ".join(map(str, t.get("sizes", [])))
-    rows.append(_row("eta_c ring (S2/S1, single-pass)", t.get("eta_c"), t.get("eta_c_err"), paper=p,
-                     source=PAPER["eta_c_ring"][2],
-                     method=f"{t.get('estimate', 'crossing')} of <S2>/<S1> (fixed-m single-pass curves), non-periodic "
-                            f"cubes, N = {sizes}, crossings searched in eta in {t.get('window')}; bootstrap over sweeps"))
-    _mean_of_pairs_row(rows, t, "eta_c ring (S2/S1, single-pass, mean of pairs)", p, PAPER["eta_c_ring"][2],
-                       f"mean of the crossings of consecutive N ({sizes}); bootstrap over sweeps")
+    ring_ref = dict(reference=RING_ETA_C_MEASURED.value, reference_err=RING_ETA_C_MEASURED.error,
+                    reference_label="tanglenet, periodic N <= 1e7")
+    walls_pair = ("the crossing of one pair of N in walled cubes drifts by about +-0.04 from pair to pair "
+                  "(corrections to scaling; 2.07-2.15 at 1000 trials per point, docs/ensembles.md)")
+    src_ring = PAPER["eta_c_ring"][2]
+    for key, quantity, what in (
+            ("threshold_fixed_eta", "eta_c ring (S2/S1, fixed eta)",
+             "the paper's method on fixed-density curves: the Poisson convolution of the single-pass sweeps (each "
+             "sweep gives S1, S2 at every eta)"),
+            ("threshold", "eta_c ring (S2/S1, single-pass)", "fixed-m single-pass curves (m = eta V / v_ex objects)")):
+        t = r.get("nz_ring", {}).get(key, {})
+        sizes = ", ".join(map(str, t.get("sizes", [])))
+        mp = t.get("mean_of_pairs", {})
+        how = (f"{t.get('crossing_method', 'crossings')} (window eta in {t.get('window')})" if t else "")
+        rows.append(_row(quantity, mp.get("eta_c"), mp.get("eta_c_err"), paper=p, source=src_ring, **ring_ref,
+                         limitation=walls_pair,
+                         method=f"{what}; non-periodic cubes, sweeps of N = {sizes} objects; inverse-variance mean of "
+                                f"the crossings of <S2>/<S1> for consecutive N, error scaled by the Birge ratio "
+                                f"{_num(mp.get('birge'), 3)} (chi2 = {_num(mp.get('chi2'), 3)}, dof {mp.get('dof')}); "
+                                f"{how}; bootstrap over sweeps"))
+        rows.append(_row(quantity.replace(")", ", two largest N)"), t.get("eta_c"), t.get("eta_c_err"), paper=p,
+                         source=src_ring, **ring_ref, limitation=walls_pair,
+                         method=f"the crossing of the two largest N alone; {how}; bootstrap over sweeps"))
     t = r.get("ring_fss", {}).get("threshold", {})
-    rows.append(_row("eta_c ring (S2/S1, fixed eta)", t.get("eta_c"), t.get("eta_c_err"), paper=p,
-                     source=PAPER["eta_c_ring"][2],
-                     method=f"the paper's method: fixed-eta samples, {t.get('estimate', 'crossing')}, searched in "
-                            f"eta in {t.get('window')}; bootstrap over trials"))
-    _mean_of_pairs_row(rows, t, "eta_c ring (S2/S1, fixed eta, mean of pairs)", p, PAPER["eta_c_ring"][2],
-                       "fixed-eta samples, mean of the crossings of consecutive N; bootstrap over trials")
+    mp = t.get("mean_of_pairs", {})
+    rows.append(_row("eta_c ring (S2/S1, fixed-eta grid)", mp.get("eta_c"), mp.get("eta_c_err"), paper=p,
+                     source=src_ring, **ring_ref,
+                     limitation=f"{walls_pair}; {t.get('trials_per_point', 'few')} trials per point",
+                     method=f"fixed-eta samples on a grid ({t.get('trials_per_point', '?')} trials per point), mean of the "
+                            f"pair crossings as above; {t.get('crossing_method', 'crossings')} (window eta in "
+                            f"{t.get('window')}); bootstrap over trials"))
     w = r.get("nz_periodic", {}).get("ring", {})
-    rows.append(_row("eta_c ring (periodic wrapping)", w.get("crossing", {}).get("eta_c"),
-                     w.get("crossing", {}).get("eta_c_err"), paper=p, source=PAPER["eta_c_ring"][2],
-                     method="crossings of R_any(eta; L) for consecutive sizes, extrapolated in L^-(1/nu+omega)"))
+    per_lim = "30 sweeps per size: the wrapping crossings of neighbouring sizes are noisy"
+    wc = w.get("pairs_mean", w.get("crossing", {}))
+    rows.append(_row("eta_c ring (periodic wrapping)", wc.get("eta_c"), wc.get("eta_c_err"), paper=p,
+                     source=src_ring, **ring_ref, limitation=per_lim,
+                     method="crossings of R_any(eta; L) for consecutive sizes (periodic single-pass sweeps), their "
+                            "inverse-variance mean with a Birge-scaled error (the drift of the crossings, "
+                            "L^-(1/nu+omega), is below 1e-3 at these L); bootstrap over sweeps"))
+    wx = w.get("crossing", {})
+    rows.append(_row("eta_c ring (periodic wrapping, extrapolated)", wx.get("eta_c"), wx.get("eta_c_err"), paper=p,
+                     source=src_ring, **ring_ref, limitation=per_lim,
+                     method="the same crossings extrapolated in L^-(1/nu+omega)"))
     rows.append(_row("eta_c ring (periodic, mean wrapping density)", w.get("mean", {}).get("eta_c"),
-                     w.get("mean", {}).get("eta_c_err"), paper=p, source=PAPER["eta_c_ring"][2],
+                     w.get("mean", {}).get("eta_c_err"), paper=p, source=src_ring, **ring_ref, limitation=per_lim,
                      method="<eta_wrap>(L) extrapolated as eta_c + a L^(-1/nu)"))
     ws = r.get("nz_ring", {}).get("spanning", {})
     for kind, suffix, how in (("one", "", "spanning in one direction (mean of x, y, z)"),
                               ("any", ", any direction", "spanning in any direction")):
         w = ws.get(kind, {})
         rows.append(_row(f"eta_c ring (walled spanning{suffix})", w.get("crossing", {}).get("eta_c"),
-                         w.get("crossing", {}).get("eta_c_err"), paper=p, source=PAPER["eta_c_ring"][2],
+                         w.get("crossing", {}).get("eta_c_err"), paper=p, source=src_ring, **ring_ref,
+                         limitation="spanning crossings of walled cubes with N <= 16000 and their extrapolation in L",
                          method=f"crossings of the probability of {how} for consecutive sizes of the "
                                 "non-periodic single-pass sweeps, extrapolated in L" + (f" ({w['error']})" if "error" in w else "")))
     for model, key, name in (("sphere", "k_c_sphere", "<k>_c sphere"), ("disk", "k_c_disk", "<k>_c disk")):
         w = r.get("nz_periodic", {}).get(model, {})
         p, lit, src = PAPER[key]
-        rows.append(_row(name, w.get("crossing", {}).get("eta_c"), w.get("crossing", {}).get("eta_c_err"),
-                         paper=p, literature=lit, source=src,
-                         method="periodic wrapping crossings extrapolated in L (eta_c = n_c v_ex, which is <k>_c "
-                                "in a periodic box)"))
+        ref = ({} if model == "sphere" else
+               dict(reference=DISK_ETA_C_MEASURED.value, reference_err=DISK_ETA_C_MEASURED.error,
+                    reference_label="tanglenet, N <= 1e6; the literature's 2.2653 is not reproduced, docs/ensembles.md"))
+        wc = w.get("pairs_mean", w.get("crossing", {}))
+        rows.append(_row(name, wc.get("eta_c"), wc.get("eta_c_err"), paper=p, literature=lit, source=src, **ref,
+                         limitation="30 sweeps per size", method="periodic wrapping crossings of consecutive sizes, "
+                         "inverse-variance mean with a Birge-scaled error (eta_c = n_c v_ex, which is <k>_c in a "
+                         "periodic box)"))
         rows.append(_row(f"{name} (mean wrapping density)", w.get("mean", {}).get("eta_c"),
-                         w.get("mean", {}).get("eta_c_err"), paper=p, literature=lit, source=src,
+                         w.get("mean", {}).get("eta_c_err"), paper=p, literature=lit, source=src, **ref,
+                         limitation="30 sweeps per size",
                          method="<eta_wrap>(L) extrapolated as eta_c + a L^(-1/nu), periodic single-pass sweeps"))
     tf = r.get("cluster_sizes", {}).get("tau_fit", {})
     p, lit, src = PAPER["tau"]
     cs = r.get("cluster_sizes", {}).get("tau", {})
     rows.append(_row("tau", tf.get("tau"), tf.get("stderr"), paper=p, literature=lit, source=src,
-                     method=f"ML fit of n_s ~ s^-tau on {tf.get('s_min')} <= s <= {tf.get('s_max')}, ring, periodic "
-                            f"N = {cs.get('n')}, eta = {_f(cs.get('eta')):.4f}, {cs.get('samples')} samples"))
+                     limitation="one box size: the finite-size cut-off and the correction term leave few decades",
+                     method=f"ML fit of n_s ~ s^-tau (1 + b s^-Omega), b free (b = {_num(tf.get('b'), 3)}), Omega = "
+                            f"{_num(tf.get('omega'), 3)} (Lorenz & Ziff 1998), on {tf.get('s_min')} <= s <= "
+                            f"{tf.get('s_max')}, ring, periodic N = {cs.get('n')}, eta = {_f(cs.get('eta')):.4f}, "
+                            f"{cs.get('samples')} samples; error: inverse observed Fisher information"))
+    tp = r.get("cluster_sizes", {}).get("tau_fit_plain", {})
+    if tp:
+        rows.append(_row("tau (plain power law)", tp.get("tau"), tp.get("stderr"), paper=p, literature=lit, source=src,
+                         limitation="a plain power law from small s: biased low by the correction to scaling",
+                         method=f"ML fit of n_s ~ s^-tau (b = 0) on {tp.get('s_min')} <= s <= {tp.get('s_max')}"))
     tl = r.get("cluster_sizes", {}).get("tau_fit_large_s", {})
     if tl:
         rows.append(_row("tau (larger s)", tl.get("tau"), tl.get("stderr"), paper=p, literature=lit, source=src,
+                         limitation="a plain power law near the finite-size cut-off",
                          method=f"the same fit on {tl.get('s_min')} <= s <= {tl.get('s_max')} (less affected by "
                                 "corrections to scaling, noisier)"))
     col = r.get("collapse", {})
+    walls_fss = ("non-periodic cubes of N <= 16000: the walls add corrections to scaling that the fit with one "
+                 "exponent free cannot absorb (with 1000 trials the fitted nu_bar is ~2.3, docs/ensembles.md)")
     for key, fitkey, name in (("beta", "fit_beta", "beta"), ("gamma", "fit_gamma", "gamma"),
                               ("nu_bar", "fit_nu_bar", "nu_bar")):
         fc = col.get(fitkey, {})
         p, lit, src = PAPER[key]
+        variants = ", ".join(f"{k}: {_num(v, 4)}" for k, v in fc.get("variants", {}).items())
         rows.append(_row(name, fc.get(key), fc.get(f"{key}_err"), paper=p, literature=lit, source=src,
+                         limitation=walls_fss,
                          method=f"minimum of the collapse quality S of {fc.get('quantity')} (fixed-eta sweeps in "
-                                f"non-periodic cubes, eta_c = {_f(col.get('eta_c_used')):.4f} from "
-                                f"{col.get('eta_c_source')}, the other exponents 3D); error: Hessian of S and "
-                                "the shift of the fit when eta_c moves by its error, in quadrature"))
+                                f"non-periodic cubes, |x| <= 2, eta_c = {_f(col.get('eta_c_used')):.4f} from "
+                                f"{col.get('eta_c_source')}, the other exponents 3D; S at the minimum "
+                                f"{_num(fc.get('quality'), 3)}); error in quadrature: Hessian of S "
+                                f"({_num(fc.get(f'{key}_err_stat'), 2)}), the shift when eta_c moves by its error "
+                                f"({_num(fc.get(f'{key}_err_eta_c'), 2)}) and half the spread over the fit variants "
+                                f"({_num(fc.get(f'{key}_err_sys'), 2)}; {variants})"))
     pf = col.get("periodic_fss", {})
     for name in ("beta", "gamma"):
         if name in pf:
             p, lit, src = PAPER[name]
             rows.append(_row(f"{name} (periodic, at eta_c)", pf.get(name), pf.get(f"{name}_err"), paper=p,
                              literature=lit, source=src,
+                             limitation="4 periodic sizes with 30 sweeps each; the slope at eta_c is sensitive to eta_c",
                              method=f"slope of log {'S1' if name == 'beta' else 'chi'}(eta_c) against log N, periodic "
                                     f"single-pass sweeps N = {', '.join(map(str, pf.get('sizes', [])))}, times "
                                     f"nu_bar = {pf.get('nu_bar'):.3f}; error: fit and the eta_c error, in quadrature"))
@@ -146,8 +237,10 @@ def report_rows(out, results: dict) -> list[dict]:
         qq = col.get(f"quality_{q}", {})
         rows.append(_row(f"collapse quality S({q})", qq.get("quality"), math.nan, paper=None, literature=1.0,
                          source="Houdayer & Hartmann, PRB 70, 014418 (2004): S ~ 1 for a collapse within errors",
+                         limitation=walls_fss, max_abs_diff=1.0,
                          method=f"paper's exponents {_PAPER_EXPONENTS_TEXT}, eta_c = {_f(col.get('eta_c_used')):.4f} "
-                                f"({col.get('eta_c_source')}), x in {qq.get('xrange')}, {qq.get('terms')} terms"))
+                                f"({col.get('eta_c_source')}), x in {qq.get('xrange')}, {qq.get('terms')} terms; "
+                                "reproduced when S <= 2"))
     for model, name in (("ring", "C ring"), ("sphere", "C sphere")):
         path = out / "data" / f"{model}_broad_summary.csv"
         if path.exists():
@@ -174,6 +267,8 @@ def report_rows(out, results: dict) -> list[dict]:
                    method=f"non-periodic cube, at eta = {d.get('eta')}")
         row["limit_only"] = True  # 1 is a limit, not a value expected at this N: no sigma difference
         row["diff_literature_sigma"] = math.nan
+        row["pull"] = math.nan
+        row["status"] = "the N -> inf limit only: not compared at this N"
         rows.append(row)
     if len(ke) >= 3:
         # the walls deplete links in a surface layer: <k>/eta = r_inf - a N^(-1/3); weighted least squares
@@ -215,12 +310,21 @@ def _sig(x):
     return "—" if not np.isfinite(x) else f"{x:+.1f}"
 
 
+def _ref(row) -> str:
+    if row.get("reference") is None:
+        return "—"
+    e = row.get("reference_err") or 0.0
+    txt = _num(row["reference"], 5) + (f" ± {_num(e, 2)}" if e else "")
+    return f"{txt} ({row['reference_label']})" if row.get("reference_label") else txt
+
+
 def _table_md(rows):
-    lines = ["| quantity | paper | literature | tanglenet | (t − paper)/σ | (t − lit.)/σ |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| quantity | paper | literature | tanglenet | (t − paper)/σ | (t − lit.)/σ | reference | pull (σ) | status |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['quantity']} | {_num(r['paper'])} | {_num(r['literature'])} | {_val(r)} | "
-                     f"{_sig(r['diff_paper_sigma'])} | {_sig(r['diff_literature_sigma'])} |")
+                     f"{_sig(r['diff_paper_sigma'])} | {_sig(r['diff_literature_sigma'])} | {_ref(r)} | "
+                     f"{_sig(r.get('pull'))} | {r.get('status', '')} |")
     return "\n".join(lines)
 
 
@@ -231,7 +335,11 @@ def _notes_md(rows):
 
 def _findings(rows):
     """Plain statements of where the run does and does not reproduce the references (|diff| > 3 sigma)."""
-    out = []
+    ok = [r["quantity"] for r in rows if r.get("status") == "reproduced"]
+    miss = [f"{r['quantity']} ({r['status'][len('not reproduced at this scale: '):]})" for r in rows
+            if str(r.get("status", "")).startswith("not reproduced")]
+    out = [f"{len(ok)} rows reproduce their reference within {PULL_LIMIT:g} combined standard deviations "
+           f"(column 'status'); {len(miss)} do not at this scale" + (": " + "; ".join(miss) if miss else "") + "."]
     for r in rows:
         if r.get("limit_only"):
             if np.isfinite(r["value"]):
@@ -461,11 +569,13 @@ def _html(head, rows, findings, missing, figs, out: Path, sections=()) -> str:
         elif line:
             parts.append(f"<p>{e(line).replace('*', '')}</p>")
     parts.append("<h2>Comparison table</h2><table><tr><th>quantity</th><th>paper</th><th>literature</th>"
-                 "<th>tanglenet</th><th>(t − paper)/σ</th><th>(t − lit.)/σ</th></tr>")
+                 "<th>tanglenet</th><th>(t − paper)/σ</th><th>(t − lit.)/σ</th><th>reference</th>"
+                 "<th>pull (σ)</th><th>status</th></tr>")
     for r in rows:
         parts.append(f"<tr><td>{e(r['quantity'])}</td><td>{_num(r['paper'])}</td><td>{_num(r['literature'])}</td>"
                      f"<td>{e(_val(r))}</td><td>{_sig(r['diff_paper_sigma'])}</td>"
-                     f"<td>{_sig(r['diff_literature_sigma'])}</td></tr>")
+                     f"<td>{_sig(r['diff_literature_sigma'])}</td><td>{e(_ref(r))}</td>"
+                     f"<td>{_sig(r.get('pull'))}</td><td>{e(r.get('status', ''))}</td></tr>")
     parts.append("</table><h3>How each number was obtained</h3><ul>")
     for r in rows:
         parts.append(f"<li><b>{e(r['quantity'])}</b>: {e(r['method'])}."

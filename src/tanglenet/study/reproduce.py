@@ -49,13 +49,13 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from ..ensembles import NZSpec, SweepSpec, load_trials, run_nz, run_sweep, summarize
-from ..fss import (collapse, excluded_volume_mc, fit_collapse, fit_density_vs_degree, nz_ratio_threshold,
-                   ratio_threshold, spanning_threshold, wrapping_threshold)
+from ..fss import (collapse, excluded_volume_mc, fit_collapse, fit_density_vs_degree, fit_tau_corrected,
+                   nz_ratio_threshold, ratio_threshold, spanning_threshold, wrapping_threshold)
 from ..io import check_output_folder, jsonable, write_json, write_manifest, write_npz, write_table
 from ..models import sample
 from ..observables import adjacency_eigenvalues, fit_cluster_exponent, spectral_density
 from ..random import resolve_entropy
-from ..reference import EXPONENTS_3D, PAPER_ETA_C_RING, PAPER_EXPONENTS, report_references
+from ..reference import EXPONENTS_3D, PAPER_ETA_C_RING, PAPER_EXPONENTS, report_references, value
 from ..stats import interpolate, mean_sem, ratio_with_error, weighted_least_squares
 from ..dem.engine import lammps_info
 from . import dem as dem_stage
@@ -132,7 +132,7 @@ PAPER = report_references()
 
 #: The quantities every report table has (the smoke test checks them).
 REPORT_ROWS = ("v_ex ring", "eta_c ring (S2/S1, single-pass)", "eta_c ring (S2/S1, fixed eta)",
-               "eta_c ring (periodic wrapping)", "eta_c ring (walled spanning)", "<k>_c sphere", "<k>_c disk", "tau", "beta", "gamma", "nu_bar",
+               "eta_c ring (S2/S1, fixed-eta grid)", "eta_c ring (periodic wrapping)", "eta_c ring (walled spanning)", "<k>_c sphere", "<k>_c disk", "tau", "beta", "gamma", "nu_bar",
                "collapse quality S(S1)", "collapse quality S(chi)", "C ring", "C sphere", "C_k>=2 sphere periodic",
                "<k>/eta")
 
@@ -212,16 +212,21 @@ def _periodic_ring_threshold(ctx: Context) -> tuple[float, float, str]:
     """The most precise periodic-box ring threshold of this run (wrapping), or NaN."""
     w = ctx.results.get("nz_periodic", {}).get("ring", {})
     best = (np.nan, np.inf, "")
-    for key in ("mean", "crossing"):
+    for key in ("mean", "pairs_mean"):
         e, de = w.get(key, {}).get("eta_c", np.nan), w.get(key, {}).get("eta_c_err", np.nan)
         if e is not None and de is not None and np.isfinite(e) and np.isfinite(de) and de < best[1]:
             best = (float(e), float(de), f"periodic wrapping ({key})")
     return best
 
 
-def _ratio_window(ctx: Context, half_width: float = 0.25) -> tuple[float, float]:
-    """Where to look for S2/S1 crossings: the periodic wrapping threshold +- 0.25 (data-driven; the
-    noisy ratio curves of small ensembles cross spuriously far below the threshold)."""
+#: Half width of the density window of the S2/S1 crossing fits, and the degree of their polynomial.
+RATIO_HALF_WIDTH = 0.2
+RATIO_FIT_DEGREE = 3
+
+
+def _ratio_window(ctx: Context, half_width: float = RATIO_HALF_WIDTH) -> tuple[float, float]:
+    """Where to look for S2/S1 crossings: the periodic wrapping threshold +- half_width (data-driven;
+    the noisy ratio curves of small ensembles cross spuriously far below the threshold)."""
     e, _, _ = _periodic_ring_threshold(ctx)
     if not np.isfinite(e):
         return (1.7, 2.6)
@@ -241,8 +246,10 @@ def stage_ring_fss(ctx: Context) -> dict:
     summ["ratio"], summ["ratio_sem"] = ratio_with_error(summ["S2"], summ["S2_sem"], summ["S1"], summ["S1_sem"])
     write_table(ctx.path("data", "ring_fss_summary.csv"), summ)
     window = _ratio_window(ctx)
-    thr = ratio_threshold(trials, n_boot=s.n_boot, seed=ctx.entropy % 2**32, window=window)
+    thr = ratio_threshold(trials, n_boot=s.n_boot, seed=ctx.entropy % 2**32, window=window,
+                          fit_degree=RATIO_FIT_DEGREE)
     thr["window"] = list(window)
+    thr["trials_per_point"] = s.fss_trials
     fits = fit_density_vs_degree(summ)
     k_over_eta = {}
     for n, g in summ.groupby("n"):
@@ -313,13 +320,18 @@ def stage_nz_ring(ctx: Context) -> dict:
     curves = res["curves"]
     window = _ratio_window(ctx)
     thr = nz_ratio_threshold(curves, ensemble="fixed_m", n_boot=s.n_boot, seed=ctx.entropy % 2**32,
-                             window=window)
+                             window=window, fit_degree=RATIO_FIT_DEGREE)
     thr["window"] = list(window)
+    # the paper's fixed-eta curves for free: the Poisson convolution of the same sweeps
+    fixed_eta = nz_ratio_threshold(curves, ensemble="poisson", n_boot=s.n_boot, seed=ctx.entropy % 2**32,
+                                   window=window, fit_degree=RATIO_FIT_DEGREE)
+    fixed_eta["window"] = list(window)
     c = curves[curves["ensemble"] == "fixed_m"]
     agg = mean_sem(c, ["n", "eta"], ["S1", "S2"]).drop(columns="count")
     agg["ratio"], agg["ratio_sem"] = ratio_with_error(agg["S2"], agg["S2_sem"], agg["S1"], agg["S1_sem"])
     write_table(ctx.path("data", "nz_ring_ratio.csv"), agg)
-    return {"threshold": thr, "spanning": _walled_spanning(res["samples"], n_boot=s.n_boot, seed=ctx.entropy % 2**32)}
+    return {"threshold": thr, "threshold_fixed_eta": fixed_eta,
+            "spanning": _walled_spanning(res["samples"], n_boot=s.n_boot, seed=ctx.entropy % 2**32)}
 
 
 def _walled_spanning(samples: pd.DataFrame, *, n_boot: int, seed: int) -> dict:
@@ -352,6 +364,10 @@ def stage_nz_periodic(ctx: Context) -> dict:
         write_table(ctx.path("data", f"nz_periodic_{model}.csv"), agg)
         out[model] = w
     return out
+
+
+#: Smallest cluster size of the corrected tau fit (the correction term absorbs what lies above it).
+TAU_S_MIN = 4
 
 
 def stage_cluster_sizes(ctx: Context) -> dict:
@@ -398,7 +414,7 @@ def stage_cluster_sizes(ctx: Context) -> dict:
             s_min = 10
             s_max = max(int(0.05 * n ** (2.52 / 3)), s_min + 10)
             # two windows: small s (precise, biased by corrections to scaling) and larger s
-            for fkey, lo, hi in (("tau_fit", s_min, s_max),
+            for fkey, lo, hi in (("tau_fit_plain", s_min, s_max),
                                  ("tau_fit_large_s", 50, max(int(0.1 * n ** (2.52 / 3)), 60))):
                 try:
                     tf = fit_cluster_exponent(sizes, s_min=lo, s_max=hi)
@@ -406,6 +422,13 @@ def stage_cluster_sizes(ctx: Context) -> dict:
                                  "num_clusters": tf.num_clusters}
                 except ValueError as exc:
                     out[fkey] = {"tau": np.nan, "stderr": np.nan, "s_min": lo, "s_max": hi, "error": str(exc)}
+            # the headline: n_s ~ s^-tau (1 + b s^-Omega) with Omega of 3D percolation (Lorenz & Ziff 1998)
+            try:
+                tc = fit_tau_corrected(sizes, s_min=TAU_S_MIN, s_max=s_max, omega=value("lit.Omega_s"))
+                out["tau_fit"] = {**tc, "stderr": tc["tau_err"]}
+            except ValueError as exc:
+                out["tau_fit"] = {"tau": np.nan, "stderr": np.nan, "s_min": TAU_S_MIN, "s_max": s_max,
+                                  "error": str(exc)}
     return out
 
 
@@ -537,14 +560,32 @@ def stage_collapse(ctx: Context) -> dict:
             "fit_nu_bar": ("chi", "nu_bar", {"gamma": EXPONENTS_3D["gamma"], "fit": ("nu_bar",)})}
     for key, (q, name, kw) in fits.items():
         f = fit_collapse(summ, q, eta_c=eta_c, **kw)
-        # the threshold's own uncertainty: refit at eta_c -+ its error, half the spread, in quadrature
+        f[f"{name}_err_stat"] = f.get(f"{name}_err", np.nan)
+        # the threshold's own uncertainty: refit at eta_c -+ its error, half the spread
+        f[f"{name}_err_eta_c"] = np.nan
         if np.isfinite(eta_c_err):
             lo = fit_collapse(summ, q, eta_c=eta_c - eta_c_err, **kw)[name]
             hi = fit_collapse(summ, q, eta_c=eta_c + eta_c_err, **kw)[name]
-            f[f"{name}_err_stat"] = f.get(f"{name}_err", np.nan)
             f[f"{name}_err_eta_c"] = abs(hi - lo) / 2
-            f[f"{name}_err"] = float(np.hypot(f[f"{name}_err_stat"], f[f"{name}_err_eta_c"]))
+        # corrections to scaling: the fit moves with the scaling window and when the smallest N is
+        # dropped; half the largest spread of those variants is the systematic error
+        variants = {}
+        sizes = sorted(summ["n"].unique())
+        for label, data, xr in (("|x| <= 1", summ, (-1.0, 1.0)), ("|x| <= 3", summ, (-3.0, 3.0)),
+                                (f"without N = {int(sizes[0])}", summ[summ["n"] != sizes[0]], (-2.0, 2.0))):
+            try:
+                variants[label] = float(fit_collapse(data, q, eta_c=eta_c, xrange=xr, **kw)[name])
+            except (ValueError, np.linalg.LinAlgError):
+                continue
+        vals = [f[name]] + [v for v in variants.values() if np.isfinite(v)]
+        f["variants"] = variants
+        f[f"{name}_err_sys"] = float((max(vals) - min(vals)) / 2) if len(vals) > 1 else np.nan
+        parts = [f[f"{name}_err_stat"], f[f"{name}_err_eta_c"], f[f"{name}_err_sys"]]
+        f[f"{name}_err"] = float(np.sqrt(sum(x * x for x in parts if np.isfinite(x))))
         out[key] = f
+        # the collapse quality with the fitted exponent next to the paper's
+        out[f"quality_fitted_{q}_{name}"] = {"quality": f.get("quality"), "terms": f.get("terms"),
+                                             name: f[name]}
     out["periodic_fss"] = _periodic_fss(ctx.out / "data" / "nz_periodic_ring.csv", eta_c, eta_c_err)
     return out
 
