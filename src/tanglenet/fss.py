@@ -35,7 +35,7 @@ from .spanning import SPAN_KINDS
 __all__ = ["EXPONENTS_3D", "LITERATURE", "curve_crossings", "ratio_threshold", "nz_ratio_threshold",
            "wrapping_threshold", "scaled", "collapse_quality", "collapse", "fit_collapse",
            "fit_density_vs_degree", "effective_density", "mean_degree_at", "excluded_volume_mc",
-           "extrapolate", "spanning_threshold", "fit_tau_corrected", "combine_pairs"]
+           "extrapolate", "spanning_threshold", "fit_tau_corrected", "combine_pairs", "fit_collapse_systematics"]
 
 #: 3D percolation exponents and published thresholds (:mod:`tanglenet.reference`).
 EXPONENTS_3D = reference.EXPONENTS_3D
@@ -915,6 +915,70 @@ def fit_collapse(summary: pd.DataFrame, quantity: str, *, eta_c: float, nu_bar: 
     for name in ("eta_c", "nu_bar", "beta", "gamma"):
         out.setdefault(name, best[name])
     return out
+
+
+def fit_collapse_systematics(summary: pd.DataFrame, quantity: str, name: str, *, eta_c: float,
+                             eta_c_err: float = np.nan, **kw) -> dict:
+    r"""One exponent from :func:`fit_collapse` with its statistical and systematic errors.
+
+    The error adds in quadrature (1) the Hessian error of the fit, (2) half the shift of the fit
+    when eta_c moves by -+ ``eta_c_err`` and (3) half the spread of the fit over variants that
+    corrections to scaling move: the scaling window :math:`|x| \le 1` and :math:`|x| \le 3` instead
+    of 2, and the smallest N left out.
+
+    Parameters
+    ----------
+    summary : DataFrame
+        One row per (n, eta) with the quantity and its ``_sem``.
+    quantity : {"S1", "S2", "chi"}
+    name : {"beta", "gamma", "nu_bar", "eta_c"}
+        The fitted parameter whose error is wanted.
+    eta_c, eta_c_err : float
+        The threshold of the collapse and its error (NaN: no eta_c term).
+    **kw
+        Passed to :func:`fit_collapse` (``fit``, fixed exponents).
+
+    Returns
+    -------
+    dict
+        :func:`fit_collapse`'s result with ``<name>_err`` the total error and ``<name>_err_stat``,
+        ``<name>_err_eta_c``, ``<name>_err_sys`` and ``variants`` (label -> fitted value).
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd
+    >>> rows = [dict(n=n, eta=e, S1=n ** -0.2 * (1 + np.tanh((e - 2.0) * n ** 0.5)), S1_sem=0.002)
+    ...         for n in (100.0, 400.0, 1600.0) for e in np.linspace(1.8, 2.2, 41)]
+    >>> f = fit_collapse_systematics(pd.DataFrame(rows), "S1", "beta", eta_c=2.0, nu_bar=2.0, beta=0.3,
+    ...                              fit=("exponent",))
+    >>> abs(f["beta"] - 0.4) < 0.01, f["beta_err"] >= f["beta_err_stat"]
+    (True, True)
+    """
+    kw = dict(kw)
+    xr = kw.pop("xrange", (-2.0, 2.0))
+    f = fit_collapse(summary, quantity, eta_c=eta_c, xrange=xr, **kw)
+    f[f"{name}_err_stat"] = f.get(f"{name}_err", np.nan)
+    f[f"{name}_err_eta_c"] = np.nan
+    if np.isfinite(eta_c_err):
+        lo = fit_collapse(summary, quantity, eta_c=eta_c - eta_c_err, xrange=xr, **kw)[name]
+        hi = fit_collapse(summary, quantity, eta_c=eta_c + eta_c_err, xrange=xr, **kw)[name]
+        f[f"{name}_err_eta_c"] = abs(hi - lo) / 2
+    variants = {}
+    sizes = sorted(summary["n"].unique())
+    cases = [("|x| <= 1", summary, (-1.0, 1.0)), ("|x| <= 3", summary, (-3.0, 3.0))]
+    if len(sizes) >= 3:
+        cases.append((f"without N = {int(sizes[0])}", summary[summary["n"] != sizes[0]], xr))
+    for label, data, x in cases:
+        try:
+            variants[label] = float(fit_collapse(data, quantity, eta_c=eta_c, xrange=x, **kw)[name])
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+    vals = [f[name]] + [v for v in variants.values() if np.isfinite(v)]
+    f["variants"] = variants
+    f[f"{name}_err_sys"] = float((max(vals) - min(vals)) / 2) if len(vals) > 1 else np.nan
+    parts = [f[f"{name}_err_stat"], f[f"{name}_err_eta_c"], f[f"{name}_err_sys"]]
+    f[f"{name}_err"] = float(np.sqrt(sum(x * x for x in parts if np.isfinite(x))))
+    return f
 
 
 # ---------------------------------------------------------------------------------------

@@ -173,7 +173,7 @@ def figure_4(out, results) -> "Figure":
     percolation.curves(wr.rename(columns={"wrap_any": "wrap"}).assign(wrap_sem=wr["wrap_any_sem"]), "wrap", ax[5],
                        x="eta", by="n", marker=False)
     w = results.get("nz_periodic", {}).get("ring", {})
-    w = w.get("pairs_mean", w.get("crossing", {}))
+    w = w.get("mean", w.get("crossing", {}))
     if w and np.isfinite(w.get("eta_c", np.nan)):
         ax[5].axvline(w["eta_c"], color="0.3", ls=":", lw=1)
     ax[5].set_ylabel(r"wrapping probability $R_{\rm any}$")

@@ -148,20 +148,24 @@ def report_rows(out, results: dict) -> list[dict]:
                             f"pair crossings as above; {t.get('crossing_method', 'crossings')} (window eta in "
                             f"{t.get('window')}); bootstrap over trials"))
     w = r.get("nz_periodic", {}).get("ring", {})
-    per_lim = "30 sweeps per size: the wrapping crossings of neighbouring sizes are noisy"
-    wc = w.get("pairs_mean", w.get("crossing", {}))
-    rows.append(_row("eta_c ring (periodic wrapping)", wc.get("eta_c"), wc.get("eta_c_err"), paper=p,
-                     source=src_ring, **ring_ref, limitation=per_lim,
-                     method="crossings of R_any(eta; L) for consecutive sizes (periodic single-pass sweeps), their "
-                            "inverse-variance mean with a Birge-scaled error (the drift of the crossings, "
-                            "L^-(1/nu+omega), is below 1e-3 at these L); bootstrap over sweeps"))
-    wx = w.get("crossing", {})
-    rows.append(_row("eta_c ring (periodic wrapping, extrapolated)", wx.get("eta_c"), wx.get("eta_c_err"), paper=p,
-                     source=src_ring, **ring_ref, limitation=per_lim,
-                     method="the same crossings extrapolated in L^-(1/nu+omega)"))
-    rows.append(_row("eta_c ring (periodic, mean wrapping density)", w.get("mean", {}).get("eta_c"),
+    per_lim = "30 sweeps per size"
+    rows.append(_row("eta_c ring (periodic wrapping)", w.get("mean", {}).get("eta_c"),
                      w.get("mean", {}).get("eta_c_err"), paper=p, source=src_ring, **ring_ref, limitation=per_lim,
-                     method="<eta_wrap>(L) extrapolated as eta_c + a L^(-1/nu)"))
+                     method="the mean wrapping density <eta_wrap>(L) of the periodic single-pass sweeps (any "
+                            "direction), extrapolated as eta_c + a L^(-1/nu) (the calibrated estimator: 70 % coverage "
+                            "on spheres, docs/reproduce.md)"))
+    wc = w.get("pairs_mean", {})
+    rows.append(_row("eta_c ring (periodic wrapping, pair crossings)", wc.get("eta_c"), wc.get("eta_c_err"), paper=p,
+                     source=src_ring, **ring_ref,
+                     limitation=per_lim + "; the bootstrap errors of single crossings are too small (41 % coverage "
+                                          "on spheres at N <= 4000)",
+                     method="crossings of R_any(eta; L) for consecutive sizes, their inverse-variance mean with a "
+                            "Birge-scaled error (the drift of the crossings, L^-(1/nu+omega), is below 1e-3 at these "
+                            "L); bootstrap over sweeps"))
+    wx = w.get("crossing", {})
+    rows.append(_row("eta_c ring (periodic wrapping, extrapolated crossings)", wx.get("eta_c"), wx.get("eta_c_err"),
+                     paper=p, source=src_ring, **ring_ref, limitation=per_lim,
+                     method="the same crossings extrapolated in L^-(1/nu+omega)"))
     ws = r.get("nz_ring", {}).get("spanning", {})
     for kind, suffix, how in (("one", "", "spanning in one direction (mean of x, y, z)"),
                               ("any", ", any direction", "spanning in any direction")):
@@ -177,15 +181,16 @@ def report_rows(out, results: dict) -> list[dict]:
         ref = ({} if model == "sphere" else
                dict(reference=DISK_ETA_C_MEASURED.value, reference_err=DISK_ETA_C_MEASURED.error,
                     reference_label="tanglenet, N <= 1e6; the literature's 2.2653 is not reproduced, docs/ensembles.md"))
-        wc = w.get("pairs_mean", w.get("crossing", {}))
-        rows.append(_row(name, wc.get("eta_c"), wc.get("eta_c_err"), paper=p, literature=lit, source=src, **ref,
-                         limitation="30 sweeps per size", method="periodic wrapping crossings of consecutive sizes, "
-                         "inverse-variance mean with a Birge-scaled error (eta_c = n_c v_ex, which is <k>_c in a "
-                         "periodic box)"))
-        rows.append(_row(f"{name} (mean wrapping density)", w.get("mean", {}).get("eta_c"),
-                         w.get("mean", {}).get("eta_c_err"), paper=p, literature=lit, source=src, **ref,
-                         limitation="30 sweeps per size",
-                         method="<eta_wrap>(L) extrapolated as eta_c + a L^(-1/nu), periodic single-pass sweeps"))
+        rows.append(_row(name, w.get("mean", {}).get("eta_c"), w.get("mean", {}).get("eta_c_err"), paper=p,
+                         literature=lit, source=src, **ref, limitation="30 sweeps per size",
+                         method="mean wrapping density <eta_wrap>(L) extrapolated as eta_c + a L^(-1/nu), periodic "
+                                "single-pass sweeps (eta_c = n_c v_ex, which is <k>_c in a periodic box)"))
+        wc = w.get("pairs_mean", {})
+        rows.append(_row(f"{name} (wrapping pair crossings)", wc.get("eta_c"), wc.get("eta_c_err"), paper=p,
+                         literature=lit, source=src, **ref,
+                         limitation="30 sweeps per size; single-crossing bootstrap errors are too small",
+                         method="periodic wrapping crossings of consecutive sizes, inverse-variance mean with a "
+                                "Birge-scaled error"))
     tf = r.get("cluster_sizes", {}).get("tau_fit", {})
     p, lit, src = PAPER["tau"]
     cs = r.get("cluster_sizes", {}).get("tau", {})

@@ -49,7 +49,7 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from ..ensembles import NZSpec, SweepSpec, load_trials, run_nz, run_sweep, summarize
-from ..fss import (collapse, excluded_volume_mc, fit_collapse, fit_density_vs_degree, fit_tau_corrected,
+from ..fss import (collapse, excluded_volume_mc, fit_collapse, fit_collapse_systematics, fit_density_vs_degree, fit_tau_corrected,
                    nz_ratio_threshold, ratio_threshold, spanning_threshold, wrapping_threshold)
 from ..io import check_output_folder, jsonable, write_json, write_manifest, write_npz, write_table
 from ..models import sample
@@ -212,7 +212,7 @@ def _periodic_ring_threshold(ctx: Context) -> tuple[float, float, str]:
     """The most precise periodic-box ring threshold of this run (wrapping), or NaN."""
     w = ctx.results.get("nz_periodic", {}).get("ring", {})
     best = (np.nan, np.inf, "")
-    for key in ("mean", "pairs_mean"):
+    for key in ("mean",):  # the calibrated periodic estimator (docs/reproduce.md)
         e, de = w.get(key, {}).get("eta_c", np.nan), w.get(key, {}).get("eta_c_err", np.nan)
         if e is not None and de is not None and np.isfinite(e) and np.isfinite(de) and de < best[1]:
             best = (float(e), float(de), f"periodic wrapping ({key})")
@@ -559,29 +559,7 @@ def stage_collapse(ctx: Context) -> dict:
             "fit_gamma": ("chi", "gamma", {"nu_bar": EXPONENTS_3D["nu_bar"], "fit": ("exponent",)}),
             "fit_nu_bar": ("chi", "nu_bar", {"gamma": EXPONENTS_3D["gamma"], "fit": ("nu_bar",)})}
     for key, (q, name, kw) in fits.items():
-        f = fit_collapse(summ, q, eta_c=eta_c, **kw)
-        f[f"{name}_err_stat"] = f.get(f"{name}_err", np.nan)
-        # the threshold's own uncertainty: refit at eta_c -+ its error, half the spread
-        f[f"{name}_err_eta_c"] = np.nan
-        if np.isfinite(eta_c_err):
-            lo = fit_collapse(summ, q, eta_c=eta_c - eta_c_err, **kw)[name]
-            hi = fit_collapse(summ, q, eta_c=eta_c + eta_c_err, **kw)[name]
-            f[f"{name}_err_eta_c"] = abs(hi - lo) / 2
-        # corrections to scaling: the fit moves with the scaling window and when the smallest N is
-        # dropped; half the largest spread of those variants is the systematic error
-        variants = {}
-        sizes = sorted(summ["n"].unique())
-        for label, data, xr in (("|x| <= 1", summ, (-1.0, 1.0)), ("|x| <= 3", summ, (-3.0, 3.0)),
-                                (f"without N = {int(sizes[0])}", summ[summ["n"] != sizes[0]], (-2.0, 2.0))):
-            try:
-                variants[label] = float(fit_collapse(data, q, eta_c=eta_c, xrange=xr, **kw)[name])
-            except (ValueError, np.linalg.LinAlgError):
-                continue
-        vals = [f[name]] + [v for v in variants.values() if np.isfinite(v)]
-        f["variants"] = variants
-        f[f"{name}_err_sys"] = float((max(vals) - min(vals)) / 2) if len(vals) > 1 else np.nan
-        parts = [f[f"{name}_err_stat"], f[f"{name}_err_eta_c"], f[f"{name}_err_sys"]]
-        f[f"{name}_err"] = float(np.sqrt(sum(x * x for x in parts if np.isfinite(x))))
+        f = fit_collapse_systematics(summ, q, name, eta_c=eta_c, eta_c_err=eta_c_err, **kw)
         out[key] = f
         # the collapse quality with the fitted exponent next to the paper's
         out[f"quality_fitted_{q}_{name}"] = {"quality": f.get("quality"), "terms": f.get("terms"),
