@@ -219,8 +219,12 @@ def report_rows(out, results: dict) -> list[dict]:
         fc = col.get(fitkey, {})
         p, lit, src = PAPER[key]
         variants = ", ".join(f"{k}: {_num(v, 4)}" for k, v in fc.get("variants", {}).items())
+        lim = walls_fss
+        if key == "gamma":
+            lim += ("; the chi-collapse error is optimistic (it covered the exact gamma = 1 of ER graphs in 20 % of "
+                    "30 seeds, docs/reproduce.md)")
         rows.append(_row(name, fc.get(key), fc.get(f"{key}_err"), paper=p, literature=lit, source=src,
-                         limitation=walls_fss,
+                         limitation=lim,
                          method=f"minimum of the collapse quality S of {fc.get('quantity')} (fixed-eta sweeps in "
                                 f"non-periodic cubes, |x| <= 2, eta_c = {_f(col.get('eta_c_used')):.4f} from "
                                 f"{col.get('eta_c_source')}, the other exponents 3D; S at the minimum "
