@@ -108,9 +108,11 @@ def _ratio_curves(mats: dict, idx: dict | None):
 
 def _fit_root(x, d, degree: int) -> float:
     """Root of the least-squares polynomial of ``degree`` through d(x) inside [x.min(), x.max()]
-    (the one nearest the centre of the range; NaN when there is none)."""
+    (the one nearest the centre of the range; NaN when there is none).  With fewer than degree + 2
+    finite points the degree is lowered so that one degree of freedom is left (NaN below 3 points)."""
     ok = np.isfinite(d)
-    if ok.sum() < degree + 2:
+    degree = min(degree, int(ok.sum()) - 2)   # coarse grids (the tiny scale): a lower degree, >= 1 dof
+    if degree < 1:
         return np.nan
     xc = 0.5 * (x.min() + x.max())
     coef = np.polyfit(x[ok] - xc, d[ok], degree)
