@@ -109,17 +109,21 @@ def _ratio_curves(mats: dict, idx: dict | None):
 def _fit_root(x, d, degree: int) -> float:
     """Root of the least-squares polynomial of ``degree`` through d(x) inside [x.min(), x.max()]
     (the one nearest the centre of the range; NaN when there is none).  With fewer than degree + 2
-    finite points the degree is lowered so that one degree of freedom is left (NaN below 3 points)."""
+    finite points the degree is lowered so that one degree of freedom is left (NaN below 3 points);
+    where the polynomial has no root in the range, the straight-line fit's root is taken."""
     ok = np.isfinite(d)
     degree = min(degree, int(ok.sum()) - 2)   # coarse grids (the tiny scale): a lower degree, >= 1 dof
     if degree < 1:
         return np.nan
     xc = 0.5 * (x.min() + x.max())
-    coef = np.polyfit(x[ok] - xc, d[ok], degree)
-    r = np.roots(coef)
-    r = r[np.abs(r.imag) < 1e-12].real + xc
-    r = r[(r >= x.min()) & (r <= x.max())]
-    return float(r[np.argmin(np.abs(r - xc))]) if r.size else np.nan
+    for deg in dict.fromkeys((degree, 1)):    # no root of the polynomial in the window: the straight line
+        coef = np.polyfit(x[ok] - xc, d[ok], deg)
+        r = np.roots(coef)
+        r = r[np.abs(r.imag) < 1e-12].real + xc
+        r = r[(r >= x.min()) & (r <= x.max())]
+        if r.size:
+            return float(r[np.argmin(np.abs(r - xc))])
+    return np.nan
 
 
 def combine_pairs(values, errors, boots=None) -> dict:
