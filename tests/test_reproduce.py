@@ -96,15 +96,27 @@ def test_report_table_has_the_expected_rows_with_finite_numbers(tiny_run):
         # the row itself, or its per-N / per-<k> family ("<k>/eta (N = 500)", "C ring at <k> = 2.1")
         hits = table[[q == row or q.startswith(row + " (N =") or q.startswith(row + " at ") for q in names]]
         assert len(hits), f"row {row!r} missing from {names}"
+        if row.startswith("eta_c ring (S2/S1"):
+            # the fitted crossing is NaN, not a noise crossing, where the curves of 10 tiny sweeps do not
+            # cross inside the window; the row then says so
+            bad = hits[~np.isfinite(hits["value"])]
+            assert (bad["status"] == "not available").all(), bad[["quantity", "status"]]
+            continue
         assert np.all(np.isfinite(hits["value"])), (row, hits["value"].tolist())
     kn = table[table["quantity"].str.startswith("<k>/eta (N =")]
     assert len(kn) == len(SCALES["tiny"].fss_ns)
     assert (table["quantity"] == "<k>/eta extrapolated to N -> inf").sum() == 1
     # uncertainties where the quantity has one; the sigma columns follow from them
-    for row in ("v_ex ring", "eta_c ring (S2/S1, single-pass)", "<k>_c sphere", "tau"):
+    for row in ("v_ex ring", "eta_c ring (periodic wrapping)", "<k>_c sphere", "tau"):
         r = table[table["quantity"] == row].iloc[0]
         assert r["error"] > 0 and math.isfinite(r["diff_paper_sigma"])
         assert math.isclose(r["diff_paper_sigma"], (r["value"] - r["paper"]) / r["error"], rel_tol=1e-9)
+        # the pull against the row's reference, and the status that follows from it (limit: 2 sigma)
+        pull = (r["value"] - r["reference"]) / math.hypot(r["error"], r["reference_err"])
+        assert math.isclose(r["pull"], pull, rel_tol=1e-9)
+        assert (r["status"] == "reproduced") == (abs(pull) <= 2), (row, pull, r["status"])
+        if r["status"] != "reproduced":
+            assert r["status"].startswith("not reproduced at this scale: ") and len(r["status"]) > 35
     md = (out / "report.md").read_text()
     assert "| v_ex ring | 1.047 | 1.047 |" in md
 
