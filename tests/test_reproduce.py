@@ -127,7 +127,10 @@ def test_rerun_resumes_without_recomputing(tiny_run):
     again = run_reproduce(out, scale="tiny", workers=1, progress=False)
     after = {p.name: p.stat().st_mtime_ns for p in (out / "stages").glob("*.json")}
     assert before == after
-    assert again["nz_ring"]["threshold"]["eta_c"] == res["nz_ring"]["threshold"]["eta_c"]
+    # NaN where the tiny curves do not cross inside the window: equal as NaN
+    assert np.array_equal(again["nz_ring"]["threshold"]["eta_c"], res["nz_ring"]["threshold"]["eta_c"], equal_nan=True)
+    assert np.array_equal(again["nz_periodic"]["ring"]["mean"]["eta_c"], res["nz_periodic"]["ring"]["mean"]["eta_c"],
+                          equal_nan=True)
 
 
 def test_a_folder_of_another_scale_or_seed_is_refused(tiny_run):
