@@ -48,7 +48,7 @@ PULL_LIMIT = 2.0
 def _row(quantity, value, err, *, paper=None, literature=None, source="", method="", unit_note="",
          reference=None, reference_err=None, reference_label=None, limitation="", max_abs_diff=None):
     """One row of the table.  ``reference`` (default: the literature value, else the paper's) is what
-    the pull :math:`(t - r)/\sqrt{\sigma_t^2 + \sigma_r^2}` and the status compare with;
+    the pull (t - r)/sqrt(sigma_t^2 + sigma_r^2) and the status compare with;
     ``limitation`` is why the estimator may miss it at this scale (printed only when it does);
     ``max_abs_diff``: for a value without an error (a collapse quality), the largest |t - r| that
     counts as reproduced."""
