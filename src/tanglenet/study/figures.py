@@ -145,7 +145,7 @@ def figure_4(out, results) -> "Figure":
     ec = ec if ec is not None and np.isfinite(ec) else PAPER_ETA_C_RING
     percolation.ratio_crossing(fss, ax[1], eta_c=thr.get("eta_c"), eta_c_err=thr.get("eta_c_err"),
                                zoom=(ec - 0.16, ec + 0.16))
-    ax[1].set_title(rf"fixed $\eta$: $\eta_c$ = {thr.get('eta_c', np.nan):.3f} ± {thr.get('eta_c_err', np.nan):.3f}",
+    ax[1].set_title(rf"fixed-$\eta$ grid: $\eta_c$ = {thr.get('eta_c', np.nan):.3f} ± {thr.get('eta_c_err', np.nan):.3f}",
                     fontsize="small")
     nz = _csv(out, "nz_ring_ratio.csv")
     nthr = results.get("nz_ring", {}).get("threshold", {})
