@@ -95,12 +95,14 @@ def modes(run: Path, t: float | None, clusters: int, work: Path, freeze: dict) -
         ls = {"t": job.t, "lift": {}, "clusters": [], "restart": None, "done": False}
         rows: list = []
         c0 = time.process_time()
+        job.ls, job.rows, job.members, job.edges = ls, [], [], []
         try:
             with contextlib.suppress(Interrupted):   # the lift's stop-after-K-clusters hook ends the loop
-                job._loop(ls, rows, [], [])
+                job._loop()
         finally:
             job.run.close()
         cpu = time.process_time() - c0
+        rows = job.rows
         steps = sum(r["steps"] for r in rows)
         out.append({"mode": mode, "relax_steps": relax, "clusters": len(rows), "sizes": [r["size"] for r in rows],
                     "steps": steps, "cpu_s": cpu, "cpu_ms_per_step": 1e3 * cpu / steps,
@@ -110,6 +112,87 @@ def modes(run: Path, t: float | None, clusters: int, work: Path, freeze: dict) -
                     "freeze_breaches": [r["freeze_breaches"] for r in rows],
                     "thaw_force_max": [r["thaw_force_max"] for r in rows]})
         print(json.dumps(out[-1]))
+    return out
+
+
+def _minimal_copy(run: Path, t: float | None, dst: Path) -> float:
+    """Copy what a lift from the snapshot at ``t`` needs (manifest, state, molecule file, that
+    snapshot's table and restart) into ``dst``; returns the snapshot time."""
+    import shutil
+
+    from tanglenet.dem.run import read_state
+
+    snaps = read_state(run)["snapshots"]
+    snap = snaps[-1] if t is None else next(s for s in snaps if round(s["t"], 9) == round(t, 9))
+    shutil.rmtree(dst, ignore_errors=True)
+    (dst / "restart").mkdir(parents=True)
+    (dst / "snapshots").mkdir()
+    for name in ("manifest.json", "state.json", "cpart.mol"):
+        shutil.copy2(run / name, dst / name)
+    shutil.copy2(run / snap["restart"], dst / snap["restart"])
+    tab = Path(snap["restart"]).name.removesuffix(".restart") + ".parquet"
+    shutil.copy2(run / "snapshots" / tab, dst / "snapshots" / tab)
+    return float(snap["t"])
+
+
+def first_hook(run: Path, t: float | None, steps: int, work: Path, freeze: dict) -> dict:
+    """The first pull of a lift in both modes, from one relaxed packing: the lift's own relax (timed
+    once), then for each mode the top particle hooked and pulled for up to ``steps`` steps with the
+    completion checks (and, efficient, the freeze/thaw watch) of a real pull.  For packings too
+    large to lift whole here (N = 4000): what the efficient mode freezes at the first hook and what
+    a pull step costs in each mode."""
+    from tanglenet.dem.lift import _Pull, lifted_set
+
+    t = _minimal_copy(run, t, work / "base")
+    job = _Lift(work / "base", t, LiftConfig(), False, None)
+    c0, w0 = time.process_time(), time.perf_counter()
+    relax = job._setup(job.snap["restart"], relax=True)
+    relax_cpu, relax_wall = time.process_time() - c0, time.perf_counter() - w0
+    relaxed = job.run._restart("bench_relaxed")
+    job.run.close()
+    out = {"relax_steps": relax, "relax_cpu_s": relax_cpu, "relax_wall_s": relax_wall, "modes": []}
+    for mode in ("plain", "efficient"):
+        job = _Lift(work / "base", t, LiftConfig(mode=mode, **(freeze if mode == "efficient" else {})), False, None)
+        job._setup(relaxed, relax=False)
+        job.ls, job.rows, job.members, job.edges = {"clusters": []}, [], [], []
+        job._p = p = job._pull_constants()
+        natoms = int(job.run.lmp.get_natoms())
+        try:
+            c0, w0 = time.process_time(), time.perf_counter()
+            state = job._gather(job.cfg.efficient)
+            hook = int(np.argmax(state[1][..., 2].max(axis=1)))
+            pull = _Pull(hook_mol=int(state[0][hook]))
+            job._start_pull(pull, state, hook)
+            setup_cpu = time.process_time() - c0
+            done, completed_size, frozen_trace = 0, None, []
+            while done < steps:
+                job._run(p.check)
+                done += p.check
+                st = job._gather(job.cfg.efficient, forces=bool(len(job._frozen)))
+                hook_i = int(np.searchsorted(st[0], pull.hook_mol))
+                lifted = lifted_set(st[1][..., 2].min(axis=1) - p.half, st[1][..., 2].max(axis=1) + p.half, hook_i,
+                                    gap=job.cfg.gap, floor=job.zf)
+                if lifted is not None:
+                    completed_size = int(len(lifted))
+                    break
+                if len(job._frozen):
+                    job._watch_frozen(pull, st, hook_i)
+                frozen_trace.append(int(len(job._frozen)))
+            cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+        finally:
+            job.run.close()
+        row = {"mode": mode, "natoms": natoms, "steps": done, "check_steps": p.check, "cpu_s": cpu, "wall_s": wall,
+               "setup_cpu_s": setup_cpu, "cpu_ms_per_step": 1e3 * cpu / done,
+               "atom_steps_per_cpu_s": natoms * done / cpu, "completed_cluster_size": completed_size,
+               "num_particles": natoms // job.run.layout.template.num_spheres,
+               "num_frozen_at_hook": int(pull.counts["num_frozen"]), "num_frozen_end": int(len(job._frozen)),
+               "num_unfreezes": int(pull.counts["num_unfreezes"]),
+               "freeze_breaches": int(pull.counts["freeze_breaches"]),
+               "thaw_force_max": float(pull.counts["thaw_force_max"]), "frozen_after_each_check": frozen_trace}
+        print(json.dumps({k: v for k, v in row.items() if k != "frozen_after_each_check"}), flush=True)
+        out["modes"].append(row)
+    m = out["modes"]
+    out["speedup_cpu_per_step"] = m[0]["cpu_ms_per_step"] / m[1]["cpu_ms_per_step"]
     return out
 
 
@@ -123,8 +206,23 @@ def main() -> None:
     ap.add_argument("--workdir", type=Path, default=Path("/tmp/bench_lift"))
     ap.add_argument("--freeze-distance", type=float, default=LiftConfig.freeze_distance, help="efficient mode (D)")
     ap.add_argument("--freeze-margin", type=float, default=LiftConfig.freeze_margin, help="efficient mode (D)")
+    ap.add_argument("--first-hook", type=int, default=0, metavar="STEPS",
+                    help="only the first pull in both modes, up to STEPS steps (large packings); "
+                         "writes --out and nothing else")
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "lift.json")
     a = ap.parse_args()
+    if a.first_hook > 0:
+        freeze = {"freeze_distance": a.freeze_distance, "freeze_margin": a.freeze_margin}
+        out = {"benchmark": "first pull of a lift, plain vs efficient", "run": str(a.run), "time": a.time,
+               "max_steps": a.first_hook, "efficient_freeze": freeze,
+               "machine": {"node": platform.node(), "python": platform.python_version(),
+                           "cpus": __import__("os").cpu_count()},
+               "load_average_start": list(__import__("os").getloadavg())}
+        out.update(first_hook(a.run, a.time, a.first_hook, a.workdir, freeze))
+        out["load_average_end"] = list(__import__("os").getloadavg())
+        write_json(a.out, out)
+        print(json.dumps({k: v for k, v in out.items() if k != "modes"}, indent=1, default=str))
+        return
     rows, shakes = [], []
     for _ in range(a.repeat):
         for ws in (None, LiftConfig.wall_shell):
