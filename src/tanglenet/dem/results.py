@@ -24,15 +24,17 @@ import pandas as pd
 
 from ..experiment.evolution import fit_log_growth
 from ..fss import effective_density, fit_density_vs_degree
+from ..geometry import Box, gap_cosines, gap_half_angle
 from ..io import read_manifest
+from ..neighbors import arc_orientations, find_arc_links, sort_edges
 from ..observables import degree_distribution, eccentricities
 from ..stats import mean_sem
-from .particles import build_c_particle
+from .particles import build_c_particle, opening_directions
 from .run import snapshot_name
 
 __all__ = ["Lift", "load_lift", "load_lifts", "runs_by_angle", "lift_table", "cluster_table", "degree_distributions",
            "time_series", "mean_degree_fits", "density_fits", "effective_density_points", "angle_label", "run_groups",
-           "run_observables"]
+           "run_observables", "BOND_CRITERIA", "bond_prediction"]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -345,4 +347,109 @@ def effective_density_points(runs, fits, *, states=("lifted", "in-container")) -
                                  "eta_eff": float(effective_density(k, n, f)), "fit_n": int(fit_n),
                                  "n_extrapolated": fit_n not in (n, -1), "k_extrapolated": not (k_lo <= k <= k_hi),
                                  "k_range": (float(k_lo), float(k_hi))})
+    return pd.DataFrame(rows)
+
+
+# ----------------------------------------------------------------------------------------------
+# which in-container links are mechanical bonds (issue 19, part 3)
+# ----------------------------------------------------------------------------------------------
+
+#: the link criteria compared by :func:`bond_prediction`: the paper's Hopf link (Eq. 5) and the
+#: arc-aware criteria (a), (b) of :func:`tanglenet.geometry.gap_half_angle`
+BOND_CRITERIA = ("hopf", "a", "b")
+
+
+def _binomial(k: int, n: int) -> tuple[float, float]:
+    if n == 0:
+        return float("nan"), float("nan")
+    p = k / n
+    return p, float(np.sqrt(p * (1.0 - p) / n))
+
+
+def bond_prediction(lift) -> pd.DataFrame:
+    r"""How well each link criterion predicts the mechanical bonds that a lift reveals.
+
+    Every in-container Hopf link of the lifted snapshot gets two labels: ``co_member`` (both
+    particles end in the same lifted cluster) and ``survives`` (the pair is still Hopf-linked in
+    its lifted cluster).  A criterion *keeps* a subset of the Hopf links: Hopf all of them, the
+    arc criteria (a), (b) those whose arcs pass through each other's material (opening directions
+    from the snapshot's centres of mass, :func:`tanglenet.dem.particles.opening_directions`;
+    thickness ratio d/D of the run's template).  Precision = P(label | kept), recall =
+    P(kept | label), over the Hopf links of the snapshot.  Hopf's recall is 1 by construction and
+    its precision is the label's base rate, which a random subset of the Hopf links would also
+    have: a criterion predicts bonds better than chance when its precision is higher.
+
+    Parameters
+    ----------
+    lift : Lift or path
+        A finished lift (:func:`load_lift`, or its ``lift_t<s>`` folder).  Its run folder must hold
+        the snapshot table (with centres of mass) and the in-container network of that time.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per criterion (:data:`BOND_CRITERIA`): theta, t, n, hopf_links, kept, and per label
+        ``<label>_rate``, ``precision_<label>``, ``recall_<label>`` with binomial standard errors
+        ``..._se`` (links of one packing are correlated: these are lower bounds), plus the lift's
+        S1 and mean degree.
+
+    Raises
+    ------
+    ValueError
+        If a snapshot particle is in no lifted cluster, the in-container network is missing, or an
+        arc link is not a Hopf link (the criteria are nested by construction).
+
+    References
+    ----------
+    Kim, Wu & Han, "Percolation transition in entangled granular networks": Eq. 5 (Hopf link),
+    Methods "Entanglement criterion" (a good approximation "especially when theta is small").
+
+    Examples
+    --------
+    >>> from tanglenet.dem.results import BOND_CRITERIA
+    >>> BOND_CRITERIA
+    ('hopf', 'a', 'b')
+    """
+    lf = lift if isinstance(lift, Lift) else load_lift(lift)
+    if lf.in_container_edges is None:
+        raise ValueError(f"{lf.run} holds no in-container network at t = {lf.t} s (networks/{snapshot_name(lf.t)}.parquet)")
+    params = _manifest(lf.run)["params"]
+    snap = pd.read_parquet(lf.run / "snapshots" / f"{snapshot_name(lf.t)}.parquet")
+    pos = snap[["x", "y", "z"]].to_numpy(np.float64)
+    nrm = snap[["nx", "ny", "nz"]].to_numpy(np.float64)
+    u = opening_directions(pos, nrm, snap[["com_x", "com_y", "com_z"]].to_numpy(np.float64))
+    hopf = sort_edges(lf.in_container_edges)
+    cluster = np.full(len(snap), -1, dtype=np.int64)
+    cluster[lf.members.particle.to_numpy(np.int64)] = lf.members.cluster.to_numpy(np.int64)
+    if (cluster < 0).any():
+        raise ValueError(f"{lf.folder}: {int((cluster < 0).sum())} particle(s) of the snapshot are in no lifted cluster")
+    key = len(snap) + 1
+    code = hopf[:, 0] * key + hopf[:, 1]
+    lifted = np.sort(lf.edges, axis=1)
+    labels = {"co_member": cluster[hopf[:, 0]] == cluster[hopf[:, 1]],
+              "survives": np.isin(code, lifted[:, 0] * key + lifted[:, 1])}
+    lo, hi = pos.min(axis=0), pos.max(axis=0)
+    box = Box(tuple((hi - lo) * (1 + 1e-9) + 1e-9), origin=tuple(lo))
+    ring_d = 2.0 * lf.ring_radius
+    rows = []
+    for crit in BOND_CRITERIA:
+        if crit == "hopf":
+            kept = np.ones(len(hopf), dtype=bool)
+        else:
+            alpha = gap_half_angle(float(params["theta"]), crit, thickness_ratio=1.0 / ring_d)   # d = 1
+            arcs = sort_edges(find_arc_links(pos, arc_orientations(nrm, u, gap_cosines(alpha)), box=box,
+                                             radius=lf.ring_radius))
+            acode = arcs[:, 0] * key + arcs[:, 1]
+            if not np.isin(acode, code).all():
+                raise ValueError(f"{lf.folder}: an arc link (criterion {crit}) is not an in-container Hopf link")
+            kept = np.isin(code, acode)
+        row = {"run": lf.run.name, "theta": lf.theta, "t": lf.t, "n": lf.n, "criterion": crit,
+               "hopf_links": int(len(hopf)), "kept": int(kept.sum()), "lifted_S1": float(lf.summary["S1"]),
+               "lifted_mean_degree": float(lf.summary["mean_degree"])}
+        for name, y in labels.items():
+            row[f"{name}_rate"] = float(y.mean()) if len(y) else float("nan")
+            tp = int((kept & y).sum())
+            row[f"precision_{name}"], row[f"precision_{name}_se"] = _binomial(tp, int(kept.sum()))
+            row[f"recall_{name}"], row[f"recall_{name}_se"] = _binomial(tp, int(y.sum()))
+        rows.append(row)
     return pd.DataFrame(rows)
