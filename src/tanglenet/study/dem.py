@@ -45,7 +45,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..dem.config import DemConfig
-from ..dem.results import effective_density_points, load_lifts
+from ..dem.results import bond_prediction, effective_density_points, lift_table, load_lifts
 from ..dem.run import snapshot_name
 from ..dem.shipped import shipped_runs
 from ..dem.worker import run_workers
@@ -355,6 +355,20 @@ def shipped_stage(out_dir, *, root=None) -> dict:
         draw("dem_shipped_fss", lambda p: pl.effective_density_collapse(groups, ring["fits"], eta_c=float(eta_c),
                                                                         states=("in-container",), path=p))
     table = shipped_table(groups)
+    lifts, bonds = shipped_lifts(groups)
     return {"available": True, "groups": {k: [f.name for f in v] for k, v in groups.items()},
             "table": jsonable(table.to_dict("records"), finite_only=True), "provenance": shipped_provenance(groups),
+            "lifts": jsonable(lifts.to_dict("records"), finite_only=True),
+            "bonds": jsonable(bonds.to_dict("records"), finite_only=True),
             "figures": figs, "figures_skipped": skipped}
+
+
+def shipped_lifts(groups: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The finished lifts of the shipped runs: one row per lift (:func:`tanglenet.dem.results.lift_table`:
+    lifted S1, chi, <k> beside the in-container values of the same snapshot), and the
+    bond-prediction table of every lift (:func:`tanglenet.dem.results.bond_prediction`: precision
+    and recall of Hopf vs the arc criteria for lifted-cluster co-membership).  Empty frames when
+    no shipped run holds a lift."""
+    lifts = lift_table(groups)
+    bonds = [bond_prediction(lf) for fs in groups.values() for r in fs for lf in load_lifts(r)]
+    return lifts, (pd.concat(bonds, ignore_index=True) if bonds else pd.DataFrame())

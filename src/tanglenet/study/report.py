@@ -360,6 +360,29 @@ def _shipped_table(shipped: dict) -> list[str]:
                      f"{_num(p.get('wall_s'), 4)} |")
     commands = sorted({p["command"] for p in shipped.get("provenance", []) if p.get("command")})
     lines += [""] + [f"Command: {c}" for c in commands]
+    lifts = shipped.get("lifts") or []
+    if lifts:
+        lines += ["", "Lifted networks (`tanglenet dem lift`, plain mode, one lift per row) beside the in-container "
+                  "network of the same snapshot:", "",
+                  "| run | θ (°) | t (s) | clusters | largest | S1 lifted | S1 in-container | χ lifted | "
+                  "⟨k⟩ lifted | ⟨k⟩ in-container | L_z/D of the largest |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+        for r in lifts:
+            lines.append(f"| {Path(str(r['run'])).name} | {_num(r['theta'])} | {_num(r['t'])} | {r['num_clusters']} | "
+                         f"{r.get('largest_size', '—')} | {_num(r['S1'])} | {_num(r.get('ic_S1'))} | {_num(r['chi'])} | "
+                         f"{_num(r['mean_degree'])} | {_num(r.get('ic_mean_degree'))} | "
+                         f"{_num(r.get('largest_L_z_over_D'))} |")
+    bonds = shipped.get("bonds") or []
+    if bonds:
+        lines += ["", "Which in-container Hopf links are mechanical bonds: precision = P(same lifted cluster | kept), "
+                  "recall = P(kept | same lifted cluster) over the Hopf links of the lifted snapshot; Hopf keeps all "
+                  "(its precision is the base rate), the arc criteria (a), (b) those whose arcs pass through each "
+                  "other's material (docs/carc.md).", "",
+                  "| run | θ (°) | t (s) | criterion | links kept | precision | recall | precision, link survives |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for r in bonds:
+            lines.append(f"| {r['run']} | {_num(r['theta'])} | {_num(r['t'])} | {r['criterion']} | {r['kept']} | "
+                         f"{_num(r.get('precision_co_member'))} ± {_num(r.get('precision_co_member_se'), 2)} | "
+                         f"{_num(r.get('recall_co_member'))} | {_num(r.get('precision_survives'))} |")
     return lines
 
 
