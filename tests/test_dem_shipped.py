@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from tanglenet.dem.shipped import shipped_root, shipped_runs
-from tanglenet.study.dem import shipped_groups, shipped_provenance, shipped_stage, shipped_table
+from tanglenet.study.dem import shipped_groups, shipped_lifts, shipped_provenance, shipped_stage, shipped_table
 
 
 def test_every_shipped_run_is_complete_and_traceable():
@@ -58,3 +58,28 @@ def test_shipped_stage_draws_from_the_tables(tmp_path):
         assert (tmp_path / "dem" / ref).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", stem
     assert not any(why.startswith("failed") for why in res["figures_skipped"].values()), res["figures_skipped"]
     assert shipped_stage(tmp_path / "none", root=tmp_path / "empty")["available"] is False
+
+
+def test_shipped_lifts_are_tabled_beside_their_snapshots_with_bond_prediction():
+    groups = shipped_groups()
+    lifted = [(r, p) for fs in groups.values() for r in fs for p in sorted(r.glob("lift_t*"))
+              if (p / "summary.json").exists()]
+    if not lifted:
+        pytest.skip("no shipped run holds a lift")
+    lifts, bonds = shipped_lifts(groups)
+    assert len(lifts) == len(lifted) and len(bonds) == 3 * len(lifted)
+    for run, folder in lifted:
+        summary = json.loads((folder / "summary.json").read_text())
+        # every particle of the snapshot is in exactly one lifted cluster
+        assert sum(summary["cluster_sizes"]) == summary["n"]
+        row = lifts[(lifts["run"] == str(run)) & np.isclose(lifts["t"], summary["t"])].iloc[0]
+        assert row["S1"] == summary["S1"] and row["mean_degree"] == summary["mean_degree"]
+        obs = pd.read_csv(run / "observables.csv")
+        assert row["ic_S1"] == pytest.approx(float(obs.loc[np.isclose(obs["t"], summary["t"]), "S1"].iloc[0]))
+        b = bonds[(bonds["run"] == run.name) & np.isclose(bonds["t"], summary["t"])].set_index("criterion")
+        # Hopf keeps every in-container link, the arc criteria a subset; (b)'s gap is narrower than (a)'s
+        assert b.loc["hopf", "kept"] == b.loc["hopf", "hopf_links"] == len(pd.read_parquet(
+            run / "networks" / f"t{summary['t']:.6f}.parquet"))
+        assert b.loc["a", "kept"] <= b.loc["b", "kept"] <= b.loc["hopf", "kept"]
+        assert b.loc["hopf", "recall_co_member"] == 1.0
+        assert b.loc["hopf", "precision_co_member"] == b.loc["hopf", "co_member_rate"]
