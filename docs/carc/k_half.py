@@ -29,7 +29,11 @@ from tanglenet.shapes import get_shape
 ENTROPY = 20260420
 ANGLES = (0.0, 20.0, 33.0, 46.0, 59.0, 72.0, 98.0, 112.0, 125.0, 138.0, 151.0)
 N = 4000
-HOPF_DENSITIES = np.round(np.arange(1.4, 5.01, 0.15), 3)  # eta_ring = n pi D^3/3
+HOPF_DENSITIES = np.round(np.arange(1.4, 12.01, 0.15), 3)  # eta_ring = n pi D^3/3
+#: an angle's density scan stops once the trial-averaged S1 has been above this at two densities in a
+#: row (the crossing of 1/2 is then behind it); spawn keys are grid indices, so a longer grid leaves
+#: the samples of the shorter one unchanged
+STOP_S1 = 0.6
 
 
 def run(out: Path, criterion: str, trials: int):
@@ -38,7 +42,11 @@ def run(out: Path, criterion: str, trials: int):
     for a, theta in enumerate(ANGLES):
         model = carc_name(theta, criterion)
         shape = get_shape(model)
+        above = 0
         for p, eta_h in enumerate(HOPF_DENSITIES):
+            if above >= 2:
+                break
+            s1_here = []
             for r in range(trials):
                 s = sample(model, N, float(eta_h * shape.survival),
                            rng=np.random.SeedSequence(ENTROPY, spawn_key=(a, p, r)))
@@ -48,6 +56,8 @@ def run(out: Path, criterion: str, trials: int):
                 rows.append({"theta": theta, "criterion": criterion, "eta_hopf": float(eta_h), "trial": r,
                              "S1": s.summary.S1, "k_arc": s.summary.mean_degree, "k_hopf": 2 * len(hopf) / N,
                              "k_within": 2 * within / N})
+                s1_here.append(s.summary.S1)
+            above = above + 1 if np.mean(s1_here) > STOP_S1 else 0
     df = pd.DataFrame(rows)
     write_table(out / f"k_half_trials_{criterion}.csv", df)
     res = []
