@@ -28,6 +28,7 @@ import pandas as pd
 from scipy import optimize, special
 
 from . import reference
+from .observables import fit_cluster_exponent
 from .shapes import get_shape
 from .random import make_rng
 from .spanning import SPAN_KINDS
@@ -1322,7 +1323,6 @@ def fit_tau_corrected(sizes, *, s_min: int = 5, s_max: int | None = None, omega:
     >>> abs(f["tau"] - 2.5) < 3 * f["tau_err"], abs(f["b"] + 0.3) < 3 * f["b_err"]
     (True, True)
     """
-    from .observables import fit_cluster_exponent
 
     if isinstance(sizes, (list, tuple)) and len(sizes) and np.ndim(sizes[0]) >= 1:
         arrays = list(sizes)
