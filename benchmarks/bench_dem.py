@@ -32,7 +32,6 @@ recorded beside every figure.  Writes ``benchmarks/results/dem.json``.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import re
@@ -45,7 +44,7 @@ from pathlib import Path
 from tanglenet.dem.config import TIME_UNIT_S, DemConfig, stored_config
 from tanglenet.dem.engine import import_lammps, mpiexec_path
 from tanglenet.dem.run import DemRun, read_state, run_dem
-from tanglenet.io import write_json
+from tanglenet.io import read_json, to_json, write_json
 
 VARIANTS = {
     "first_wave": {"physics": "old", "threads": 1, "ranks": 1},
@@ -81,10 +80,10 @@ def settle(cfg: DemConfig, folder: Path) -> dict:
         shutil.rmtree(folder, ignore_errors=True)
         l0 = load()
         run_dem(cfg, folder, progress=False)
-        first = json.loads((folder / "timing.json").read_text())["calls"][0]
+        first = read_json(folder / "timing.json")["calls"][0]
         first["load_before"], first["load_after"] = l0, load()
         return first
-    calls = json.loads((folder / "timing.json").read_text())["calls"] if (folder / "timing.json").exists() else [{}]
+    calls = read_json(folder / "timing.json")["calls"] if (folder / "timing.json").exists() else [{}]
     return dict(calls[0], reused=str(folder))
 
 
@@ -95,7 +94,7 @@ def copy_settled(folder: Path, work: Path, cfg: DemConfig) -> None:
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True)
     shutil.copy(folder / "cpart.mol", work / "cpart.mol")
-    manifest = json.loads((folder / "manifest.json").read_text())
+    manifest = read_json(folder / "manifest.json")
     manifest["params"] = dict(cfg.to_dict(), seed=manifest["entropy"])
     write_json(work / "manifest.json", manifest)
     (work / "restart").mkdir()
@@ -120,7 +119,7 @@ def shake(cfg: DemConfig, folder: Path, work: Path, shake_s: float, ranks: int) 
         if proc.returncode != 0:
             raise RuntimeError(f"MPI run failed: {proc.stderr[-800:]}")
     wall = time.perf_counter() - t0
-    tm = json.loads((work / "timing.json").read_text())["calls"][-1]
+    tm = read_json(work / "timing.json")["calls"][-1]
     sim = tm["shake_steps"] * cfg.timestep * TIME_UNIT_S
     return {"process_wall_s": wall, "shake_wall_s": tm["shake_wall_s"], "snapshot_wall_s": tm["snapshot_wall_s"],
             "shake_steps": tm["shake_steps"], "simulated_s": sim, "natoms": tm["natoms"],
@@ -183,10 +182,10 @@ def main(argv=None) -> int:
             cfg = physics_config(physics, n, args.theta, args.seed)
             folder = reuse.get((str(n), physics), root / f"n{n}_{physics}")
             row["settle"][physics] = dict(settle(cfg, folder), folder=str(folder))
-            print(json.dumps({"n": n, "physics": physics, "settle": row["settle"][physics]}), flush=True)
+            print(to_json({"n": n, "physics": physics, "settle": row["settle"][physics]}, indent=None, strict=True), flush=True)
         # every variant shakes the packing settled with the new input (the same configuration)
         folder = Path(row["settle"]["new"]["folder"])
-        stored = stored_config(json.loads((folder / "manifest.json").read_text())["params"])
+        stored = stored_config(read_json(folder / "manifest.json")["params"])
         for name in variants:
             v = VARIANTS[name]
             physics = physics_config(v["physics"], n, args.theta, args.seed)
@@ -198,7 +197,7 @@ def main(argv=None) -> int:
                 steps = args.profile_steps
                 res["profile"] = profile(cfg, folder, root / f"n{n}_{name}_profile", steps)
             row["variants"][name] = res
-            print(json.dumps({"n": n, "variant": name, **res}), flush=True)
+            print(to_json({"n": n, "variant": name, **res}, indent=None, strict=True), flush=True)
         base = row["variants"].get("first_wave")
         for name, res in row["variants"].items():
             if base:

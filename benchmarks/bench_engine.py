@@ -14,7 +14,6 @@ Writes benchmarks/results/engine.json.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import subprocess
@@ -23,6 +22,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from tanglenet.io import to_json, write_json
 
 HERE = Path(__file__).resolve().parent
 ETA = 2.11
@@ -125,7 +126,7 @@ def main(argv=None) -> int:
             row["speedup"] = row["baseline"]["seconds"] / row["tanglenet"]["seconds"]
             row["same_num_links_distribution"] = bool(abs(row["baseline"]["num_links"] - row["tanglenet"]["num_links"]) < 5 * np.sqrt(row["tanglenet"]["num_links"]))
         rows.append(row)
-        print(json.dumps(row), flush=True)
+        print(to_json(row, indent=None, strict=True), flush=True)
     result = {
         "benchmark": "ring CP sample (configuration + links + clusters), non-periodic cube, eta = 2.11",
         "machine": {"cpus": os.cpu_count(), "numba_threads": numba.get_num_threads(), "python": platform.python_version(),
@@ -133,10 +134,7 @@ def main(argv=None) -> int:
         "targets": {"n_1e6_seconds": 0.3, "n_1e6_speedup": 25, "n_1e7_seconds": 5, "peak_bytes_per_ring": 150},
         "rows": rows,
     }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(result, indent=2) + "\n")
-    tmp.replace(args.out)
+    write_json(args.out, result)
     print(f"wrote {args.out}")
     return 0
 

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import platform
 import time
 from pathlib import Path
@@ -37,7 +36,7 @@ import numpy as np
 
 from tanglenet.dem.lift import LiftConfig, _Lift
 from tanglenet.dem.run import Interrupted
-from tanglenet.io import write_json
+from tanglenet.io import to_json, write_json
 
 
 def _timed(r, advance, steps: int, wall_shell) -> dict:
@@ -109,7 +108,7 @@ def modes(run: Path, t: float | None, clusters: int, work: Path, freeze: dict) -
                     "num_unfreezes": [r["num_unfreezes"] for r in rows],
                     "freeze_breaches": [r["freeze_breaches"] for r in rows],
                     "thaw_force_max": [r["thaw_force_max"] for r in rows]})
-        print(json.dumps(out[-1]))
+        print(to_json(out[-1], indent=None, strict=True))
     return out
 
 
@@ -153,9 +152,9 @@ def main() -> None:
         out["efficient_freeze"] = freeze
         out["mode_speedup_cpu_per_step"] = m[0]["cpu_ms_per_step"] / m[1]["cpu_ms_per_step"]
     write_json(a.out, out)
-    print(json.dumps({k: out[k] for k in ("natoms", "steps", "best_cpu_s", "speedup_cpu", "bit_identical",
+    print(to_json({k: out[k] for k in ("natoms", "steps", "best_cpu_s", "speedup_cpu", "bit_identical",
                                           "load_average", "shake", "mode_speedup_cpu_per_step") if k in out}, indent=1,
-                     default=str))
+                  strict=True))
 
 
 if __name__ == "__main__":

@@ -27,7 +27,6 @@ Measured:
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import statistics
@@ -36,6 +35,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from tanglenet.io import to_json, write_json
 
 
 def _seconds(fn):
@@ -164,9 +165,8 @@ def main():
     res["machine"] = {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version(),
                       "loadavg_start": load0, "loadavg_end": os.getloadavg(),
                       "note": "shared CPUs: other jobs ran at the same time; timings are noisy"}
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(res, indent=2) + "\n")
-    print(json.dumps({k: res[k] for k in ("seconds", "ratio_walls", "ratio_periodic", "periodic_parts")}, indent=2))
+    write_json(args.out, res)
+    print(to_json({k: res[k] for k in ("seconds", "ratio_walls", "ratio_periodic", "periodic_parts")}, strict=True))
 
 
 if __name__ == "__main__":

@@ -10,7 +10,6 @@ configuration)).  Writes validation/results/dem_vs_ring_cp.json and prints the t
     python validation/dem_vs_ring_cp.py
 """
 
-import json
 from pathlib import Path
 
 import numpy as np

@@ -43,7 +43,7 @@ import numba
 import numpy as np
 import pandas as pd
 
-from .io import check_output_folder, read_manifest, write_manifest, write_table
+from .io import canonical_json, check_output_folder, read_manifest, write_manifest, write_table
 from .models import MODELS, box_for, configuration_memory, draw_configuration, links_of, model_names, sample
 from .observables import _parse_names, compute_observables
 from .resources import require_memory
@@ -481,7 +481,7 @@ def _execute(tasks, fn, *, executor, workers, window: int | None = None):
 # ---------------------------------------------------------------------------------------
 
 def _signature(kind: str, identity: dict, entropy: int) -> str:
-    blob = json.dumps({"kind": kind, "identity": identity, "entropy": int(entropy)}, sort_keys=True)
+    blob = json.dumps({"kind": kind, "identity": canonical_json(identity), "entropy": int(entropy)}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -490,9 +490,9 @@ def _open_store(folder: Path, kind: str, identity: dict, seed: int | None, param
     folder = Path(folder)
     man = check_output_folder(folder, kind, force_option=None)
     if man is not None:
-        old = man.get("identity", {})
-        if old != json.loads(json.dumps(identity)):
-            diff = sorted(k for k in set(old) | set(identity) if old.get(k) != json.loads(json.dumps(identity)).get(k))
+        old, new = canonical_json(man.get("identity", {})), canonical_json(identity)
+        if old != new:
+            diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
             raise ValueError(f"{folder} was written by a different sweep (differs in: {', '.join(diff)}); "
                              "use another --out")
         entropy = int(man["entropy"])

@@ -9,6 +9,7 @@ revision.
 from __future__ import annotations
 
 import errno
+import hashlib
 import json
 import os
 import math
@@ -22,7 +23,8 @@ import pandas as pd
 
 from ._version import __version__
 
-__all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text", "jsonable", "to_json", "write_json", "write_npz", "write_table", "read_table",
+__all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text", "jsonable", "to_json", "strict_json", "write_json",
+           "read_json", "loads_json", "canonical_json", "NONFINITE_KEY", "file_sha256", "write_npz", "write_table", "read_table",
            "read_configuration", "read_edges", "git_revision", "write_manifest", "read_manifest", "manifest_kind",
            "OutputRefused", "check_output_folder", "check_output_file", "check_not_input", "FolderBusy", "folder_lock",
            "LOCK_NAME"]
@@ -145,8 +147,162 @@ def to_json(obj, indent: int | None = 2, *, strict: bool = False) -> str:
     return json.dumps(obj, indent=indent, default=_json_default, allow_nan=True)
 
 
+#: The key under which :func:`write_json` lists where a document had NaN or an infinity.
+NONFINITE_KEY = "_nonfinite"
+
+
+def _pointer_part(key: str) -> str:
+    return key.replace("~", "~0").replace("/", "~1")
+
+
+def _strict_tree(obj, pointer: str, marks: dict):
+    """``obj`` (already :func:`jsonable`) with every non-finite float replaced by None; ``marks``
+    gets JSON pointer (RFC 6901) -> "nan" / "inf" / "-inf" for each one replaced."""
+    if isinstance(obj, dict):
+        return {k: _strict_tree(v, f"{pointer}/{_pointer_part(k)}", marks) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_strict_tree(v, f"{pointer}/{i}", marks) for i, v in enumerate(obj)]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        marks[pointer] = "nan" if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
+        return None
+    return obj
+
+
+def strict_json(obj, indent: int | None = 2) -> str:
+    """Strict (RFC 8259) JSON text of a document, as :func:`write_json` writes it.
+
+    NaN and infinities become ``null``; where ``obj`` is a dict, their places are listed under
+    ``"_nonfinite"`` (JSON pointer -> ``"nan"``, ``"inf"`` or ``"-inf"``; the key only appears
+    when there is something to list) so that :func:`read_json` gives the same floats back.  Dict
+    keys become strings, tuples and arrays lists, numpy scalars Python numbers, paths strings."""
+    marks: dict = {}
+    tree = _strict_tree(jsonable(obj), "", marks)
+    if isinstance(tree, dict):
+        if NONFINITE_KEY in tree:
+            raise ValueError(f"cannot write a document with its own {NONFINITE_KEY!r} key")
+        if marks:
+            tree[NONFINITE_KEY] = marks
+    return json.dumps(tree, indent=indent, default=_json_default, allow_nan=False)
+
+
 def write_json(path, obj) -> Path:
-    return atomic_write_text(path, to_json(obj) + "\n")
+    """Write ``obj`` to ``path`` as strict JSON (:func:`strict_json`), atomically.
+
+    Every JSON file of the package goes through here (manifests, DEM state, lift state and
+    summaries, timing, reproduce stages, shipped-run records, benchmark results); read them with
+    :func:`read_json`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write (its folder is created).
+    obj : dict, list or scalar
+        The document; NaN and infinities become ``null``, recorded for :func:`read_json`.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    return atomic_write_text(path, strict_json(obj) + "\n")
+
+
+def _restore_nonfinite(doc, marks, path) -> None:
+    values = {"nan": math.nan, "inf": math.inf, "-inf": -math.inf}
+    if not isinstance(marks, dict):
+        raise ValueError(f"{path}: {NONFINITE_KEY} is not an object")
+    for pointer, what in marks.items():
+        parts = [p.replace("~1", "/").replace("~0", "~") for p in str(pointer).split("/")[1:]]
+        node = doc
+        try:
+            for part in parts[:-1]:
+                node = node[int(part)] if isinstance(node, list) else node[part]
+            last = parts[-1]
+            if isinstance(node, list):
+                node[int(last)] = values[what]
+            elif isinstance(node, dict) and last in node:
+                node[last] = values[what]
+            else:
+                raise KeyError(last)
+        except (KeyError, IndexError, ValueError, TypeError):
+            raise ValueError(f"{path}: {NONFINITE_KEY} names {pointer!r} ({what!r}), which the document "
+                             "does not have") from None
+
+
+def loads_json(text: str, path="JSON text"):
+    """Parse a document written by :func:`write_json` (NaN and infinities restored from its
+    ``"_nonfinite"`` list) or by older versions (bare ``NaN``/``Infinity`` tokens, which Python's
+    parser accepts).  Errors are ``ValueError`` naming ``path``."""
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path} is not valid JSON: {exc}") from exc
+    if isinstance(doc, dict) and NONFINITE_KEY in doc:
+        _restore_nonfinite(doc, doc.pop(NONFINITE_KEY), path)
+    return doc
+
+
+def read_json(path):
+    """Read a JSON file of the package (:func:`write_json`, or bare NaN of older versions).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    object
+        The document, with NaN and infinities where they were written.
+
+    Raises
+    ------
+    ValueError
+        A missing file, one that is not UTF-8 text or not valid JSON (naming the file).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path} is not a file" if path.exists() else f"file not found: {path}")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path} is not JSON (not UTF-8 text)") from exc
+    return loads_json(text, path)
+
+
+def canonical_json(obj):
+    """``obj`` as strict JSON would give it back (NaN and infinities as None, tuples as lists,
+    keys as strings): compare parameters in this form (NaN is not equal to itself)."""
+    return json.loads(to_json(obj, indent=None, strict=True))
+
+
+def file_sha256(path) -> str:
+    """SHA-256 (hex) of a file's bytes: the identity of an input a result records, so that a rerun
+    on a changed file is told from one on the same data.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    str
+        64 hexadecimal digits.
+
+    Raises
+    ------
+    ValueError
+        A missing path, or one that is not a file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path} is not a file" if path.exists() else f"file not found: {path}")
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 def write_table(path, df: pd.DataFrame) -> Path:
@@ -225,7 +381,7 @@ def write_manifest(folder, params: dict, entropy: int | None, **extra) -> Path:
     """``manifest.json`` with the parameters, root entropy, version and git revision."""
     data = {"tanglenet_version": __version__, "git_revision": git_revision(), "entropy": entropy,
             "params": params, **extra}
-    return atomic_write_text(Path(folder) / "manifest.json", to_json(data, strict=True) + "\n")
+    return write_json(Path(folder) / "manifest.json", data)
 
 
 def read_manifest(folder) -> dict:
@@ -237,12 +393,7 @@ def read_manifest(folder) -> dict:
         raise ValueError(f"{folder} has no manifest.json")
     if not path.is_file():
         raise ValueError(f"{path} is not a file")
-    try:
-        data = json.loads(path.read_text())
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{path} is not a JSON manifest (not UTF-8 text)") from exc
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path} is not valid JSON: {exc}") from exc
+    data = read_json(path)
     if not isinstance(data, dict):
         raise ValueError(f"{path} is not a manifest (a JSON {type(data).__name__}, not an object)")
     return data
@@ -356,8 +507,8 @@ def check_output_folder(folder, kind: str, *, params: dict | None = None, inputs
     if have != kind:
         return None
     if params is not None and not force:
-        old = man.get("params", {})
-        new = json.loads(to_json(jsonable(params, finite_only=True)))
+        old = canonical_json(man.get("params", {}))
+        new = canonical_json(params)
         diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
         if diff:
             raise OutputRefused(f"{what} {folder} holds a {kind} result made with other parameters "

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Optional
 
 import typer
 
+from ..io import read_json
 from .app import app, echo_json, fail, parse_float_list as _float_list
 
 dem_app = typer.Typer(name="dem", no_args_is_help=True, pretty_exceptions_enable=False,
@@ -25,7 +25,7 @@ def _stored_entropy(out: Path) -> int | None:
     """The root entropy of runs already in ``out`` (resuming without --seed), else None."""
     for manifest in [out / "manifest.json", *sorted(out.glob("theta*_r*/manifest.json"))]:
         try:
-            return int(json.loads(manifest.read_text())["entropy"])
+            return int(read_json(manifest)["entropy"])
         except (OSError, KeyError, ValueError, TypeError):
             continue
     return None

@@ -69,7 +69,6 @@ the two modes give identical sizes only where the plain lift itself is robust (d
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import asdict, dataclass, field
@@ -79,7 +78,7 @@ from types import SimpleNamespace
 import numpy as np
 import pandas as pd
 
-from ..io import write_json, write_table
+from ..io import canonical_json, read_json, write_json, write_table
 from .particles import ring_frames
 from .run import DemError, DemRun, Interrupted, in_container_network, read_state, snapshot_name
 
@@ -203,7 +202,7 @@ def _config_differences(stored: dict, given: dict) -> list[str]:
     keys = (set(stored) | set(given)) - set(_EXACT_KEYS)
     if stored["mode"] == given["mode"] == "plain":
         keys -= set(_EFFICIENT_KEYS)
-    return sorted(k for k in keys if stored.get(k) != given.get(k))
+    return sorted(k for k in keys if canonical_json(stored.get(k)) != canonical_json(given.get(k)))
 
 
 @dataclass(frozen=True)
@@ -365,8 +364,8 @@ class _Lift:
         if not p.exists():
             return None
         try:
-            return json.loads(p.read_text())
-        except json.JSONDecodeError as exc:
+            return read_json(p)
+        except ValueError as exc:
             raise DemError(f"{p} is corrupted ({exc})") from exc
 
     def _setup(self, restart_rel: str, relax: bool) -> int:

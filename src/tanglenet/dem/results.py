@@ -14,7 +14,6 @@ particles: :math:`\langle k\rangle_{\rm lifted} = 2M/N` with M the lifted links,
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, replace
 from functools import lru_cache
 from pathlib import Path
@@ -24,7 +23,7 @@ import pandas as pd
 
 from ..experiment.evolution import fit_log_growth
 from ..fss import effective_density, fit_density_vs_degree
-from ..io import read_manifest
+from ..io import read_json, read_manifest
 from ..observables import degree_distribution, eccentricities
 from ..stats import mean_sem
 from .particles import build_c_particle
@@ -91,7 +90,7 @@ def load_lift(folder) -> Lift:
 def _read_lift(folder: Path, _version: int) -> Lift:
     run = folder.parent
     params = _manifest(run)["params"]
-    summary = json.loads((folder / "summary.json").read_text())
+    summary = read_json(folder / "summary.json")
     t = float(summary["t"])
     clusters = pd.read_csv(folder / "clusters.csv")
     members = pd.read_parquet(folder / "members.parquet")
@@ -300,7 +299,7 @@ def density_fits(fits) -> dict:
     if isinstance(fits, (str, Path)):
         p = Path(fits)
         if (p / "stages" / "ring_fss.json").exists():
-            return {int(k): v for k, v in json.loads((p / "stages" / "ring_fss.json").read_text())["fits"].items()}
+            return {int(k): v for k, v in read_json(p / "stages" / "ring_fss.json")["fits"].items()}
         if (p / "data" / "ring_fss_summary.csv").exists():
             return fit_density_vs_degree(pd.read_csv(p / "data" / "ring_fss_summary.csv"))
         raise ValueError(f"{p} holds no ring_fss stage (stages/ring_fss.json or data/ring_fss_summary.csv)")

@@ -23,7 +23,6 @@ killed run resumes from the last restart it names (``run_dem`` again with the sa
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import re
@@ -35,7 +34,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..io import (LOCK_NAME, FolderBusy, OutputRefused, atomic_write_text, check_output_folder, folder_lock, write_json,
+from ..io import (LOCK_NAME, FolderBusy, OutputRefused, atomic_write_text, canonical_json, check_output_folder,
+                  folder_lock, read_json, write_json,
                   write_manifest, write_table)
 from ..resources import format_bytes, require_memory
 from ..random import make_rng, resolve_entropy, seed_sequence
@@ -158,8 +158,8 @@ def read_state(out) -> dict | None:
     if not p.exists():
         return None
     try:
-        return json.loads(p.read_text())
-    except json.JSONDecodeError as exc:
+        return read_json(p)
+    except ValueError as exc:
         raise DemError(f"{p} is corrupted ({exc}); remove the folder or restore the file") from exc
 
 
@@ -296,7 +296,7 @@ class DemRun:
         if not self.resume or read_state(self.out) is None:
             return None
         try:
-            return int(json.loads((self.out / "manifest.json").read_text())["entropy"])
+            return int(read_json(self.out / "manifest.json")["entropy"])
         except (OSError, KeyError, ValueError, TypeError):
             return None
 
@@ -306,7 +306,7 @@ class DemRun:
         if cfg.container_height is not None or not self.resume:
             return cfg
         try:
-            manifest = json.loads((self.out / "manifest.json").read_text())
+            manifest = read_json(self.out / "manifest.json")
             height = manifest["layout"]["container"]["height"]
         except (OSError, KeyError, ValueError, TypeError):
             return cfg
@@ -518,12 +518,12 @@ class DemRun:
         state = read_state(self.out) if self.resume else None
         if state is None:
             return None
-        manifest = json.loads((self.out / "manifest.json").read_text())
+        manifest = read_json(self.out / "manifest.json")
         old = {**LEGACY_PARAMS, **manifest["params"]}
         new = self.cfg.to_dict()
         new["seed"] = self.entropy
         skip = {"times", "observables", "sphere_positions", "dump", *SPEED_ONLY}
-        diff = sorted(k for k in new if k not in skip and old.get(k) != new[k])
+        diff = sorted(k for k in new if k not in skip and canonical_json(old.get(k)) != canonical_json(new[k]))
         if diff:
             raise ValueError(f"{self.out} holds a different run (parameters {', '.join(diff)} differ); "
                              "use another --out folder")
@@ -550,7 +550,7 @@ class DemRun:
         from .engine import import_lammps
 
         self._write(write_manifest, self.out, params, self.entropy, kind=DEM_KIND)
-        manifest = json.loads((self.out / "manifest.json").read_text()) if self.rank == 0 else {}
+        manifest = read_json(self.out / "manifest.json") if self.rank == 0 else {}
         if self.rank == 0:
             manifest.update({"derived": cfg.derived(), "layout": lay.to_dict(), "lammps_seeds": list(seeds),
                              "lammps_seed_rule": "insertion round 0: SeedSequence(entropy, spawn_key + (0,))"
@@ -821,7 +821,7 @@ class DemRun:
             t[f"{stage}_atom_steps_per_s"] = natoms * s / w if w > 0 else None
         t["natoms"] = natoms
         path = self.out / "timing.json"
-        old = json.loads(path.read_text()) if path.exists() else {"calls": []}
+        old = read_json(path) if path.exists() else {"calls": []}
         old.setdefault("calls", []).append(t)
         write_json(path, old)
 

@@ -11,12 +11,11 @@ copies live under ``tanglenet/data/dem/`` (:func:`shipped_root`); :func:`shipped
 
 from __future__ import annotations
 
-import json
 import shutil
 from importlib.resources import files
 from pathlib import Path
 
-from ..io import write_json
+from ..io import canonical_json, read_json, write_json
 
 __all__ = ["ship_run", "shipped_runs", "shipped_root", "SHIPPED_FILES", "LIFT_FILES"]
 
@@ -31,23 +30,32 @@ def shipped_root() -> Path:
     return Path(str(files("tanglenet") / "data" / "dem"))
 
 
+def _copy(src: Path, dst: Path) -> None:
+    """Copy one file; a JSON file is rewritten as strict JSON (a run of an older version may hold
+    bare NaN), with the same values."""
+    if src.suffix == ".json":
+        write_json(dst, read_json(src))
+    else:
+        shutil.copy2(src, dst)
+
+
 def ship_run(run, dest, *, command: str | None = None) -> dict:
     """Copy the compact tables of the run folder ``run`` into ``dest`` (replacing an earlier copy
     of the same run only: ``dest`` must be empty, missing, or hold a shipped copy of this run).
     Returns the contents of ``shipped.json``."""
     run, dest = Path(run), Path(dest)
-    manifest = json.loads((run / "manifest.json").read_text())
+    manifest = read_json(run / "manifest.json")
     if dest.exists() and any(dest.iterdir()):
         old = dest / "shipped.json"
-        if not old.exists() or json.loads(old.read_text()).get("entropy") != manifest["entropy"] \
-                or json.loads((dest / "manifest.json").read_text())["params"] != manifest["params"]:
+        if not old.exists() or read_json(old).get("entropy") != manifest["entropy"] \
+                or canonical_json(read_json(dest / "manifest.json")["params"]) != canonical_json(manifest["params"]):
             raise ValueError(f"{dest} holds something other than a shipped copy of {run}; choose another folder")
     tmp = dest.with_name(dest.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
     for name in SHIPPED_FILES:
         if (run / name).exists():
-            shutil.copy2(run / name, tmp / name)
+            _copy(run / name, tmp / name)
     for sub in ("snapshots", "networks"):
         if (run / sub).exists():
             shutil.copytree(run / sub, tmp / sub, ignore=shutil.ignore_patterns("*.tmp"))
@@ -58,9 +66,9 @@ def ship_run(run, dest, *, command: str | None = None) -> dict:
         (tmp / lift.name).mkdir()
         for name in LIFT_FILES:
             if (lift / name).exists():
-                shutil.copy2(lift / name, tmp / lift.name / name)
+                _copy(lift / name, tmp / lift.name / name)
         lifts.append(lift.name)
-    state = json.loads((run / "state.json").read_text())
+    state = read_json(run / "state.json")
     info = {"source": str(run), "command": command, "entropy": manifest["entropy"],
             "n": manifest["params"]["n"], "theta": manifest["params"]["theta"],
             "times": [s["t"] for s in state.get("snapshots", [])], "lifts": lifts,
@@ -77,5 +85,5 @@ def shipped_runs(root=None) -> list[dict]:
     root = Path(root) if root is not None else shipped_root()
     out = []
     for p in sorted(root.glob("*/shipped.json")):
-        out.append(dict(json.loads(p.read_text()), folder=str(p.parent)))
+        out.append(dict(read_json(p), folder=str(p.parent)))
     return out

@@ -26,7 +26,6 @@ first test alone missed a systematic +5-8 % shift of <k> at k_n = 2e4 (docs/dem.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
@@ -34,7 +33,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..io import write_json
+from ..io import to_json, write_json
 from .config import DemConfig
 from .worker import run_workers
 
@@ -163,7 +162,7 @@ def main(argv=None) -> int:
            "overlap_max": {"a": float(rows_a.overlap_max.max()), "b": float(rows_b.overlap_max.max())}}
     write_json(Path(args.json) if args.json else Path(args.out) / f"comparison_{args.name}.json", doc)
     print(markdown_table(table))
-    print(json.dumps(verdict, default=str))
+    print(to_json(verdict, indent=None, strict=True))
     return 0 if verdict["agree"] else 1
 
 

@@ -14,7 +14,6 @@ own process keeps LAMMPS (and its MPI library) out of the caller's process.
 from __future__ import annotations
 
 import ctypes
-import json
 import signal
 import subprocess
 import sys
@@ -28,8 +27,9 @@ def main(argv: list[str] | None = None) -> int:
     if len(argv) != 1:
         sys.stderr.write("usage: python -m tanglenet.dem.worker SPEC.json\n")
         return 2
-    with open(argv[0]) as fh:
-        spec = json.load(fh)
+    from ..io import read_json, to_json
+
+    spec = read_json(argv[0])
     from .config import DemConfig
     from .engine import LammpsMissing
     from .run import DemError, run_dem
@@ -55,9 +55,9 @@ def main(argv: list[str] | None = None) -> int:
     if int(os.environ.get("PMI_RANK", os.environ.get("OMPI_COMM_WORLD_RANK", "0"))) != 0:
         return 0
     last = res.observables.iloc[-1].to_dict() if len(res.observables) else {}
-    sys.stdout.write(json.dumps({"out": str(res.out), "last": {k: last.get(k) for k in
+    sys.stdout.write(to_json({"out": str(res.out), "last": {k: last.get(k) for k in
                                                              ("t", "S1", "chi", "mean_degree")},
-                                 "lifts": lifts}) + "\n")
+                                 "lifts": lifts}, indent=None, strict=True) + "\n")
     return 0
 
 
@@ -96,6 +96,8 @@ def run_workers(specs: list[dict], *, jobs: int = 1, ranks: int = 1, poll_s: flo
     at once, each under the MPI launcher (:func:`launcher_command`) when ``ranks`` > 1 or a
     ``launcher`` is given; the output of each goes to ``<out>/worker.log``.  Returns, in the order of
     ``specs``, ``{"out", "returncode", "wall_s"}`` plus ``"error"`` (the log's tail) for a failed run."""
+    from ..io import write_json
+
     launcher = launcher_command(ranks, launcher)
     tmp = Path(tempfile.mkdtemp(prefix="tanglenet-dem-"))
     queue, running, results = list(enumerate(specs)), [], {}
@@ -106,7 +108,7 @@ def run_workers(specs: list[dict], *, jobs: int = 1, ranks: int = 1, poll_s: flo
                 folder = Path(spec["out"])
                 folder.mkdir(parents=True, exist_ok=True)
                 path = tmp / f"spec{k}.json"
-                path.write_text(json.dumps(spec))
+                write_json(path, spec)
                 log = open(folder / "worker.log", "a")
                 proc = subprocess.Popen(launcher + [sys.executable, "-m", "tanglenet.dem.worker", str(path)],
                                         stdout=log, stderr=subprocess.STDOUT,

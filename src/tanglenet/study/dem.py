@@ -34,7 +34,6 @@ seeds follow from it (:func:`tanglenet.dem.run.lammps_seeds`).
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import sys
@@ -49,7 +48,7 @@ from ..dem.results import effective_density_points, load_lifts
 from ..dem.run import snapshot_name
 from ..dem.shipped import shipped_runs
 from ..dem.worker import run_workers
-from ..io import jsonable
+from ..io import jsonable, read_json
 from ..stats import mean_sem
 from ..plotting.dem import dem_panel, lifted_vs_time_panel, observable_vs_time
 from ..plotting.style import new_figure, save_figure
@@ -129,7 +128,7 @@ def reproduce_stage(out_dir, *, scale: str, seed: int, jobs: int | None = None) 
         rows = jsonable(obs[cols].astype(float).to_dict("records"), finite_only=True)
         summaries = []
         for t in sc.lift_times:
-            s = json.loads((folder / f"lift_{snapshot_name(t)}" / "summary.json").read_text())
+            s = read_json(folder / f"lift_{snapshot_name(t)}" / "summary.json")
             summaries.append({"t": s["t"], "S1": s["S1"], "chi": s["chi"], "mean_degree": s["mean_degree"],
                               "num_clusters": s["num_clusters"], "cluster_sizes": s["cluster_sizes"],
                               "in_container": s["in_container"], "wall_s": s.get("wall_s")})
@@ -152,7 +151,7 @@ def _ring_results(out: Path) -> dict:
     root = out.parent
     res = {"ring": None, "eccentricity": None, "fits": None, "eta_c": None}
     try:
-        if json.loads((root / "manifest.json").read_text()).get("kind") != "tanglenet.reproduce":
+        if read_json(root / "manifest.json").get("kind") != "tanglenet.reproduce":
             return res
     except (OSError, ValueError):
         return res
@@ -162,7 +161,7 @@ def _ring_results(out: Path) -> dict:
     for key, stage, field_ in (("fits", "ring_fss", "fits"), ("eta_c", "collapse", "eta_c_used")):
         p = root / "stages" / f"{stage}.json"
         if p.exists():
-            res[key] = json.loads(p.read_text()).get(field_)
+            res[key] = read_json(p).get(field_)
     return res
 
 
@@ -278,7 +277,7 @@ def shipped_table(groups: dict) -> pd.DataFrame:
     rows = []
     for label, folders in groups.items():
         for run in folders:
-            m = json.loads((run / "manifest.json").read_text())
+            m = read_json(run / "manifest.json")
             obs = pd.read_csv(run / "observables.csv")
             rows.append(obs.assign(label=label, n=int(m["params"]["n"]), theta=float(m["params"]["theta"])))
     if not rows:
@@ -296,9 +295,9 @@ def shipped_provenance(groups: dict) -> list[dict]:
     out = []
     for label, folders in groups.items():
         for run in folders:
-            info = json.loads((run / "shipped.json").read_text())
-            m = json.loads((run / "manifest.json").read_text())
-            calls = json.loads((run / "timing.json").read_text()).get("calls", []) if (run / "timing.json").exists() else []
+            info = read_json(run / "shipped.json")
+            m = read_json(run / "manifest.json")
+            calls = read_json(run / "timing.json").get("calls", []) if (run / "timing.json").exists() else []
             out.append({"label": label, "run": run.name, "entropy": info["entropy"],
                         "spawn_key": m["params"].get("spawn_key"), "times": info["times"], "lifts": info["lifts"],
                         "git_revision": (info.get("git_revision") or "")[:12], "lammps_version": info.get("lammps_version"),
@@ -341,12 +340,12 @@ def shipped_stage(out_dir, *, root=None) -> dict:
 
     draw("dem_shipped_percolation", percolation)
     draw("dem_shipped_degree_time", lambda p: pl.mean_degree_evolution(groups, path=p))
-    if any(json.loads((r / "shipped.json").read_text())["lifts"] for fs in groups.values() for r in fs):
+    if any(read_json(r / "shipped.json")["lifts"] for fs in groups.values() for r in fs):
         draw("dem_shipped_degree_distribution", lambda p: pl.degree_distribution_panel(groups, path=p))
         draw("dem_shipped_vertical_length", lambda p: pl.vertical_length_panel(groups, ring=ring["eccentricity"], path=p))
     else:
         skipped["dem_shipped_lifts"] = "no shipped run holds a lift yet (P(k) after lifting, L_z/D: Figs. 2b,c, 3c,d)"
-    if len({int(json.loads((r / "manifest.json").read_text())["params"]["n"]) for fs in groups.values() for r in fs}) < 2:
+    if len({int(read_json(r / "manifest.json")["params"]["n"]) for fs in groups.values() for r in fs}) < 2:
         skipped["dem_shipped_fss"] = "the shipped runs have one N only: Fig. 4e,f needs several"
     elif not ring["fits"]:
         skipped["dem_shipped_fss"] = "no eta(<k>; N) fits of the ring model (the ring_fss stage of this run is missing)"

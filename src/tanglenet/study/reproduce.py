@@ -35,7 +35,6 @@ traces back to the root entropy and does not depend on workers or restarts.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import sys
@@ -51,7 +50,7 @@ from tqdm.auto import tqdm
 from ..ensembles import NZSpec, SweepSpec, load_trials, run_nz, run_sweep, summarize
 from ..fss import (collapse, excluded_volume_mc, fit_collapse, fit_density_vs_degree, nz_ratio_threshold,
                    ratio_threshold, spanning_threshold, wrapping_threshold)
-from ..io import check_output_folder, jsonable, write_json, write_manifest, write_npz, write_table
+from ..io import check_output_folder, jsonable, read_json, write_json, write_manifest, write_npz, write_table
 from ..models import sample
 from ..observables import adjacency_eigenvalues, fit_cluster_exponent, spectral_density
 from ..random import resolve_entropy
@@ -647,7 +646,7 @@ STAGES = (
 
 def load_stage(out, name: str) -> dict | None:
     p = Path(out) / "stages" / f"{name}.json"
-    return json.loads(p.read_text()) if p.exists() else None
+    return read_json(p) if p.exists() else None
 
 
 def _fmt_time(sec: float) -> str:
