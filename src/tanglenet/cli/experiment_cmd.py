@@ -11,8 +11,8 @@ from ..dem.particles import build_c_particle
 from ..experiment.evolution import fit_log_growth_table
 from ..experiment.simulated import simulate_cluster_weights, write_simulated
 from ..experiment.volume import packing_table, sphere_union_volume, torus_segment_volume
-from ..experiment.weights import summarize_weights
-from ..io import atomic_write_bytes, check_output_folder, read_table, write_manifest, write_table
+from ..experiment.weights import summarize_weights, weight_params
+from ..io import atomic_write_bytes, check_output_folder, file_sha256, read_table, write_manifest, write_table
 from ..plotting import experiment as figs
 from ..io import jsonable
 from ..resources import require_memory
@@ -23,7 +23,8 @@ experiment = typer.Typer(help="Measured data: cluster weights (S1, chi), Eq. 2 f
                          no_args_is_help=True, pretty_exceptions_enable=False)
 app.add_typer(experiment, name="experiment")
 
-FORCE_HELP = "Write into --out even if it holds other files (never over an input, never over another kind of result)."
+FORCE_HELP = ("Write into --out even if it holds other files, another result, or this command's result made from "
+              "other inputs or parameters (never over an input).")
 
 
 SUMMARIZE_KIND = "tanglenet.experiment.summarize"
@@ -111,11 +112,14 @@ def summarize(
     """S1, chi per trial and their ensemble mean, standard error and bimodality per (theta, t)."""
     if fmt not in ("csv", "parquet"):
         raise ValueError(f"--format must be csv or parquet, got {fmt!r}")
+    mp, npart = _per_dataset(particle_mass, "--particle-mass"), _per_dataset(n_particles, "--n-particles", integer=True)
     if out is not None:
-        check_output_folder(out, SUMMARIZE_KIND, inputs=[table], force=force)
-    res = summarize_weights(table, particle_mass_g=_per_dataset(particle_mass, "--particle-mass"),
-                            n_particles=_per_dataset(n_particles, "--n-particles", integer=True),
-                            min_mass_g=min_mass, mass_tolerance=mass_tolerance)
+        params = {"command": "experiment summarize", "table": str(table), "table_sha256": file_sha256(table),
+                  **weight_params(particle_mass_g=mp, n_particles=npart, min_mass_g=min_mass,
+                                  mass_tolerance=mass_tolerance), "format": fmt}
+        check_output_folder(out, SUMMARIZE_KIND, params=params, inputs=[table], force=force)
+    res = summarize_weights(table, particle_mass_g=mp, n_particles=npart, min_mass_g=min_mass,
+                            mass_tolerance=mass_tolerance)
     written = []
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
@@ -127,8 +131,7 @@ def summarize(
                                ("chi_vs_t", figs.chi_evolution), ("S1_trials", figs.s1_trials)):
                 ax = func(res)
                 written.append(_save(ax.figure, out / f"{name}.png"))
-        write_manifest(out, {"command": "experiment summarize", "table": str(table), **res.params, "format": fmt},
-                       entropy=None, kind=SUMMARIZE_KIND, files=written, mass_dropped_g=res.mass_dropped_g,
+        write_manifest(out, params, entropy=None, kind=SUMMARIZE_KIND, files=written, mass_dropped_g=res.mass_dropped_g,
                        num_trials=int(len(res.trials)), num_rows=int(len(res.clusters)))
     if json_out:
         echo_json(res.records())
@@ -163,7 +166,9 @@ def fit_evolution(
     import pandas as pd
 
     if out is not None:
-        check_output_folder(out, FIT_KIND, inputs=[table], force=force)
+        params = {"command": "experiment fit-evolution", "table": str(table), "table_sha256": file_sha256(table),
+                  "value": value, "time": time, "group": group, "sigma": sigma, "per_trial": per_trial}
+        check_output_folder(out, FIT_KIND, params=params, inputs=[table], force=force)
     df = read_table(table)
     fits = fit_log_growth_table(df, value=value, time=time, group=None if group.lower() == "none" else group,
                                 sigma=sigma, average=not per_trial)
@@ -175,9 +180,7 @@ def fit_evolution(
             for i, f in enumerate(fits):
                 ax = figs.log_growth_fit(f)
                 written.append(_save(ax.figure, out / f"fit_{i}_{f.label.replace('=', '_') or value}.png"))
-        write_manifest(out, {"command": "experiment fit-evolution", "table": str(table), "value": value,
-                             "time": time, "group": group, "sigma": sigma, "per_trial": per_trial},
-                       entropy=None, kind=FIT_KIND, files=written)
+        write_manifest(out, params, entropy=None, kind=FIT_KIND, files=written)
     if json_out:
         echo_json(rows)
         return
@@ -211,8 +214,7 @@ def volume(
 ):
     """Alpha-shape volume V, n = N/V, eta = n pi D^3/3 and packing fraction phi = n v_p."""
     if out is not None:
-        check_output_folder(out, VOLUME_KIND, inputs=[config], force=force)
-    df = read_table(config)
+        check_output_folder(out, VOLUME_KIND, inputs=[config], force=force)  # before computing v_p
     vp, vp_kind = None, None
     if spheres is not None:
         if thickness is None or opening_deg is None:
@@ -226,16 +228,19 @@ def volume(
         vp = torus_segment_volume(diameter, thickness, opening_deg, end_caps=end_caps)
         vp_kind = "torus segment" + (" with hemispherical ends" if end_caps else " with flat ends")
     cols = [c.strip() for c in by.split(",") if c.strip()] if by else []
+    if out is not None:
+        params = {"command": "experiment volume", "config": str(config), "config_sha256": file_sha256(config),
+                  "diameter": diameter, "alpha": alpha if alpha is not None else diameter, "thickness": thickness,
+                  "opening_deg": opening_deg, "end_caps": end_caps, "spheres": spheres, "by": cols,
+                  "particle_volume": vp, "particle_volume_kind": vp_kind}
+        check_output_folder(out, VOLUME_KIND, params=params, inputs=[config], force=force)
+    df = read_table(config)
     res = packing_table(df, diameter=diameter, by=cols, alpha=alpha, particle_volume=vp)
     res["particle_volume_kind"] = vp_kind
     rows = [_strict(r) for r in res.to_dict(orient="records")]
     if out is not None:
         write_table(out / "packing.csv", res)
-        write_manifest(out, {"command": "experiment volume", "config": str(config), "diameter": diameter,
-                             "alpha": alpha if alpha is not None else diameter, "thickness": thickness,
-                             "opening_deg": opening_deg, "end_caps": end_caps, "spheres": spheres, "by": cols,
-                             "particle_volume": vp, "particle_volume_kind": vp_kind},
-                       entropy=None, kind=VOLUME_KIND, files=["packing.csv"])
+        write_manifest(out, params, entropy=None, kind=VOLUME_KIND, files=["packing.csv"])
     if json_out:
         echo_json(rows if cols else rows[0])
     elif cols:

@@ -85,6 +85,7 @@ __all__ = [
     "trial_observables",
     "condition_summary",
     "summarize_weights",
+    "weight_params",
     "bimodality_coefficient",
     "WeightSummary",
 ]
@@ -429,9 +430,30 @@ def summarize_weights(table, *, particle_mass_g=None, n_particles=None, min_mass
                             mass_tolerance=mass_tolerance)
     trials = trial_observables(clusters, min_mass_g=min_mass_g)
     clusters = clusters.assign(kept=clusters["mass_g"].to_numpy() >= min_mass_g)
-    params = {"min_mass_g": float(min_mass_g), "mass_tolerance": float(mass_tolerance),
-              "particle_mass_g": _jsonable(particle_mass_g), "n_particles": _jsonable(n_particles)}
+    params = weight_params(particle_mass_g=particle_mass_g, n_particles=n_particles, min_mass_g=min_mass_g,
+                           mass_tolerance=mass_tolerance)
     return WeightSummary(clusters=clusters, trials=trials, conditions=condition_summary(trials), params=params)
+
+
+def weight_params(*, particle_mass_g=None, n_particles=None, min_mass_g: float = DEFAULT_MIN_MASS_G,
+                  mass_tolerance: float = DEFAULT_MASS_TOLERANCE) -> dict:
+    """The parameters of :func:`summarize_weights` as its result records them (``WeightSummary.params``,
+    the manifest of ``tanglenet experiment summarize``), known before the table is read.
+
+    Parameters
+    ----------
+    particle_mass_g, n_particles : float, int, dict or None
+        As in :func:`load_weights` (None: the table's columns).
+    min_mass_g, mass_tolerance : float
+        As in :func:`summarize_weights`.
+
+    Returns
+    -------
+    dict
+        ``min_mass_g``, ``mass_tolerance``, ``particle_mass_g``, ``n_particles`` (JSON-ready).
+    """
+    return {"min_mass_g": float(min_mass_g), "mass_tolerance": float(mass_tolerance),
+            "particle_mass_g": _jsonable(particle_mass_g), "n_particles": _jsonable(n_particles)}
 
 
 def _jsonable(value):
