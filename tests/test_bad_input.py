@@ -10,6 +10,7 @@ allocation or LAMMPS start, so every case takes milliseconds.
 import hashlib
 import json
 import os
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -29,10 +30,60 @@ def _tree(root: Path) -> dict:
     return out
 
 
+#: results of the experiment commands, made once (:func:`_results`) and copied into every world:
+#: (folder, command line); their inputs are those :func:`world` writes
+RESULTS = [
+    ("es", ["experiment", "summarize", "d/trials.csv", "--out", "es", "--no-figures"]),
+    ("es2", ["experiment", "summarize", "d/w.csv", "--out", "es2", "--no-figures"]),  # d/w.csv changes after
+    ("fe", ["experiment", "fit-evolution", "d/series.csv", "--out", "fe", "--no-figures"]),
+    ("vo", ["experiment", "volume", "pts.csv", "--diameter", "1", "--out", "vo"]),
+    ("sim2", ["experiment", "simulate-weights", "--n-particles", "20", "--trials", "2", "--seed", "1",
+              "--out", "sim2"]),
+]
+
+
+def _inputs(root: Path) -> None:
+    """The input tables of every world: a configuration, measured weights, per-trial series, points."""
+    pd.DataFrame({"x": [0.0, 0.5, 2.0], "y": [0.0, 0.0, 0.0], "z": [0.0, 0.0, 0.0],
+                  "nx": [0.0, 0.0, 0.0], "ny": [0.0, 1.0, 0.0], "nz": [1.0, 0.0, 1.0]}).to_csv(root / "cfg.csv", index=False)
+    pd.DataFrame({"x": [0.0, 0.5, 0.5], "y": [0.0, 0.0, 0.0], "z": [0.0, 0.0, 0.0],
+                  "nx": [0.0, 0.0, 0.0], "ny": [0.0, 1.0, 1.0], "nz": [1.0, 0.0, 0.0]}).to_csv(root / "dup.csv", index=False)
+    (root / "d").mkdir()
+    weights = pd.DataFrame({"trial": [1, 1, 2], "theta_deg": [45.0] * 3, "t_s": [0.0] * 3, "mass_g": [10.0, 5.0, 15.0],
+                            "particle_mass_g": [0.5] * 3, "n_particles": [30] * 3})
+    weights.to_csv(root / "d" / "trials.csv", index=False)
+    weights.to_csv(root / "d" / "w.csv", index=False)
+    rng = np.random.default_rng(1)
+    t = np.repeat([0.0, 1.0, 2.0, 4.0, 8.0], 3)
+    series = pd.DataFrame({"t_s": t, "mean_degree": 3 + np.log1p(t) + 0.01 * rng.standard_normal(t.size),
+                           "theta_deg": 45.0})
+    series.to_csv(root / "d" / "series.csv", index=False)
+    series.assign(mean_degree=series["mean_degree"] + 0.5).to_csv(root / "d" / "series2.csv", index=False)
+    pd.DataFrame(np.random.default_rng(3).uniform(0, 4, (40, 3)), columns=["x", "y", "z"]).to_csv(
+        root / "pts.csv", index=False)
+
+
+@pytest.fixture(scope="module")
+def _results(tmp_path_factory):
+    """The RESULTS folders, made once by the commands themselves."""
+    root = tmp_path_factory.mktemp("results")
+    _inputs(root)
+    cwd = os.getcwd()
+    os.chdir(root)
+    try:
+        for _, args in RESULTS:
+            assert main(args) == 0, args
+    finally:
+        os.chdir(cwd)
+    return root
+
+
 @pytest.fixture
-def world(tmp_path, monkeypatch):
+def world(tmp_path, monkeypatch, _results):
     """A working folder with results a careless command could destroy."""
     monkeypatch.chdir(tmp_path)
+    for name, _ in RESULTS:
+        shutil.copytree(_results / name, tmp_path / name)
     # a sweep result (its manifest is what the policy reads)
     sweep = tmp_path / "R" / "x"
     sweep.mkdir(parents=True)
@@ -41,18 +92,9 @@ def world(tmp_path, monkeypatch):
     # unrelated files
     (tmp_path / "junk").mkdir()
     (tmp_path / "junk" / "notes.txt").write_text("my notes\n")
-    # a configuration, measured weights, a per-trial series
-    pd.DataFrame({"x": [0.0, 0.5, 2.0], "y": [0.0, 0.0, 0.0], "z": [0.0, 0.0, 0.0],
-                  "nx": [0.0, 0.0, 0.0], "ny": [0.0, 1.0, 0.0], "nz": [1.0, 0.0, 1.0]}).to_csv("cfg.csv", index=False)
-    pd.DataFrame({"x": [0.0, 0.5, 0.5], "y": [0.0, 0.0, 0.0], "z": [0.0, 0.0, 0.0],
-                  "nx": [0.0, 0.0, 0.0], "ny": [0.0, 1.0, 1.0], "nz": [1.0, 0.0, 0.0]}).to_csv("dup.csv", index=False)
-    (tmp_path / "d").mkdir()
-    pd.DataFrame({"trial": [1, 1, 2], "theta_deg": [45.0] * 3, "t_s": [0.0] * 3, "mass_g": [10.0, 5.0, 15.0],
-                  "particle_mass_g": [0.5] * 3, "n_particles": [30] * 3}).to_csv("d/trials.csv", index=False)
-    rng = np.random.default_rng(1)
-    t = np.repeat([0.0, 1.0, 2.0, 4.0, 8.0], 3)
-    pd.DataFrame({"t_s": t, "mean_degree": 3 + np.log1p(t) + 0.01 * rng.standard_normal(t.size),
-                  "theta_deg": 45.0}).to_csv("d/series.csv", index=False)
+    _inputs(tmp_path)
+    # the weights es2 was made from have changed since (same path, other bytes)
+    pd.read_csv("d/w.csv").assign(mass_g=[10.0, 4.0, 15.0]).to_csv("d/w.csv", index=False)
     pd.DataFrame({"i": [0], "j": [1]}).to_csv("edges.csv", index=False)
     # a simulated table made with other parameters
     (tmp_path / "sim").mkdir()
@@ -152,6 +194,23 @@ CASES = [
     ("links-periodic-box-too-small", ["links", "cfg.csv", "--out", "e.csv", "--periodic", "--box", "1.0"], 2,
      "outside the periodic box"),
     ("volume-duplicate-rows", ["experiment", "volume", "dup.csv", "--diameter", "1"], 2, "repeat a particle centre"),
+    # same-kind reruns: other parameters or inputs into a result of the same command are refused (--force replaces)
+    ("summarize-rerun-other-params", ["experiment", "summarize", "d/trials.csv", "--out", "es", "--no-figures",
+                                      "--min-mass", "1"], 2, "made with other parameters (min_mass_g)"),
+    ("summarize-rerun-other-format", ["experiment", "summarize", "d/trials.csv", "--out", "es", "--no-figures",
+                                      "--format", "parquet"], 2, "made with other parameters (format)"),
+    ("summarize-rerun-other-table", ["experiment", "summarize", "d/w.csv", "--out", "es", "--no-figures"], 2,
+     "made with other parameters (table, table_sha256)"),
+    ("summarize-rerun-changed-table", ["experiment", "summarize", "d/w.csv", "--out", "es2", "--no-figures"], 2,
+     "made with other parameters (table_sha256)"),
+    ("fit-rerun-other-params", ["experiment", "fit-evolution", "d/series.csv", "--out", "fe", "--no-figures",
+                                "--per-trial"], 2, "made with other parameters (per_trial)"),
+    ("fit-rerun-other-table", ["experiment", "fit-evolution", "d/series2.csv", "--out", "fe", "--no-figures"], 2,
+     "made with other parameters (table, table_sha256)"),
+    ("volume-rerun-other-params", ["experiment", "volume", "pts.csv", "--diameter", "2", "--out", "vo"], 2,
+     "made with other parameters (alpha, diameter)"),
+    ("simulate-rerun-other-seed", ["experiment", "simulate-weights", "--n-particles", "20", "--trials", "2",
+                                   "--seed", "2", "--out", "sim2"], 2, "made with other parameters (seed)"),
 ]
 
 
@@ -166,6 +225,26 @@ def test_bad_command_fails_cleanly_and_changes_nothing(world, capsys, args, code
     assert needle in lines[0], lines[0]
     assert "Traceback" not in err
     assert _tree(world) == before  # no file changed, none created
+
+
+@pytest.mark.parametrize("name", [name for name, _ in RESULTS])
+def test_a_rerun_with_the_same_inputs_rewrites_identically_and_force_replaces(world, capsys, name):
+    """The same command line again: exit 0, every file of the folder byte for byte the same; another
+    parameter with --force: exit 0 and the manifest records the new parameters."""
+    args = dict(RESULTS)[name]
+    if name == "es2":  # its input changed since: the rerun is refused above; restore it
+        shutil.copy("d/trials.csv", "d/w.csv")
+    before = _tree(world)
+    assert main(args) == 0, capsys.readouterr().err
+    assert _tree(world) == before
+    changed = {"es": ["--min-mass", "1"], "es2": ["--min-mass", "1"], "fe": ["--per-trial"], "vo": ["--alpha", "2"],
+               "sim2": ["--seed", "2"]}[name]
+    assert main(args + changed) == 2
+    assert main(args + changed + ["--force"]) == 0, capsys.readouterr().err
+    params = json.loads((world / name / "manifest.json").read_text())["params"]
+    key, value = {"es": ("min_mass_g", 1.0), "es2": ("min_mass_g", 1.0), "fe": ("per_trial", True),
+                  "vo": ("alpha", 2.0), "sim2": ("seed", 2)}[name]
+    assert params[key] == value
 
 
 def test_dem_run_into_a_sweep_keeps_the_sweep(world, capsys):
