@@ -90,6 +90,9 @@ def test_outputs_and_manifest(interrupted_and_resumed):
     cfg, ra, _, _ = interrupted_and_resumed
     man = json.loads((ra.out / "manifest.json").read_text())
     assert man["entropy"] == 3 and man["params"]["n"] == 10
+    for path in sorted(ra.out.rglob("*.json")):  # strict JSON (issue 17): no bare NaN or Infinity
+        json.loads(path.read_text(), parse_constant=lambda token: pytest.fail(f"bare {token} in {path}"))
+    assert {"manifest.json", "state.json", "timing.json"} <= {p.name for p in ra.out.glob("*.json")}
     for key in ("stiffness_normal", "restitution", "timestep_tau", "peak_acceleration_g", "friction_wall"):
         assert key in man["derived"]
     assert len(man["lammps_seeds"]) == 2

@@ -139,6 +139,9 @@ def test_lift_a_poured_run_sizes_sum_to_n_and_resume(tmp_path):
     assert len(state["clusters"]) == 1 and not state["done"]
     resumed = lift_clusters(b, progress=False)
     assert resumed.summary["cluster_sizes"] == whole.summary["cluster_sizes"]
+    for path in sorted((b / "lift_t0.020000").glob("*.json")):  # strict JSON (issue 17)
+        json.loads(path.read_text(), parse_constant=lambda token: pytest.fail(f"bare {token} in {path}"))
+    assert {"lift_state.json", "summary.json", "lift_config.json"} <= {p.name for p in (b / "lift_t0.020000").glob("*.json")}
     # a pull that gives up (max_rise too short for any cluster to clear the 1.1 d gap) is an error
     # naming the remedy; the lift then resumes with a larger max_rise, to the same clusters
     with pytest.raises(DemError, match=r"rose max_rise = 0.5 d .*--max-rise"):

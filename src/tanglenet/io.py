@@ -174,7 +174,25 @@ def strict_json(obj, indent: int | None = 2) -> str:
     NaN and infinities become ``null``; where ``obj`` is a dict, their places are listed under
     ``"_nonfinite"`` (JSON pointer -> ``"nan"``, ``"inf"`` or ``"-inf"``; the key only appears
     when there is something to list) so that :func:`read_json` gives the same floats back.  Dict
-    keys become strings, tuples and arrays lists, numpy scalars Python numbers, paths strings."""
+    keys become strings, tuples and arrays lists, numpy scalars Python numbers, paths strings.
+
+    Parameters
+    ----------
+    obj : dict, list or scalar
+        The document (tables in it are dropped, as by :func:`jsonable`).
+    indent : int or None
+        Indentation of the text (None: one line).
+
+    Returns
+    -------
+    str
+        The JSON text.
+
+    Raises
+    ------
+    ValueError
+        A dict document that has a ``"_nonfinite"`` key of its own.
+    """
     marks: dict = {}
     tree = _strict_tree(jsonable(obj), "", marks)
     if isinstance(tree, dict):
@@ -232,7 +250,25 @@ def _restore_nonfinite(doc, marks, path) -> None:
 def loads_json(text: str, path="JSON text"):
     """Parse a document written by :func:`write_json` (NaN and infinities restored from its
     ``"_nonfinite"`` list) or by older versions (bare ``NaN``/``Infinity`` tokens, which Python's
-    parser accepts).  Errors are ``ValueError`` naming ``path``."""
+    parser accepts).
+
+    Parameters
+    ----------
+    text : str
+        The JSON text.
+    path : str or Path
+        Where the text comes from, for the error messages.
+
+    Returns
+    -------
+    object
+        The document.
+
+    Raises
+    ------
+    ValueError
+        Text that is not JSON, or a ``"_nonfinite"`` list naming places the document lacks.
+    """
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
@@ -272,7 +308,18 @@ def read_json(path):
 
 def canonical_json(obj):
     """``obj`` as strict JSON would give it back (NaN and infinities as None, tuples as lists,
-    keys as strings): compare parameters in this form (NaN is not equal to itself)."""
+    keys as strings): compare parameters in this form (NaN is not equal to itself).
+
+    Parameters
+    ----------
+    obj : object
+        Parameters, a manifest's or a command's.
+
+    Returns
+    -------
+    object
+        Its strict JSON form, parsed.
+    """
     return json.loads(to_json(obj, indent=None, strict=True))
 
 
