@@ -66,6 +66,16 @@ def test_keys_with_pointer_characters_and_deep_nesting(tmp_path):
     assert same(read_json(tmp_path / "k.json"), {"a/b": {"~x": [[{"y": -INF}]]}, "": NAN})
 
 
+def test_a_file_edited_by_a_plain_json_tool_still_reads(tmp_path):
+    """Places the list names that are gone, or no longer null, are left alone (a DEM state edited
+    by hand: snapshots removed, a value filled in)."""
+    write_json(tmp_path / "s.json", {"snapshots": [{"row": {"volume": NAN}}], "x": NAN, "y": [NAN, None]})
+    raw = json.loads((tmp_path / "s.json").read_text())
+    raw["snapshots"], raw["x"] = [], 2.5
+    (tmp_path / "s.json").write_text(json.dumps(raw))
+    assert same(read_json(tmp_path / "s.json"), {"snapshots": [], "x": 2.5, "y": [NAN, None]})
+
+
 def test_finite_documents_and_lists_carry_no_extra_key():
     assert NONFINITE_KEY not in strict_json({"x": 1.0, "y": [None, 2]})
     assert strict_load(strict_json([NAN, 1.0, {"z": INF}])) == [None, 1.0, {"z": None}]  # a list root: nulls only
@@ -75,8 +85,8 @@ def test_refusals_name_the_file(tmp_path):
     with pytest.raises(ValueError, match="_nonfinite"):
         strict_json({NONFINITE_KEY: 1})
     bad = tmp_path / "bad.json"
-    bad.write_text(json.dumps({"a": 1, NONFINITE_KEY: {"/b": "nan"}}))
-    with pytest.raises(ValueError, match=r"bad\.json: _nonfinite names '/b'"):
+    bad.write_text(json.dumps({"a": 1, NONFINITE_KEY: ["/a"]}))
+    with pytest.raises(ValueError, match=r"bad\.json: _nonfinite is not an object"):
         read_json(bad)
     bad.write_text("{oops")
     with pytest.raises(ValueError, match=r"bad\.json is not valid JSON"):

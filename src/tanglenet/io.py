@@ -226,25 +226,25 @@ def write_json(path, obj) -> Path:
 
 
 def _restore_nonfinite(doc, marks, path) -> None:
+    """Put NaN and infinities back where ``marks`` (pointer -> "nan" / "inf" / "-inf") says.  A
+    place that is gone or no longer holds null (the file was edited with a plain JSON tool) is
+    left as it is."""
     values = {"nan": math.nan, "inf": math.inf, "-inf": -math.inf}
-    if not isinstance(marks, dict):
-        raise ValueError(f"{path}: {NONFINITE_KEY} is not an object")
+    if not isinstance(marks, dict) or not all(v in values for v in marks.values()):
+        raise ValueError(f"{path}: {NONFINITE_KEY} is not an object of JSON pointers to 'nan', 'inf' or '-inf'")
     for pointer, what in marks.items():
         parts = [p.replace("~1", "/").replace("~0", "~") for p in str(pointer).split("/")[1:]]
+        if not parts:
+            continue
         node = doc
         try:
             for part in parts[:-1]:
                 node = node[int(part)] if isinstance(node, list) else node[part]
-            last = parts[-1]
-            if isinstance(node, list):
-                node[int(last)] = values[what]
-            elif isinstance(node, dict) and last in node:
+            last = int(parts[-1]) if isinstance(node, list) else parts[-1]
+            if node[last] is None:
                 node[last] = values[what]
-            else:
-                raise KeyError(last)
         except (KeyError, IndexError, ValueError, TypeError):
-            raise ValueError(f"{path}: {NONFINITE_KEY} names {pointer!r} ({what!r}), which the document "
-                             "does not have") from None
+            continue
 
 
 def loads_json(text: str, path="JSON text"):
