@@ -21,14 +21,14 @@ import tempfile
 import time
 from pathlib import Path
 
+from ..io import read_json, to_json, write_json
+
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if len(argv) != 1:
         sys.stderr.write("usage: python -m tanglenet.dem.worker SPEC.json\n")
         return 2
-    from ..io import read_json, to_json
-
     spec = read_json(argv[0])
     from .config import DemConfig
     from .engine import LammpsMissing
@@ -96,8 +96,6 @@ def run_workers(specs: list[dict], *, jobs: int = 1, ranks: int = 1, poll_s: flo
     at once, each under the MPI launcher (:func:`launcher_command`) when ``ranks`` > 1 or a
     ``launcher`` is given; the output of each goes to ``<out>/worker.log``.  Returns, in the order of
     ``specs``, ``{"out", "returncode", "wall_s"}`` plus ``"error"`` (the log's tail) for a failed run."""
-    from ..io import write_json
-
     launcher = launcher_command(ranks, launcher)
     tmp = Path(tempfile.mkdtemp(prefix="tanglenet-dem-"))
     queue, running, results = list(enumerate(specs)), [], {}
