@@ -28,6 +28,8 @@ def test_every_stage_finished(tiny_run):
     out, res = tiny_run
     for name, _, _ in STAGES:
         assert (out / "stages" / f"{name}.json").exists(), name
+    for path in sorted(out.rglob("*.json")):  # strict JSON (issue 17): no bare NaN or Infinity anywhere
+        json.loads(path.read_text(), parse_constant=lambda token: pytest.fail(f"bare {token} in {path}"))
         assert name in res
     man = json.loads((out / "manifest.json").read_text())
     assert man["entropy"] == 12345 and man["params"]["scale"] == "tiny"
