@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Optional
@@ -17,6 +16,7 @@ from ..dem.lift import LiftConfig, lift_clusters
 from ..dem.run import (DemError, check_batch_folder, check_estimate, check_run_folder, format_estimate, run_dem,
                        run_estimate)
 from ..dem.worker import run_workers
+from ..io import read_json
 from ..random import resolve_entropy
 from .app import app, echo_json, fail, parse_float_list as _float_list
 
@@ -34,7 +34,7 @@ def _stored_entropy(out: Path) -> int | None:
     """The root entropy of runs already in ``out`` (resuming without --seed), else None."""
     for manifest in [out / "manifest.json", *sorted(out.glob("theta*_r*/manifest.json"))]:
         try:
-            return int(json.loads(manifest.read_text())["entropy"])
+            return int(read_json(manifest)["entropy"])
         except (OSError, KeyError, ValueError, TypeError):
             continue
     return None
