@@ -46,6 +46,7 @@ import pandas as pd
 from .io import check_output_folder, read_manifest, write_manifest, write_table
 from .models import MODELS, box_for, configuration_memory, draw_configuration, links_of, model_names, sample
 from .observables import _parse_names, compute_observables
+from .progress import progress_bar
 from .resources import require_memory
 from .random import resolve_entropy, seed_sequence
 from .spanning import face_bits, first_spanning
@@ -651,7 +652,8 @@ def run_sweep(spec: SweepSpec, folder, *, seed: int | None = None, workers: int 
     executor : object with ``submit``, optional
         Keyword-only.  Used as given (then ``workers`` is not used).
     progress : bool, optional
-        Keyword-only.  tqdm bar (default True).
+        Keyword-only.  A progress bar (default True): tqdm on a terminal, plain lines otherwise
+        (:func:`tanglenet.progress.progress_bar`).
     flush_seconds : float, optional
         Keyword-only.  Least time between chunk writes (default 5).
     max_trials : int or None, optional
@@ -717,9 +719,7 @@ def run_sweep(spec: SweepSpec, folder, *, seed: int | None = None, workers: int 
     total = len(points) * spec.trials
     bar = None
     if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=total, initial=len(have), unit="trial", desc="sweep", smoothing=0.1, dynamic_ncols=True)
+        bar = progress_bar(total=total, initial=len(have), unit="trial", desc="sweep", smoothing=0.1)
     rows: list = []
     arrays: list = []
     last = time.monotonic()
@@ -1045,7 +1045,8 @@ def run_nz(spec: NZSpec, folder, *, seed: int | None = None, progress: bool = Tr
     seed : int or None, optional
         Keyword-only.  Root entropy (None: fresh, or the folder's when resuming).
     progress : bool, optional
-        Keyword-only.  tqdm bar (default True).
+        Keyword-only.  A progress bar (default True): tqdm on a terminal, plain lines otherwise
+        (:func:`tanglenet.progress.progress_bar`).
 
     Returns
     -------
@@ -1085,11 +1086,8 @@ def run_nz(spec: NZSpec, folder, *, seed: int | None = None, progress: bool = Tr
             if r < spec.samples[p] and not finished(p, r))
     bar = None
     if progress:
-        from tqdm.auto import tqdm
-
         done = sum(1 for f in (folder / "samples").glob("chunk-*.parquet")) if (folder / "samples").exists() else 0
-        bar = tqdm(total=sum(spec.samples), initial=min(done, sum(spec.samples)),
-                   unit="sweep", desc="nz", dynamic_ncols=True)
+        bar = progress_bar(total=sum(spec.samples), initial=min(done, sum(spec.samples)), unit="sweep", desc="nz")
     try:
         for p, r in todo:
             curves, info = _nz_sample(spec, p, r, entropy)

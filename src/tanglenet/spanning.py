@@ -31,6 +31,7 @@ import pandas as pd
 from .clusters import csr_by_later, find_root
 from .geometry import Box
 from .models import box_for, draw_configuration, excluded_volume, links_of
+from .progress import progress_bar
 from .shapes import get_shape
 
 __all__ = ["SPAN_KINDS", "face_bits", "first_spanning", "spanning_sweep", "spanning_samples"]
@@ -247,7 +248,7 @@ def spanning_samples(model: str, sizes, samples, *, max_density: float, seed: in
     diameter : float, optional
         Keyword-only.  Object diameter D (default 1).
     progress : bool, optional
-        Keyword-only.  A progress bar per size (tqdm; default False).
+        Keyword-only.  A progress bar per size (default False; tqdm on a terminal, plain lines otherwise).
 
     Returns
     -------
@@ -275,13 +276,11 @@ def spanning_samples(model: str, sizes, samples, *, max_density: float, seed: in
         raise ValueError(f"give one sample count or one per size ({len(sizes)}), got {samples!r}")
     rows = []
     for i, (n, t) in enumerate(zip(sizes, counts)):
-        it = range(t)
-        if progress:
-            from tqdm.auto import tqdm
-
-            it = tqdm(it, desc=f"N={n}")
-        for k in it:
+        bar = progress_bar(total=t, desc=f"N={n}", unit="sweep", enabled=bool(progress))
+        for k in range(t):
             r = spanning_sweep(model, n, max_density=max_density, rng=np.random.SeedSequence(int(seed), spawn_key=(i, k)),
                                diameter=diameter)
             rows.append({"size": i, "sample": k, **r})
+            bar.update(1)
+        bar.close()
     return pd.DataFrame(rows)

@@ -37,11 +37,32 @@ def reproduce(
                "figures": res.get("figures", {}).get("figures", {})}
     failed = [k for k, v in res.items() if isinstance(v, dict) and v.get("failed")]
     summary["failed_stages"] = {k: res[k]["error"] for k in failed}
+    summary["sizes"] = {name: _size(out / name) for name in ("report.md", "report.html")}
+    index = res.get("report", {}).get("figure_files", [])
+    summary["figure_files"] = index
     if json_out:
         echo_json(summary)
     else:
-        typer.echo(f"report: {summary['report']} and {summary['html']} ({summary['seconds']:.0f} s)")
+        md, htm = summary["sizes"]["report.md"], summary["sizes"]["report.html"]
+        typer.echo(f"report: {summary['report']} ({_human(md)}) and {summary['html']} ({_human(htm)}), "
+                   f"{len(index)} figure files listed in its figure index; {summary['seconds']:.0f} s "
+                   f"({summary['seconds'] / 60:.1f} min)")
         for k in failed:
             typer.echo(f"tanglenet: stage {k} failed: {res[k]['error']}", err=True)
     if failed:
         raise typer.Exit(1)
+
+
+def _size(path: Path) -> int | None:
+    """The size of ``path`` in bytes, None when it does not exist."""
+    return path.stat().st_size if path.exists() else None
+
+
+def _human(n: int | None) -> str:
+    """``n`` bytes as "12.3 kB" / "4.5 MB" (decimal units), or "missing"."""
+    if n is None:
+        return "missing"
+    for unit, k in (("MB", 1e6), ("kB", 1e3)):
+        if n >= k:
+            return f"{n / k:.1f} {unit}"
+    return f"{n} B"

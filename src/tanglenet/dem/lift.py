@@ -80,6 +80,7 @@ import numpy as np
 import pandas as pd
 
 from ..io import write_json, write_table
+from ..progress import progress_bar
 from .particles import ring_frames
 from .run import DemError, DemRun, Interrupted, in_container_network, read_state, snapshot_name
 
@@ -609,10 +610,8 @@ class _Lift:
         new = 0
         bar = None
         if self.progress:
-            from tqdm.auto import tqdm
-
-            bar = tqdm(total=len(self.table), initial=sum(c["row"]["size"] for c in ls["clusters"]), desc="lift",
-                       unit="particle")
+            bar = progress_bar(total=len(self.table), initial=sum(c["row"]["size"] for c in ls["clusters"]), desc="lift",
+                               unit="particle")
         try:
             while int(self.run.lmp.get_natoms()) > 0:
                 row = self._lift_one()

@@ -37,6 +37,7 @@ import pandas as pd
 
 from ..io import (LOCK_NAME, FolderBusy, OutputRefused, atomic_write_text, check_output_folder, folder_lock, write_json,
                   write_manifest, write_table)
+from ..progress import progress_bar
 from ..resources import format_bytes, require_memory
 from ..random import make_rng, resolve_entropy, seed_sequence
 from .config import LEGACY_PARAMS, SPEED_ONLY, TIME_UNIT_S, DemConfig, stored_config
@@ -738,10 +739,8 @@ class DemRun:
             if state is None or state.get("restart") is None:
                 state = self._new_run()
                 if self.progress and self.rank == 0:
-                    from tqdm.auto import tqdm
-
-                    bar = tqdm(total=None, desc="pour+settle", unit="tau", unit_scale=cfg.timestep, leave=True,
-                               bar_format="{desc}: {n:.0f} tau [{elapsed}{postfix}]")
+                    bar = progress_bar(total=None, desc="pour+settle", unit="tau", unit_scale=cfg.timestep, leave=True,
+                                       bar_format="{desc}: {n:.0f} tau [{elapsed}{postfix}]")
                 state = self._settled(self._settle(state, bar))
                 if bar is not None:
                     bar.close()
@@ -775,13 +774,11 @@ class DemRun:
         step = self.step
         bar = None
         if self.progress and self.rank == 0:
-            from tqdm.auto import tqdm
-
             # counts steps, shows simulated seconds (unit_scale), steps/s and time left
-            bar = tqdm(total=targets[-1][1] - s0, initial=step - s0, unit="s", unit_scale=cfg.timestep * TIME_UNIT_S,
-                       desc=f"shake theta={cfg.theta:g} N={cfg.n}", leave=True,
-                       bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3f}/{total:.3f} s simulated "
-                                  "[{elapsed}<{remaining}{postfix}]")
+            bar = progress_bar(total=targets[-1][1] - s0, initial=step - s0, unit="s", unit_scale=cfg.timestep * TIME_UNIT_S,
+                               desc=f"shake theta={cfg.theta:g} N={cfg.n}", leave=True,
+                               bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3f}/{total:.3f} s simulated "
+                                          "[{elapsed}<{remaining}{postfix}]")
         natoms = int(self.lmp.get_natoms())
         last_checkpoint = time.perf_counter()
         try:

@@ -10,7 +10,6 @@ plus ``report_table.csv``.  Every number comes from the run's stage JSON files.
 from __future__ import annotations
 
 import base64
-import html
 import math
 import time
 from pathlib import Path
@@ -431,79 +430,30 @@ def write_report(out, results: dict, *, scale, root: int) -> dict:
             body_md += ["### DEM figures not drawn", ""] + [f"- {stem}: {why}" for stem, why in skipped.items()] + [""]
     md = "\n".join(body_md) + "\n"
     atomic_write_text(out / "report.md", md)
-    atomic_write_text(out / "report.html", _html(head, rows, findings, missing, figs, out, sections=sections))
+    atomic_write_text(out / "report.html", _html(md, out))
     return {"report_md": "report.md", "report_html": "report.html", "rows": rows}
 
 
-def _figure_html(out: Path, stem: str, text: str, ref) -> list[str]:
-    """A figure's heading, caption and PNG embedded as base64 (or why it is not available)."""
-    e = html.escape
-    p = out / str(ref)
-    if str(ref).endswith(".png") and p.exists():
-        b64 = base64.b64encode(p.read_bytes()).decode("ascii")
-        body = f"<img alt='{e(stem)}' src='data:image/png;base64,{b64}'>"
-    else:
-        body = f"<p><i>not available: {e(str(ref))}</i></p>"
-    return [f"<h3>{e(stem)}</h3><p>{e(text)}</p>", body]
+def _html(md: str, out: Path) -> str:
+    """``report.md`` as an HTML document: CommonMark with tables (markdown-it-py), each PNG figure
+    embedded as base64 (the file stands alone), every other link (the PDFs) left relative."""
+    from markdown_it import MarkdownIt
 
-
-def _html(head, rows, findings, missing, figs, out: Path, sections=()) -> str:
-    e = html.escape
-    parts = ["<!doctype html><html><head><meta charset='utf-8'><title>tanglenet reproduce — report</title>",
-             "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}"
-             "table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:3px 8px;text-align:left}"
-             "th{background:#eee}img{max-width:100%}code{background:#f4f4f4}</style></head><body>"]
-    for line in head:
-        if line.startswith("# "):
-            parts.append(f"<h1>{e(line[2:])}</h1>")
-        elif line.startswith("- "):
-            parts.append(f"<p>&bull; {e(line[2:]).replace('**', '')}</p>")
-        elif line:
-            parts.append(f"<p>{e(line).replace('*', '')}</p>")
-    parts.append("<h2>Comparison table</h2><table><tr><th>quantity</th><th>paper</th><th>literature</th>"
-                 "<th>tanglenet</th><th>(t − paper)/σ</th><th>(t − lit.)/σ</th></tr>")
-    for r in rows:
-        parts.append(f"<tr><td>{e(r['quantity'])}</td><td>{_num(r['paper'])}</td><td>{_num(r['literature'])}</td>"
-                     f"<td>{e(_val(r))}</td><td>{_sig(r['diff_paper_sigma'])}</td>"
-                     f"<td>{_sig(r['diff_literature_sigma'])}</td></tr>")
-    parts.append("</table><h3>How each number was obtained</h3><ul>")
-    for r in rows:
-        parts.append(f"<li><b>{e(r['quantity'])}</b>: {e(r['method'])}."
-                     + (f" Reference: {e(r['source'])}." if r["source"] else "") + "</li>")
-    parts.append("</ul><h2>Findings</h2><ul>")
-    parts += [f"<li>{e(f)}</li>" for f in findings]
-    if missing:
-        parts.append(f"<li>not available in this run: {e(', '.join(missing))}</li>")
-    parts.append("</ul><h2>Figures</h2>")
-    for stem, text in FIGURE_TEXT.items():
-        ref = figs.get(stem, "not built")
-        parts += _figure_html(out, stem, text, ref)
-    for title, table, dem_figs, skipped in sections:
-        parts.append(f"<h2>{e(title)}</h2>")
-        rows_open = False
-        for line in table:
-            if not line.startswith("|"):
-                if rows_open:
-                    parts.append("</table>")
-                    rows_open = False
-                if line:
-                    parts.append(f"<p>{e(line)}</p>")
+    parser = MarkdownIt("commonmark", {"html": False, "typographer": False}).enable("table")
+    tokens = parser.parse(md)
+    for tok in tokens:
+        for child in tok.children or ():
+            if child.type != "image":
                 continue
-            if set(line) <= set("|-"):
-                continue  # the Markdown separator row
-            cells = [c.strip() for c in line.strip("|").split("|")]
-            tag = "td" if rows_open else "th"
-            if not rows_open:
-                parts.append("<table>")
-                rows_open = True
-            parts.append("<tr>" + "".join(f"<{tag}>{e(c)}</{tag}>" for c in cells) + "</tr>")
-        if rows_open:
-            parts.append("</table>")
-        for stem, ref in dem_figs.items():
-            parts += _figure_html(out, stem, DEM_FIGURE_TEXT.get(stem, stem), ref)
-        if skipped:
-            parts.append("<h3>DEM figures not drawn</h3><ul>")
-            parts += [f"<li>{e(stem)}: {e(why)}</li>" for stem, why in skipped.items()]
-            parts.append("</ul>")
-    parts.append("</body></html>")
-    return "\n".join(parts) + "\n"
+            src = str(child.attrGet("src") or "")
+            p = out / src
+            if src.endswith(".png") and p.is_file():
+                child.attrSet("src", "data:image/png;base64," + base64.b64encode(p.read_bytes()).decode("ascii"))
+    body = parser.renderer.render(tokens, parser.options, {})
+    return ("<!doctype html>\n<html lang='en'><head><meta charset='utf-8'>"
+            "<title>tanglenet reproduce — report</title>\n"
+            "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;line-height:1.45}"
+            "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;padding:3px 8px;"
+            "text-align:left;vertical-align:top}th{background:#eee}img{max-width:100%}"
+            "code{background:#f4f4f4;padding:0 2px}h3{margin-top:1.6em}</style></head>\n<body>\n"
+            + body + "</body></html>\n")

@@ -46,13 +46,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from tqdm.auto import tqdm
-
 from ..ensembles import NZSpec, SweepSpec, load_trials, run_nz, run_sweep, summarize
 from ..fss import (collapse, excluded_volume_mc, fit_collapse, fit_density_vs_degree, nz_ratio_threshold,
                    ratio_threshold, spanning_threshold, wrapping_threshold)
 from ..io import check_output_folder, jsonable, write_json, write_manifest, write_npz, write_table
 from ..models import sample
+from ..progress import progress_bar
 from ..observables import adjacency_eigenvalues, fit_cluster_exponent, spectral_density
 from ..random import resolve_entropy
 from ..reference import EXPONENTS_3D, PAPER_ETA_C_RING, PAPER_EXPONENTS, report_references
@@ -175,7 +174,7 @@ class Context:
 
 
 def _tqdm(ctx: Context, total: int, desc: str):
-    return tqdm(total=total, desc=desc, unit="trial", disable=not ctx.progress, dynamic_ncols=True, leave=False)
+    return progress_bar(total=total, desc=desc, unit="trial", enabled=ctx.progress, leave=False)
 
 
 def _sweep(ctx: Context, name: str, spec):
@@ -692,6 +691,11 @@ def run_reproduce(out, *, scale: str | Scale = "quick", workers: int | None = No
     if workers is None:
         workers = os.cpu_count() or 1
     ctx = Context(out=out, scale=sc, root=root, workers=int(workers), progress=progress)
+    # the seed first, always (also with progress off): a run that is stopped can be rerun exactly
+    sys.stderr.write(f"tanglenet reproduce: scale {sc.name}, seed (root entropy) {root}"
+                     f"{' (resumed)' if man is not None else ''}, {ctx.workers} worker(s), into {out}; "
+                     f"rerun the same with --seed {root}\n")
+    sys.stderr.flush()
     t_start = time.monotonic()
     total_share = sum(w for name, _, w in STAGES if name in chosen) or 1.0
     done_share = 0.0
