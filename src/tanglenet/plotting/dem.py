@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .style import LABELS, band, color, new_axes, new_figure, save_figure
+from .style import LABELS, band, color, new_axes, new_figure, panel_letter, save_figure
 
 __all__ = ["observable_vs_time", "s1_vs_time", "chi_vs_time", "mean_degree_vs_time", "dem_panel",
            "lifted_vs_in_container", "lifted_vs_time_panel"]
@@ -58,9 +58,11 @@ def mean_degree_vs_time(runs: dict, ax=None):
 def dem_panel(runs: dict, path=None):
     """S1, chi and <k> against t side by side; saved (png + pdf) if ``path`` is given. Returns the Figure."""
     fig, axes = new_figure(11.0, 3.2, ncols=3)
-    for ax, col in zip(axes, ("S1", "chi", "mean_degree")):
+    # the paper's panels of the same quantities (lifted there, in-container here): Figs. 1f,g, 1i, 2d
+    for ax, col, letter in zip(axes, ("S1", "chi", "mean_degree"), ("1f,g", "1i", "2d")):
         observable_vs_time(runs, col, ax)
         ax.set_title(f"in-container {LABELS.get(col, col)}", fontsize="medium")
+        panel_letter(ax, letter)
     if path is not None:
         save_figure(fig, path)
     return fig
@@ -90,8 +92,9 @@ def lifted_vs_time_panel(runs: dict, lifts: dict, path=None):
     squares of the same colour, the lifted values of ``lifts`` (label -> lift ``summary.json`` dicts,
     each with its snapshot time ``t``).  Saved (png + pdf) if ``path`` is given. Returns the Figure."""
     fig, axes = new_figure(7.6, 3.2, ncols=2)
-    for ax, col in zip(axes, ("S1", "mean_degree")):
+    for ax, col, letter in zip(axes, ("S1", "mean_degree"), "ab"):
         observable_vs_time(runs, col, ax)
+        panel_letter(ax, letter)
         for i, label in enumerate(runs):
             items = lifts.get(label) or []
             items = items if isinstance(items, (list, tuple)) else [items]

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..reference import PAPER_ETA_C_EFF, PAPER_EXPONENTS, PAPER_TAU
 
-from .style import LABELS, MARKERS, band, color, new_axes
+from .style import LABELS, MARKERS, MODEL_COLORS, MODEL_STYLES, band, color, model_color, new_axes
 
 __all__ = ["curves", "order_parameter", "susceptibility", "eccentricity", "clustering", "cluster_size_distribution",
            "total_cluster_number", "mean_degree_vs_density", "ratio_crossing", "collapse", "finite_size_curves",
@@ -45,9 +45,13 @@ def curves(table, y: str, ax=None, *, x: str = "mean_degree", by: str | None = "
     return ax
 
 
-def order_parameter(table, ax=None, *, k_half: float | None = None, x: str = "mean_degree", by: str | None = "n"):
-    r"""Fig. 3a: :math:`S_1(\langle k\rangle)`; a dotted line marks :math:`k_{1/2}` where :math:`S_1 = 1/2`."""
-    ax = curves(table, "S1", ax, x=x, by=by)
+def order_parameter(table, ax=None, *, k_half: float | None = None, x: str = "mean_degree", by: str | None = "n",
+                    colors=None):
+    r"""Fig. 3a: :math:`S_1(\langle k\rangle)`; a dotted line marks :math:`k_{1/2}` where :math:`S_1 = 1/2`.
+
+    ``colors``: one per curve (default the series colours; one model alone: its colour,
+    :data:`~tanglenet.plotting.style.MODEL_COLORS`)."""
+    ax = curves(table, "S1", ax, x=x, by=by, colors=colors)
     if k_half is not None and np.isfinite(k_half):
         ax.axvline(k_half, color="0.4", ls=":", lw=1)
         ax.axhline(0.5, color="0.6", ls=":", lw=0.8)
@@ -57,12 +61,14 @@ def order_parameter(table, ax=None, *, k_half: float | None = None, x: str = "me
     return ax
 
 
-def susceptibility(table, ax=None, *, x: str = "mean_degree", by: str | None = "n"):
-    r"""Fig. 3b: :math:`\chi(\langle k\rangle)`, the mean size of the non-largest clusters."""
-    return curves(table, "chi", ax, x=x, by=by)
+def susceptibility(table, ax=None, *, x: str = "mean_degree", by: str | None = "n", colors=None):
+    r"""Fig. 3b: :math:`\chi(\langle k\rangle)`, the mean size of the non-largest clusters (``colors`` as
+    :func:`order_parameter`)."""
+    return curves(table, "chi", ax, x=x, by=by, colors=colors)
 
 
-def eccentricity(table, ax=None, *, x: str = "mean_degree", by: str | None = "n", k_half: float | None = None):
+def eccentricity(table, ax=None, *, x: str = "mean_degree", by: str | None = "n", k_half: float | None = None,
+                 colors=None):
     r"""Fig. 3d: node-averaged eccentricity of the largest cluster against :math:`\langle k\rangle`.
 
     With ``k_half`` the x axis is :math:`\langle k\rangle / k_{1/2}` as in the paper.
@@ -70,10 +76,10 @@ def eccentricity(table, ax=None, *, x: str = "mean_degree", by: str | None = "n"
     if k_half is not None:
         table = table.copy()
         table["_x"] = table[x] / k_half
-        ax = curves(table, "eccentricity_mean", ax, x="_x", by=by)
+        ax = curves(table, "eccentricity_mean", ax, x="_x", by=by, colors=colors)
         ax.set_xlabel(r"$\langle k\rangle / k_{1/2}$")
     else:
-        ax = curves(table, "eccentricity_mean", ax, x=x, by=by)
+        ax = curves(table, "eccentricity_mean", ax, x=x, by=by, colors=colors)
     ax.set_ylabel(r"$\bar e$ of the largest cluster (links)")
     return ax
 
@@ -85,7 +91,7 @@ def clustering(tables: dict, ax=None, *, x: str = "mean_degree", logy: bool = Fa
     the paper (``ring``: solid black, ``sphere``: dotted, ``ER``: dashed).
     """
     ax = new_axes(ax)
-    styles = {"ring": ("-", "#000000", "o"), "sphere": (":", "#0072B2", "s"), "er": ("--", "#D55E00", "^")}
+    styles = {m: (MODEL_STYLES[m], MODEL_COLORS[m], mk) for m, mk in (("ring", "o"), ("sphere", "s"), ("er", "^"))}
     for i, (label, t) in enumerate(tables.items()):
         ls, c, m = styles.get(str(label).split()[0].lower(), ("-", color(i), MARKERS[i % len(MARKERS)]))
         t = t.sort_values(x)
@@ -101,55 +107,88 @@ def clustering(tables: dict, ax=None, *, x: str = "mean_degree", logy: bool = Fa
     return ax
 
 
-def _log_binned(s, ns, bins_per_decade: int = 5):
-    """Logarithmically binned n_s: mean of n_s over the integers in each bin (sizes absent count 0)."""
+def _log_binned(s, ns, bins_per_decade: int = 5, err=None):
+    """Logarithmically binned n_s: the mean of n_s over the integers of each bin (sizes absent count 0).
+
+    Returns (centres, values, errors) for every bin from s = 1 to the largest size; a bin without any
+    cluster has value NaN, so a line drawn through the values breaks there (an isolated giant
+    cluster stays an isolated point).  ``err``: the standard error of each n_s; a bin's error is
+    the root sum of squares over its integers divided by its width (NaN without ``err``).
+    """
     s = np.asarray(s, dtype=float)
     ns = np.asarray(ns, dtype=float)
+    e = None if err is None else np.asarray(err, dtype=float)
     if s.size == 0:
-        return s, ns
+        return s, ns, ns.copy()
     smax = s.max()
     edges = np.unique(np.floor(np.logspace(0, np.log10(smax) + 1e-9, int(np.log10(max(smax, 2)) * bins_per_decade) + 2)))
     edges = np.append(edges, smax + 1)
-    centres, vals = [], []
+    centres, vals, errs = [], [], []
     for lo, hi in zip(edges[:-1], edges[1:]):
         m = (s >= lo) & (s < hi)
         width = hi - lo
-        if m.any():
-            vals.append(ns[m].sum() / width)
-            centres.append(np.sqrt(lo * (hi - 1)) if hi - 1 > lo else lo)
-    return np.asarray(centres), np.asarray(vals)
+        centres.append(np.sqrt(lo * (hi - 1)) if hi - 1 > lo else lo)
+        total = ns[m].sum() if m.any() else 0.0
+        vals.append(total / width if total > 0 else np.nan)
+        errs.append(np.sqrt(np.nansum(e[m] ** 2)) / width if e is not None and total > 0 else np.nan)
+    return np.asarray(centres), np.asarray(vals), np.asarray(errs)
 
 
 def cluster_size_distribution(result, ax=None, *, tau: float | None = PAPER_TAU, log_bins: bool = True,
-                              anchor: float | None = None):
+                              anchor: float | None = None, colors=None, giant: dict | None = None):
     r"""Fig. 3g / Extended Data Fig. 6: :math:`n_s = N_s/N` against :math:`s` on log-log axes.
 
-    ``result`` maps a label to ``{"s": sizes, "n_s": values}`` (or is one such dict).  With
-    ``tau`` a guide line :math:`\propto s^{-\tau}` is drawn (paper: 2.19, blue), anchored at
-    ``s = anchor`` (default 2) on the first curve.  ``log_bins`` averages n_s in logarithmic
-    bins (per integer size) so the sparse large-s tail is readable.
+    ``result`` maps a label to ``{"s": sizes, "n_s": values}`` (optional ``"n_s_err"``: standard
+    errors, drawn as a band; ``"giant"``: the mean size of the largest cluster) or is one such
+    dict.  Lines join neighbouring non-empty bins only, and never reach beyond half the giant
+    cluster's size: the giant cluster is a lone marker (the paper's "isolated data points").  With ``tau`` a
+    guide line :math:`\propto s^{-\tau}` (the paper's blue line) runs through the first curve at
+    ``s = anchor`` (default: the geometric middle of its contiguous range from s = 2) over that
+    range.  ``log_bins`` averages n_s in logarithmic bins (per integer size) so the sparse
+    large-s tail is readable.  ``colors``: one per curve.  ``giant``: label -> the giant cluster
+    size, drawn as a red vertical line (Extended Data Fig. 6c,d).  Bands are symmetric in log
+    (:math:`n_s \times (1 + e/n_s)^{\pm 1}`), so they stay positive on log axes.
     """
     ax = new_axes(ax)
     if "s" in result and "n_s" in result:
         result = {None: result}
     first = None
     for i, (label, d) in enumerate(result.items()):
+        c = colors[i] if colors is not None else color(i)
         s, ns = np.asarray(d["s"], dtype=float), np.asarray(d["n_s"], dtype=float)
+        err = d.get("n_s_err")
         if log_bins:
-            s, ns = _log_binned(s, ns)
-        ok = ns > 0
-        ax.plot(s[ok], ns[ok], marker=MARKERS[i % len(MARKERS)], ls="-", lw=0.8, ms=3.5, color=color(i),
-                mfc="white", label=label)
+            s, ns, e = _log_binned(s, ns, err=err)
+        else:
+            e = np.full_like(ns, np.nan) if err is None else np.asarray(err, dtype=float)
+            ns = np.where(ns > 0, ns, np.nan)
+        ok = np.isfinite(ns) & (ns > 0)
+        g = d.get("giant")
+        finite = s < 0.5 * g if g is not None and np.isfinite(g) and g > 4 else np.ones_like(ok)
+        okb = ok & np.isfinite(e) & finite
+        if okb.any():
+            f = 1.0 + np.where(okb, e, np.nan) / ns
+            ax.fill_between(s, ns / f, ns * f, color=c, alpha=0.25, lw=0)
+        mk = MARKERS[i % len(MARKERS)]
+        ax.plot(s, np.where(finite, ns, np.nan), marker=mk, ls="-", lw=0.8, ms=3.5, color=c, mfc="white", label=label)
+        if (ok & ~finite).any():  # the giant cluster: markers only
+            ax.plot(s[ok & ~finite], ns[ok & ~finite], marker=mk, ls="none", ms=4.5, color=c, mfc="white")
         if first is None and ok.any():
-            first = (s[ok], ns[ok])
+            # the contiguous run of non-empty bins from the smallest size: the finite clusters
+            stop = int(np.argmin(ok)) if not ok.all() else ok.size
+            first = (s[:stop][ok[:stop]], ns[:stop][ok[:stop]])
     ax.set_xscale("log")
     ax.set_yscale("log")
-    if tau is not None and first is not None:
-        s0 = anchor if anchor is not None else 2.0
+    if tau is not None and first is not None and first[0].size >= 2:
+        s_lo, s_hi = max(2.0, first[0].min()), max(first[0].max(), 4.0)
+        s0 = anchor if anchor is not None else float(np.sqrt(s_lo * s_hi))
         y0 = np.interp(np.log(s0), np.log(first[0]), np.log(first[1]))
-        xs = np.logspace(0, np.log10(first[0].max()), 20)
-        ax.plot(xs, np.exp(y0) * (xs / s0) ** (-tau), color="#56B4E9", lw=1.5, ls="-",
-                label=rf"$s^{{-{tau:g}}}$", zorder=0)
+        xs = np.logspace(np.log10(s_lo), np.log10(s_hi), 20)
+        ax.plot(xs, np.exp(y0) * (xs / s0) ** (-tau), color=MODEL_COLORS["dem"], lw=1.5, ls="-", alpha=0.8,
+                label=rf"$s^{{-{tau:g}}}$", zorder=3)
+    for label, size in (giant or {}).items():
+        if size is not None and np.isfinite(size) and size > 1:
+            ax.axvline(size, color="#D55E00", lw=1.0, ls="-", zorder=0)
     ax.set_xlabel(LABELS["s"])
     ax.set_ylabel(LABELS["n_s"])
     ax.legend(frameon=False, fontsize="small")
@@ -158,14 +197,18 @@ def cluster_size_distribution(result, ax=None, *, tau: float | None = PAPER_TAU,
 
 def total_cluster_number(table, ax=None, *, x: str = "mean_degree", by: str | None = None, label: str | None = None,
                          color_index: int = 0):
-    r"""Extended Data Fig. 6i, j: normalised total cluster number :math:`\sum_s n_s = N_c/N` against :math:`\langle k\rangle`."""
+    r"""Extended Data Fig. 6i, j: normalised total cluster number :math:`\sum_s n_s = N_c/N` against :math:`\langle k\rangle`.
+
+    The curve takes the colour of the model its ``label`` names (ring black, ER red; see
+    :data:`~tanglenet.plotting.style.MODEL_COLORS`), else the series colour ``color_index``."""
     t = table.copy()
     if "total_cluster_number" not in t.columns:
         t["total_cluster_number"] = t["num_clusters"] / t["n"]
         e = _err(t, "num_clusters")
         if e is not None:
             t["total_cluster_number_err"] = e / t["n"]
-    ax = curves(t, "total_cluster_number", ax, x=x, by=by, colors=None if by else [color(color_index)])
+    ax = curves(t, "total_cluster_number", ax, x=x, by=by,
+                colors=None if by else [model_color(label or "", default=color(color_index))])
     if label:
         ax.lines[-1].set_label(label)
         ax.legend(frameon=False, fontsize="small")
@@ -266,32 +309,51 @@ def finite_size_curves(table, y: str, ax=None, *, eta_c: float | None = None):
 
 
 def susceptibility_distance(table, ax=None, *, eta_c_eff: float = PAPER_ETA_C_EFF,
-                            gamma: float = PAPER_EXPONENTS["gamma"]):
+                            gamma: float = PAPER_EXPONENTS["gamma"], fit_range: tuple[float, float] = (0.1, 0.8)):
     r"""Extended Data Fig. 7d: :math:`\chi` against :math:`|\eta - \eta_c^{\rm eff}|` (log-log), both branches.
 
-    Filled markers :math:`\eta > \eta_c^{\rm eff}`, empty :math:`\eta < \eta_c^{\rm eff}`; the blue line has
-    slope :math:`-\gamma`.
+    One colour per N; filled markers and solid lines :math:`\eta > \eta_c^{\rm eff}`, empty markers and
+    dashed lines :math:`\eta < \eta_c^{\rm eff}`, with standard-error bands: the two branches of each N
+    run parallel where :math:`\chi \sim |\eta - \eta_c^{\rm eff}|^{-\gamma}`.  The blue guide has slope
+    :math:`-\gamma`, its height the least-squares fit (in log) to the lower branch of the largest N in
+    ``fit_range`` of :math:`|\eta - \eta_c^{\rm eff}|`, drawn over that range.
     """
     ax = new_axes(ax)
-    anchor = None
-    for i, (n, g) in enumerate(table.groupby("n", sort=True)):
+    guide = None
+    groups = list(table.groupby("n", sort=True))
+    for i, (n, g) in enumerate(groups):
+        g = g.sort_values("eta")
         d = (g["eta"] - eta_c_eff).to_numpy()
         chi = g["chi"].to_numpy()
-        for side, filled in ((d > 0, True), (d < 0, False)):
+        e = _err(g, "chi")
+        for side, filled, ls in ((d > 0, True, "-"), (d < 0, False, "--")):
             ok = side & (chi > 0) & (np.abs(d) > 1e-9)
-            ax.plot(np.abs(d[ok]), chi[ok], ls="none", marker=MARKERS[i % len(MARKERS)], ms=3.5, color=color(i),
+            if not ok.any():
+                continue
+            x, y = np.abs(d[ok]), chi[ok]
+            o = np.argsort(x)
+            if e is not None:
+                ee = e[ok][o]
+                ax.fill_between(x[o], np.maximum(y[o] - ee, y[o] * 0.05), y[o] + ee, color=color(i), alpha=0.2, lw=0)
+            ax.plot(x[o], y[o], ls=ls, lw=0.8, marker=MARKERS[i % len(MARKERS)], ms=3.5, color=color(i),
                     mfc=color(i) if filled else "white", label=f"N = {n}" if filled else None)
-        far = (d < 0) & (chi > 0)
-        if far.any():  # anchor the guide on the lower branch of the largest N, at |d| ~ 0.3
-            j = int(np.argmin(np.abs(np.abs(d) - 0.3) + (~far) * 1e9))
-            anchor = (abs(d[j]), chi[j])
-    if anchor is not None:
-        xs = np.logspace(-1.5, 0.2, 10)
-        ax.plot(xs, anchor[1] * (xs / anchor[0]) ** (-gamma), color="#56B4E9", lw=1.5,
-                label=rf"slope $-\gamma = -{gamma:g}$")
+        if i == len(groups) - 1:
+            sel = (d < 0) & (chi > 0) & (np.abs(d) >= fit_range[0]) & (np.abs(d) <= fit_range[1])
+            if sel.sum() >= 2:
+                guide = float(np.mean(np.log(chi[sel]) + gamma * np.log(np.abs(d[sel]))))
+    if guide is not None:
+        xs = np.logspace(np.log10(fit_range[0]), np.log10(fit_range[1]), 10)
+        ax.plot(xs, np.exp(guide) * xs ** (-gamma), color=MODEL_COLORS["dem"], lw=2.0, alpha=0.7,
+                label=rf"slope $-\gamma = -{gamma:g}$", zorder=4)
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel(r"$|\eta - \eta_c^{\rm eff}|$")
+    ax.set_xlabel(rf"$|\eta - \eta_c^{{\rm eff}}|$, $\eta_c^{{\rm eff}}$ = {eta_c_eff:g}")
     ax.set_ylabel(LABELS["chi"])
-    ax.legend(frameon=False, fontsize="small")
+    from matplotlib.lines import Line2D
+
+    handles, labels = ax.get_legend_handles_labels()
+    handles += [Line2D([], [], color="0.3", ls="-", marker="o", ms=3.5), Line2D([], [], color="0.3", ls="--", marker="o",
+                                                                                mfc="white", ms=3.5)]
+    labels += [r"$\eta > \eta_c^{\rm eff}$", r"$\eta < \eta_c^{\rm eff}$"]
+    ax.legend(handles, labels, frameon=False, fontsize="x-small")
     return ax

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .style import LABELS, new_axes
+from .style import LABELS, MODEL_COLORS, MODEL_STYLES, model_color, new_axes
 
 __all__ = ["spectrum", "spectra_comparison", "spectrum_pair"]
 
@@ -36,14 +36,17 @@ def spectrum(result, ax=None, *, filled: bool = True, color: str = "#56B4E9", la
 
 
 def spectra_comparison(result: dict, ax=None, *, log: bool = True, xlim=(-4.5, 6.5)):
-    r"""Fig. 3f: the first spectrum as a blue area, the others as outlines (ring CP black, ER red)."""
+    r"""Fig. 3f: spectra at the same :math:`\langle k\rangle`; a label starting with "DEM" (the paper's lifted
+    C-particles) is a blue area, every model an outline in its colour (ring CP black, ER red;
+    :data:`~tanglenet.plotting.style.MODEL_COLORS`)."""
     ax = new_axes(ax)
-    outline = {"ring": "#000000", "er": "#D55E00", "sphere": "#009E73"}
-    for i, (label, sd) in enumerate(result.items()):
-        if i == 0:
-            spectrum(sd, ax, filled=True, color="#56B4E9", label=label)
+    for label, sd in result.items():
+        word = str(label).split()[0].strip(",;:").lower()
+        if word == "dem":
+            spectrum(sd, ax, filled=True, color=MODEL_COLORS["dem"], alpha=0.45, label=label)
         else:
-            spectrum(sd, ax, filled=False, color=outline.get(str(label).split()[0].strip(",;:").lower(), "#CC79A7"), label=label)
+            ax = spectrum(sd, ax, filled=False, color=model_color(label, default="#CC79A7"), label=label)
+            ax.patches[-1].set_linestyle(MODEL_STYLES.get(word, "-"))
     if log:
         ax.set_yscale("log")
     if xlim:
@@ -53,12 +56,22 @@ def spectra_comparison(result: dict, ax=None, *, log: bool = True, xlim=(-4.5, 6
 
 
 def spectrum_pair(result: dict, ax=None, *, log: bool = True, title: str | None = None, xlim=None):
-    r"""Extended Data Fig. 9 panel: ``result["all"]`` (blue, all clusters) and ``result["largest"]`` (orange)."""
+    r"""Extended Data Fig. 9 panel: ``result["all"]`` (blue, all clusters) and ``result["largest"]`` (orange),
+    the paper's colours.  A spectrum with an ``"error"`` entry (standard error per bin, over samples)
+    gets a band."""
     ax = new_axes(ax)
-    if result.get("all") is not None:
-        spectrum(result["all"], ax, filled=True, color="#0072B2", alpha=0.55, label="all clusters")
-    if result.get("largest") is not None:
-        spectrum(result["largest"], ax, filled=False, color="#E69F00", label="largest cluster")
+    for key, c, filled, label in (("all", "#0072B2", True, "all clusters"), ("largest", "#E69F00", False, "largest cluster")):
+        sd = result.get(key)
+        if sd is None:
+            continue
+        spectrum(sd, ax, filled=filled, color=c, alpha=0.55, label=label)
+        err = sd.get("error") if isinstance(sd, dict) else None
+        if err is not None:
+            bins, dens, err = _get(sd, "bins"), _get(sd, "density"), np.asarray(err, dtype=float)
+            mid = 0.5 * (bins[:-1] + bins[1:])
+            ok = dens > 0
+            ax.fill_between(mid[ok], np.maximum(dens - err, dens * 0.05)[ok], (dens + err)[ok], color=c, alpha=0.3,
+                            lw=0, step="mid")
     if log:
         ax.set_yscale("log")
     if xlim:

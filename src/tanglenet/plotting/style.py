@@ -14,7 +14,8 @@ import numpy as np
 
 from ..io import atomic_path
 
-__all__ = ["OKABE_ITO", "MARKERS", "color", "new_axes", "new_figure", "band", "save_figure", "LABELS"]
+__all__ = ["OKABE_ITO", "MARKERS", "MODEL_COLORS", "MODEL_STYLES", "model_color", "color", "new_axes", "new_figure",
+           "band", "save_figure", "panel_letter", "LABELS"]
 
 OKABE_ITO = {
     "black": "#000000", "orange": "#E69F00", "sky_blue": "#56B4E9", "bluish_green": "#009E73",
@@ -23,6 +24,29 @@ OKABE_ITO = {
 # order used for series (yellow last: weak on white)
 _CYCLE = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442"]
 MARKERS = ["o", "s", "^", "D", "v", "P", "X", "<"]
+
+#: One colour per model in every figure, the paper's where it says (Fig. 3: "black curves: ring CP
+#: model", ER red, lifted C-particles blue); the sphere and disk CP models take the remaining
+#: Okabe-Ito colours.  A series of one model at several N or <k> uses :func:`color` instead.
+MODEL_COLORS = {"ring": "#000000", "sphere": "#009E73", "disk": "#CC79A7", "er": "#D55E00", "dem": "#0072B2"}
+#: Line style per model (Fig. 3e: ring solid, sphere dotted; ER dashed).
+MODEL_STYLES = {"ring": "-", "sphere": ":", "disk": "-.", "er": "--", "dem": "-"}
+
+
+def model_color(label: str, default: str | None = None) -> str:
+    """The colour of the model a label names by its first word ("ring CP, N = 4000" -> ring, "ER" -> er)."""
+    word = str(label).split()[0].strip(",;:").lower() if str(label).split() else ""
+    if word in MODEL_COLORS:
+        return MODEL_COLORS[word]
+    return default if default is not None else "#7F7F7F"
+
+
+def panel_letter(ax, letter: str) -> None:
+    """The paper's panel letter in bold at the top left corner, outside the axes (3D axes: inside)."""
+    if hasattr(ax, "zaxis"):
+        ax.text2D(0.0, 1.0, letter, transform=ax.transAxes, fontweight="bold", fontsize=11, ha="left", va="top")
+        return
+    ax.text(-0.02, 1.02, letter, transform=ax.transAxes, fontweight="bold", fontsize=11, ha="right", va="bottom")
 
 # axis labels with the paper's symbols
 LABELS = {

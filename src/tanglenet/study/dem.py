@@ -52,7 +52,7 @@ from ..dem.worker import run_workers
 from ..io import jsonable
 from ..stats import mean_sem
 from ..plotting.dem import dem_panel, lifted_vs_time_panel, observable_vs_time
-from ..plotting.style import new_figure, save_figure
+from ..plotting.style import new_figure, panel_letter, save_figure
 from ..reference import PAPER_ETA_C_RING
 from . import lift_figures as pl
 
@@ -181,8 +181,10 @@ def _figures(out: Path, tables: dict, lifts: dict, *, folders: dict | None = Non
     dem_panel(tables, fig_dir / "dem_time")
     figs["dem_time"] = "figures/dem_time.png"
     fig, axes = new_figure(7.6, 3.2, ncols=2)
-    for ax, col, label in zip(axes, ("eta_alpha", "packing_fraction"), (r"$\eta = n\pi D^3/3$", r"$\phi = n v_p$")):
+    for ax, col, label, letter in zip(axes, ("eta_alpha", "packing_fraction"), (r"$\eta = n\pi D^3/3$", r"$\phi = n v_p$"),
+                                      ("ED8b", "ED8d")):
         observable_vs_time(tables, col, ax)
+        panel_letter(ax, letter)
         ax.set_ylabel(label)
         ax.set_title(f"alpha-shape (radius D) {label}", fontsize="medium")
     save_figure(fig, fig_dir / "dem_packing")

@@ -19,14 +19,14 @@ from ..reference import PAPER_ETA_C_EFF, PAPER_ETA_C_RING, PAPER_EXPONENTS, PAPE
 
 from ..ensembles import load_arrays, load_trials, summarize_arrays
 from ..plotting import networks, percolation, spectra
-from ..plotting.style import new_figure, save_figure
+from ..plotting.style import MODEL_COLORS, new_figure, panel_letter, save_figure
 
 __all__ = ["FIGURES", "write_all_figures", "figure_2", "figure_3", "figure_4", "extended_data_6",
            "extended_data_7", "extended_data_9", "pooled_cluster_sizes", "mean_degree_distributions"]
 
 
 def _tag(ax, letter: str) -> None:
-    ax.text(-0.02, 1.02, letter, transform=ax.transAxes, fontweight="bold", fontsize=11, ha="right", va="bottom")
+    panel_letter(ax, letter)
 
 
 def _csv(out: Path, name: str) -> pd.DataFrame:
@@ -71,10 +71,12 @@ def pooled_cluster_sizes(out, targets=(1.0, 2.1, 3.0, 5.0)) -> dict:
         if key is None:
             continue
         ns = np.asarray(avg[key]["n_s"]["mean"], dtype=float)
+        err = np.asarray(avg[key]["n_s"]["sem"], dtype=float)
         s = np.arange(1, ns.size + 1)
         keep = ns > 0
-        res[rf"$\langle k\rangle = {row['mean_degree']:.2f}$"] = {"s": s[keep], "n_s": ns[keep],
-                                                                  "n": int(row["n"])}
+        res[rf"$\langle k\rangle = {row['mean_degree']:.2f}$"] = {
+            "s": s[keep], "n_s": ns[keep], "n_s_err": err[keep], "n": int(row["n"]),
+            "mean_degree": float(row["mean_degree"]), "giant": float(row["S1"]) * int(row["n"])}
     return res
 
 
@@ -87,7 +89,9 @@ def figure_2(out, results) -> "Figure":
     axes[0].set_title(rf"ring CP, N = {net.get('n')}, $\langle k\rangle$ = {net.get('mean_degree', np.nan):.2f}",
                       fontsize="small")
     networks.degree_distribution(mean_degree_distributions(out), axes[1])
-    axes[1].set_title("ring CP, N = 4000 (DEM curves need the DEM stage)", fontsize="small")
+    ring = _csv(out, "ring_broad_summary.csv")
+    axes[1].set_title(f"ring CP, N = {int(ring['n'].iloc[0])}, standing in for the DEM P(k) before (b) and\n"
+                      "after (c) lifting, which dem_degree_distribution draws", fontsize="small")
     _tag(axes[0], "a")
     _tag(axes[1], "b,c")
     return fig
@@ -99,9 +103,10 @@ def figure_3(out, results) -> "Figure":
     ax = axes.ravel()
     ring = _csv(out, "ring_broad_summary.csv")
     k_half = results.get("ring_broad", {}).get("k_half")
-    percolation.order_parameter(ring, ax[0], k_half=k_half, by=None)
-    percolation.susceptibility(ring, ax[1], by=None)
-    percolation.eccentricity(_csv(out, "ring_eccentricity_summary.csv"), ax[2], by=None,
+    black = [MODEL_COLORS["ring"]]
+    percolation.order_parameter(ring, ax[0], k_half=k_half, by=None, colors=black)
+    percolation.susceptibility(ring, ax[1], by=None, colors=black)
+    percolation.eccentricity(_csv(out, "ring_eccentricity_summary.csv"), ax[2], by=None, colors=black,
                              k_half=k_half if k_half is not None and np.isfinite(k_half) else None)
     sph = _csv(out, "sphere_broad_summary.csv")
     er = _csv(out, "er_broad_summary.csv")
@@ -119,10 +124,13 @@ def figure_3(out, results) -> "Figure":
     curves = {}
     for key, lab in (("fig3g", "N = {n}, walls"), ("tau", "N = {n}, periodic")):
         if key in cs:
-            d = cs[key]
+            d = dict(cs[key])
+            # beyond N/20 lie the largest clusters of the finite system (a bump): markers, no line
+            d["giant"] = 0.1 * int(d["n"])
             curves[lab.format(n=d["n"]) + rf", $\langle k\rangle$={d['mean_degree']:.2f}"] = d
     if curves:
-        percolation.cluster_size_distribution(curves, ax[5], tau=PAPER_TAU)
+        percolation.cluster_size_distribution(curves, ax[5], tau=PAPER_TAU,
+                                              colors=[MODEL_COLORS["ring"], "0.55"][:len(curves)])
     for a, t in zip(ax, "abdefg"):
         _tag(a, t)
     ax[0].set_title("ring CP, N = %d" % int(ring["n"].iloc[0]), fontsize="small")
@@ -182,20 +190,28 @@ def figure_4(out, results) -> "Figure":
 
 
 def extended_data_6(out, results) -> "Figure":
-    """ED Fig. 6a-d (n_s of the ring CP at several <k>) and 6i (total cluster number)."""
-    fig, axes = new_figure(13, 3.6, ncols=3)
+    """ED Fig. 6a-d (n_s of the ring CP model at the four <k> of the paper's panels, the giant
+    cluster's size as a red line) and 6i (total cluster number of ring, sphere and ER)."""
+    fig, axes = new_figure(13, 7.0, nrows=2, ncols=3)
+    ax = axes.ravel()
     pooled = pooled_cluster_sizes(out)
-    items = list(pooled.items())
-    percolation.cluster_size_distribution(dict(items[:2][::-1]), axes[0], tau=PAPER_TAU)  # line anchored at <k> ~ 2.1
-    percolation.cluster_size_distribution(dict(items[2:]), axes[1], tau=None)
+    for a, letter, (label, d) in zip(ax[:4], "abcd", pooled.items()):
+        near = abs(d["mean_degree"] - 2.1) < 0.35  # the paper's s^-tau guide at <k> ~ 2.1
+        percolation.cluster_size_distribution({f"ring CP, N = {d['n']}, {label}": d}, a, tau=PAPER_TAU if near else None,
+                                              colors=[MODEL_COLORS["ring"]],
+                                              giant={label: d["giant"]} if d["giant"] > 50 else None)
+        _tag(a, letter)
     ring = _csv(out, "ring_broad_summary.csv")
     sph = _csv(out, "sphere_broad_summary.csv")
     er = _csv(out, "er_broad_summary.csv")
-    percolation.total_cluster_number(ring, axes[2], label="ring CP", color_index=0)
-    percolation.total_cluster_number(sph[~sph["periodic"]], axes[2], label="sphere CP", color_index=1)
-    percolation.total_cluster_number(er, axes[2], label="ER", color_index=2)
-    for a, t in zip(axes, ["a-b", "c-d", "i"]):
-        _tag(a, t)
+    percolation.total_cluster_number(ring, ax[4], label="ring CP", color_index=0)
+    percolation.total_cluster_number(sph[~sph["periodic"]], ax[4], label="sphere CP", color_index=1)
+    percolation.total_cluster_number(er, ax[4], label="ER", color_index=2)
+    _tag(ax[4], "i")
+    ax[5].set_axis_off()
+    ax[5].text(0.0, 0.9, "not drawn: e-h, j (lifted DEM clusters) and the\nDEM markers of a-d, i: the DEM stage "
+               "computes\nno n_s (see the figure index of the report)", transform=ax[5].transAxes,
+               fontsize="small", va="top")
     return fig
 
 
@@ -214,26 +230,48 @@ def extended_data_7(out, results) -> "Figure":
 
 
 def extended_data_9(out, results) -> "Figure":
-    """ED Fig. 9d-l: P(lambda) of ring CP, sphere CP, ER at three <k>, all clusters and the largest."""
+    """ED Fig. 9d-l: P(lambda) of ring CP (d-f), sphere CP (g-i), ER (j-l) in the paper's column order
+    <k> = 0.70, 0.33, 5.7; all clusters (blue) and the largest (orange), bands: s.e. over samples."""
     ks = [v["target_mean_degree"] for v in results.get("spectra", {}).values() if isinstance(v, dict)
           and v.get("model") == "ring"]
     if not ks:
         raise ValueError("the spectra stage has no results")
-    fig, axes = new_figure(12, 9, nrows=3, ncols=max(len(ks), 1), sharex=False)
+    paper_order = {0.70: 0, 0.33: 1, 5.7: 2}
+    ks = sorted(ks, key=lambda k: (paper_order.get(round(k, 2), 9), k))
+    fig, axes = new_figure(12, 9, nrows=3, ncols=max(len(ks), 1), sharex="col", sharey="col")
     axes = np.atleast_2d(axes)
+    letters = "defghijkl"
     for i, (model, label) in enumerate((("ring", "ring CP"), ("sphere", "sphere CP"), ("er", "ER"))):
         for j, k in enumerate(ks):
             p = Path(out) / "data" / "spectra" / f"{model}_{k:g}.npz"
             if not p.exists():
                 continue
             d = np.load(p)
-            spectra.spectrum_pair({"all": {"bins": d["bins"], "density": d["all"]},
-                                   "largest": {"bins": d["bins"], "density": d["largest"]}}, axes[i, j],
+            parts = {}
+            for key in ("all", "largest"):
+                parts[key] = {"bins": d["bins"], "density": d[key]}
+                if f"{key}_sem" in d and np.isfinite(d[f"{key}_sem"]).any():
+                    parts[key]["error"] = d[f"{key}_sem"]
+            spectra.spectrum_pair(parts, axes[i, j],
                                   title=rf"{label}, $\langle k\rangle$ = {float(d['mean_degree']):.2f} "
-                                        f"({int(d['samples'])} samples)",
-                                  xlim=(-4, 4) if k < 3 else (-5, 9))
+                                        f"({int(d['samples'])} sample{'s' if int(d['samples']) > 1 else ''})", xlim=None)
+            if i < 2:
+                axes[i, j].set_xlabel("")
+            if len(ks) == 3:
+                _tag(axes[i, j], letters[3 * i + j])
             if i == 0 and j == 0:
                 axes[i, j].legend(frameon=False, fontsize="x-small")
+    for j, k in enumerate(ks):  # one x range per column, wide enough for every model's spectrum
+        lo, hi = np.inf, -np.inf
+        for model in ("ring", "sphere", "er"):
+            p = Path(out) / "data" / "spectra" / f"{model}_{k:g}.npz"
+            if p.exists():
+                d = np.load(p)
+                nz = np.flatnonzero(d["all"] > 0)
+                if nz.size:
+                    lo, hi = min(lo, d["bins"][nz[0]]), max(hi, d["bins"][nz[-1] + 1])
+        if np.isfinite(lo):
+            axes[0, j].set_xlim(lo - 0.3, hi + 0.3)
     return fig
 
 

@@ -26,7 +26,7 @@ import pandas as pd
 
 from ..dem.results import (Lift, cluster_table, degree_distributions, effective_density_points, lift_table, load_lift,
                            mean_degree_fits, run_groups, run_observables, time_series)
-from ..plotting.style import LABELS, MARKERS, band, color, new_axes, new_figure, save_figure
+from ..plotting.style import LABELS, MARKERS, MODEL_COLORS, band, color, new_axes, new_figure, panel_letter, save_figure
 from ..reference import PAPER_ETA_C_RING, PAPER_EXPONENTS
 from ..stats import mean_sem
 
@@ -38,7 +38,7 @@ __all__ = ["lifted_vs_time", "lifted_time_panel",
 #: eta_c and exponents of the paper's collapses (Fig. 4c-f; :mod:`tanglenet.reference`).
 PAPER_FSS = {"eta_c": PAPER_ETA_C_RING, **PAPER_EXPONENTS}
 
-_BLACK = "#000000"
+_BLACK = MODEL_COLORS["ring"]  # the ring CP model, black in every figure (the paper's)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -89,9 +89,10 @@ def lifted_vs_time(runs, column: str = "S1", ax=None, *, in_container: bool = Fa
 def lifted_time_panel(runs, *, path=None, in_container: bool = False):
     """Figs. 1f,g,i side by side: lifted S1(t) and chi(t).  Returns the Figure."""
     fig, axes = new_figure(7.6, 3.2, ncols=2)
-    for ax, col in zip(axes, ("S1", "chi")):
+    for ax, col, letter in zip(axes, ("S1", "chi"), ("f,g", "i")):
         lifted_vs_time(runs, col, ax, in_container=in_container)
         ax.set_title(f"lifted clusters: {LABELS[col]}", fontsize="medium")
+        panel_letter(ax, letter)
     return _save(fig, path)
 
 
@@ -105,7 +106,11 @@ def mean_degree_evolution(runs, ax=None, *, fits=True, path=None):
     :func:`mean_degree_fits`, or the dict it returned passed as ``fits``; False: no fits); a
     series with fewer than 3 times gets no curve, and the note under the panel says why.  Returns
     the Axes."""
-    ax = new_axes(ax, width=4.6)
+    note_ax = None
+    if ax is None:  # a figure of its own: the fit notes get a row of their own below the panel
+        fig, (ax, note_ax) = new_figure(6.4, 5.2, nrows=2, gridspec_kw={"height_ratios": [3.2, 1.0]})
+        note_ax.set_axis_off()
+        panel_letter(ax, "d")
     fitted = fits if isinstance(fits, dict) else mean_degree_fits(runs) if fits else {}
     notes = []
     for i, (label, series) in enumerate(time_series(runs, "mean_degree").items()):
@@ -132,8 +137,15 @@ def mean_degree_evolution(runs, ax=None, *, fits=True, path=None):
     ax.set_ylabel(LABELS["mean_degree"])
     ax.legend(frameon=False, fontsize="x-small", loc="best")
     if notes:
+        import textwrap
+
         ax.set_title("curves: Eq. 2, " + r"$k_0+\alpha\ln(1+t/t_0)$", fontsize="small")
-        ax.text(0.0, -0.2, "\n".join(notes), transform=ax.transAxes, fontsize="x-small", va="top", ha="left")
+        # wrapped, so no line runs past the right edge (mathtext counts as its source length: generous)
+        text = "\n".join(textwrap.fill(n, 110, subsequent_indent="    ") for n in notes)
+        if note_ax is not None:
+            note_ax.text(0.0, 1.0, text, transform=note_ax.transAxes, fontsize="x-small", va="top", ha="left")
+        else:
+            ax.text(0.0, -0.2, text, transform=ax.transAxes, fontsize="x-small", va="top", ha="left")
     _save(ax, path)
     return ax
 
@@ -172,6 +184,7 @@ def degree_distribution_panel(runs, axes=None, *, log: bool = False, path=None):
         ax.set_xlabel(LABELS["k"])
         ax.xaxis.set_major_locator(_locator(integer=True))
         ax.set_title(f"{state} network" + (" (before lifting)" if filled else " (after lifting)"), fontsize="medium")
+        panel_letter(ax, "b" if filled else "c")
         ax.legend(frameon=False, fontsize="x-small", title="markers: DEM; curves: Poisson, same ⟨k⟩",
                   title_fontsize="x-small")
         if log:
@@ -230,8 +243,9 @@ def percolation_vs_degree(runs, column: str = "S1", ax=None, *, ring=None, per_r
 def percolation_panel(runs, *, ring=None, path=None):
     """Fig. 3a,b side by side: S1 and chi against <k> (:func:`percolation_vs_degree`).  Returns the Figure."""
     fig, axes = new_figure(8.4, 3.4, ncols=2)
-    for ax, col in zip(axes, ("S1", "chi")):
+    for ax, col, letter in zip(axes, ("S1", "chi"), "ab"):
         percolation_vs_degree(runs, col, ax, ring=ring)
+        panel_letter(ax, letter)
     return _save(fig, path)
 
 
@@ -334,6 +348,8 @@ def vertical_length_panel(runs, *, ring=None, k_half=None, path=None):
     fig, axes = new_figure(8.4, 3.6, ncols=2)
     vertical_length_vs_eccentricity(runs, axes[0])
     largest_vertical_length(runs, axes[1], ring=ring, k_half=k_half)
+    panel_letter(axes[0], "c")
+    panel_letter(axes[1], "d")
     return _save(fig, path)
 
 
@@ -404,6 +420,8 @@ def effective_density_collapse(runs, fits, axes=None, *, eta_c: float = PAPER_FS
     axes[0, 1].set_ylabel(LABELS["chi"])
     axes[1, 0].set_ylabel(r"$S_1\,N^{\beta/\bar\nu}$ (empty), $S_2\,N^{\beta/\bar\nu}$ (filled)")
     axes[1, 1].set_ylabel(r"$\chi\,N^{-\gamma/\bar\nu}$")
+    for a, letter in zip(axes.ravel(), ("ED7e", "ED7f", "4e", "4f")):  # Extended Data Fig. 7e,f; Fig. 4e,f
+        panel_letter(a, letter)
     # a compact legend: colour = (label, N), shape = network
     handles = [Line2D([], [], ls="none", marker="o", color=color(i), label=f"{lab}, N = {n}")
                for i, (lab, n) in enumerate(keys)]
@@ -517,6 +535,8 @@ def lifted_clusters_3d(lift, ax=None, *, clusters: int | list = 6, arrange: str 
     (ax.figure if new else ax).legend(handles=handles, frameon=False, fontsize="x-small", loc="center right")
     all_sizes = lf.clusters["size"].astype(int).tolist()
     shown = ", ".join(f"$s_{{{i + 1}}}$={s}" for i, s in enumerate(sizes))
+    if new:
+        panel_letter(ax, "d")
     ax.set_title(f"θ = {lf.theta:g}°, N = {lf.n}, lifted after t = {lf.t:g} s: first {len(sizes)} of "
                  f"{len(all_sizes)} clusters in lift order ({shown})", fontsize="small")
     _save(ax, path)

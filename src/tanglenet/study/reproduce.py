@@ -492,10 +492,14 @@ def stage_spectra(ctx: Context) -> dict:
                 res.sort(key=lambda t: t[0])
                 dens_all = np.mean([t[1] for t in res], axis=0)
                 dens_big = np.mean([t[2] for t in res], axis=0)
+                # standard errors per bin over the samples (NaN for one sample): the figures' bands
+                sem = (lambda a: np.std(a, axis=0, ddof=1) / np.sqrt(len(a)) if len(a) > 1
+                       else np.full(np.shape(a)[1:], np.nan))
                 kmean = float(np.mean([t[3] for t in res]))
                 path = ctx.path("data", "spectra", f"{key}.npz")
                 write_npz(path, bins=SPECTRUM_BINS, all=dens_all, largest=dens_big, eta=eta, mean_degree=kmean,
-                          samples=len(res))
+                          samples=len(res), all_sem=sem(np.array([t[1] for t in res])),
+                          largest_sem=sem(np.array([t[2] for t in res])))
                 out[key] = {"model": model, "target_mean_degree": k, "eta": eta, "mean_degree": kmean,
                             "samples": len(res)}
             bar.close()
