@@ -21,8 +21,9 @@ OKABE_ITO = {
     "black": "#000000", "orange": "#E69F00", "sky_blue": "#56B4E9", "bluish_green": "#009E73",
     "yellow": "#F0E442", "blue": "#0072B2", "vermillion": "#D55E00", "reddish_purple": "#CC79A7",
 }
-# order used for series (yellow last: weak on white)
-_CYCLE = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442"]
+# order used for series (yellow last: weak on white; no black: black is the ring CP model; #882255 is
+# Tol's wine, the one colour not from Okabe & Ito)
+_CYCLE = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#882255", "#F0E442"]
 MARKERS = ["o", "s", "^", "D", "v", "P", "X", "<"]
 
 #: One colour per model in every figure, the paper's where it says (Fig. 3: "black curves: ring CP

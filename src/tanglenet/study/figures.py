@@ -18,11 +18,13 @@ import pandas as pd
 from ..reference import PAPER_ETA_C_EFF, PAPER_ETA_C_RING, PAPER_EXPONENTS, PAPER_TAU
 
 from ..ensembles import load_arrays, load_trials, summarize_arrays
+from ..experiment.weights import summarize_weights
+from ..plotting import experiment as experiment_plots
 from ..plotting import networks, percolation, spectra
 from ..plotting.style import MODEL_COLORS, new_figure, panel_letter, save_figure
 
 __all__ = ["FIGURES", "write_all_figures", "figure_2", "figure_3", "figure_4", "extended_data_6",
-           "extended_data_7", "extended_data_9", "pooled_cluster_sizes", "mean_degree_distributions"]
+           "extended_data_7", "extended_data_9", "experiment_example", "EXAMPLE_MIN_MASS_G", "pooled_cluster_sizes", "mean_degree_distributions"]
 
 
 def _tag(ax, letter: str) -> None:
@@ -275,6 +277,38 @@ def extended_data_9(out, results) -> "Figure":
     return fig
 
 
+#: The example table has N = 300 particles: the paper's 3.5 g cut would be ~21 particles (7 % of N,
+#: every early cluster dropped; paper: 0.5 % of N = 4000), so the example is summarised with 0.5 g
+#: (3 particles), as its README suggests.
+EXAMPLE_MIN_MASS_G = 0.5
+
+
+def experiment_example(out, results) -> "Figure":
+    """Fig. 1e, h, j and Extended Data Fig. 1b-e drawn from the bundled SIMULATED example table
+    (``tanglenet/data/SIMULATED_cluster_weights.csv``: ring-model samples, NOT measured data), with
+    the renderers ``tanglenet experiment summarize`` uses; every panel says SIMULATED."""
+    import json
+    from importlib import resources
+
+    data = resources.files("tanglenet") / "data"
+    meta = json.loads((data / "SIMULATED_cluster_weights.json").read_text())
+    with resources.as_file(data / "SIMULATED_cluster_weights.csv") as table:
+        res = summarize_weights(table, particle_mass_g={float(k): v for k, v in meta["particle_mass_g"].items()},
+                                n_particles=int(meta["n_particles"]), min_mass_g=EXAMPLE_MIN_MASS_G)
+    fig, axes = new_figure(11, 7.4, nrows=2, ncols=2)
+    ax = axes.ravel()
+    experiment_plots.s1_evolution(res, ax[0])
+    experiment_plots.chi_evolution(res, ax[1])
+    experiment_plots.s1_heatmap(res, ax[2])
+    experiment_plots.s1_trials(res, ax[3])
+    for a, letter, what in zip(ax, ("1e", "1h", "1j", "ED1b,c"), ("S1(t)", "chi(t)", "S1(t, theta)", "S1 per trial")):
+        panel_letter(a, letter)
+        a.set_title(f"SIMULATED EXAMPLE DATA — {what}", fontsize="small", color="#D55E00", fontweight="bold")
+    fig.suptitle(f"SIMULATED EXAMPLE DATA (ring CP model, N = {meta['n_particles']}, not measured): "
+                 f"clusters under {EXAMPLE_MIN_MASS_G:g} g dropped", fontsize="small", color="#D55E00")
+    return fig
+
+
 FIGURES = {
     "fig2_network_degree": figure_2,
     "fig3_cp_comparison": figure_3,
@@ -282,6 +316,7 @@ FIGURES = {
     "ed_fig6_cluster_sizes": extended_data_6,
     "ed_fig7_finite_size": extended_data_7,
     "ed_fig9_spectra": extended_data_9,
+    "fig1_experiment_SIMULATED": experiment_example,
 }
 """File stem -> figure builder, in report order."""
 

@@ -25,7 +25,7 @@ from ..stats import weighted_least_squares
 #: Reference values of the comparison table: (paper, literature, literature source).
 PAPER = report_references()
 
-__all__ = ["report_rows", "write_report"]
+__all__ = ["report_rows", "write_report", "figure_index", "FIGURE_INDEX"]
 
 C_DEGREES = (2.1, 5.7)
 _PAPER_EXPONENTS_TEXT = "({beta:.2f}, {gamma:.2f}, {nu_bar:.2f})".format(**PAPER_EXPONENTS)
@@ -266,8 +266,15 @@ FIGURE_TEXT = {
     "ed_fig7_finite_size": "Extended Data Fig. 7 — S1, S2, chi against eta for each N (red line: eta_c) and chi "
                            f"against |eta - eta_c^eff| with eta_c^eff = {PAPER_ETA_C_EFF:g} and the slope -gamma = -{PAPER_EXPONENTS['gamma']:g}.",
     "ed_fig9_spectra": "Extended Data Fig. 9d-l — adjacency spectra P(lambda) (unit area, bin width 0.2) of the "
-                       "ring CP, sphere CP and ER models at <k> = 0.33, 0.70, 5.7; blue: all clusters, orange: the "
-                       "largest cluster.",
+                       "ring CP (d-f), sphere CP (g-i) and ER (j-l) models at <k> = 0.70, 0.33, 5.7 (the paper's "
+                       "column order); blue: all clusters, orange: the largest cluster; bands: standard error over "
+                       "the samples (none for one sample).",
+    "fig1_experiment_SIMULATED": "Fig. 1e, h, j and Extended Data Fig. 1b,c from the bundled **SIMULATED EXAMPLE "
+                                 "DATA** (tanglenet/data/SIMULATED_cluster_weights.csv: ring CP samples, N = 300, "
+                                 "NOT measured): S1(t) and chi(t) per angle with standard-error bands, the heat map "
+                                 "of S1 over (t, theta), and S1 of every trial; summarised as `tanglenet experiment "
+                                 "summarize` does, with clusters under 0.5 g dropped (the paper's 3.5 g would be 7 % "
+                                 "of N = 300).",
 }
 
 
@@ -317,6 +324,158 @@ DEM_FIGURE_TEXT = {
                      "circle of a C-particle's centreline (radius D/2) where its cluster was completed, the clusters "
                      "hung side by side from their hooked particle (grey line) (Fig. 1d).",
 }
+
+
+#: Every panel of the paper's Figs. 1-4 and Extended Data Figs. 1-10 (from the captions of the LaTeX
+#: source): (panel, what it shows, [(file stem, panel label in that file), ...] that draw it or
+#: its stand-in, why it is not drawn when no file does).  The report resolves the stems against
+#: the figures this run wrote (``figures/``, ``dem/figures/``).
+FIGURE_INDEX = [
+    ("Fig. 1a-c", "photographs of the C-particles, the container and lifted clusters", [],
+     "photographs of the experiment (no data to draw)"),
+    ("Fig. 1d", "DEM clusters lifted one by one (theta 20, N 4000, t 53 s)", [("dem_lifted_3d", "d")],
+     "needs a DEM lift (the dem stage)"),
+    ("Fig. 1e", "experiment: S1(t) of the largest lifted cluster", [("fig1_experiment_SIMULATED", "1e")],
+     "no experiment table"),
+    ("Fig. 1f,g", "DEM: lifted S1(t)", [("dem_lifted_time", "f,g"), ("dem_time", "1f,g (in-container)"),
+                                        ("dem_shipped_time", "1f,g (in-container)")],
+     "lifted S1(t) needs DEM lifts at two or more times; in-container S1(t) stands in"),
+    ("Fig. 1h", "experiment: chi(t)", [("fig1_experiment_SIMULATED", "1h")], "no experiment table"),
+    ("Fig. 1i", "DEM: lifted chi(t)", [("dem_lifted_time", "i"), ("dem_time", "1i (in-container)"),
+                                      ("dem_shipped_time", "1i (in-container)")],
+     "lifted chi(t) needs DEM lifts at two or more times; in-container chi(t) stands in"),
+    ("Fig. 1j", "heat map of lifted S1 over theta and t", [("fig1_experiment_SIMULATED", "1j")],
+     "no experiment table"),
+    ("Fig. 2a", "network drawing of the lifted DEM clusters", [("fig2_network_degree", "a (ring CP stand-in)")],
+     "the DEM stage draws no network: a ring CP network stands in"),
+    ("Fig. 2b,c", "DEM P(k) before / after lifting vs Poisson", [("dem_degree_distribution", "b, c"),
+                                                                ("dem_shipped_degree_distribution", "b, c"),
+                                                                ("fig2_network_degree", "b,c (ring CP stand-in)")],
+     "needs DEM lifts"),
+    ("Fig. 2d", "<k>(t) in-container and lifted with the Eq. 2 fits", [("dem_degree_time", "d"),
+                                                                      ("dem_shipped_degree_time", "d (in-container)")],
+     "the shipped runs hold no lifts: in-container <k>(t) only"),
+    ("Fig. 3a", "S1(<k>): DEM in-container and lifted on the ring CP curve", [("fig3_cp_comparison", "a"),
+                                                                            ("dem_percolation", "a"),
+                                                                            ("dem_shipped_percolation", "a")], ""),
+    ("Fig. 3a inset", "k_1/2 of the lifted networks against theta", [],
+     "needs lifted S1(<k>) curves at several angles (the quick DEM run lifts two angles once)"),
+    ("Fig. 3b", "chi(<k>), DEM and ring CP", [("fig3_cp_comparison", "b"), ("dem_percolation", "b"),
+                                             ("dem_shipped_percolation", "b")], ""),
+    ("Fig. 3b inset", "chi peak height of the lifted networks against theta", [],
+     "needs lifted chi(<k>) curves at several angles"),
+    ("Fig. 3c", "L_z/D of the largest lifted cluster vs its eccentricity", [("dem_vertical_length", "c"),
+                                                                          ("dem_shipped_vertical_length", "c")],
+     "needs DEM lifts"),
+    ("Fig. 3d", "L_z/D vs <k>/k_1/2 and the ring CP mean eccentricity", [("fig3_cp_comparison", "d"),
+                                                                        ("dem_vertical_length", "d"),
+                                                                        ("dem_shipped_vertical_length", "d")], ""),
+    ("Fig. 3e", "C(<k>): DEM, ring CP, sphere CP (and ER)", [("fig3_cp_comparison", "e (models only)")],
+     "the DEM stage computes no clustering coefficient"),
+    ("Fig. 3f", "adjacency spectra at equal <k>: DEM area, ring CP and ER outlines",
+     [("fig3_cp_comparison", "f (models only)")], "the DEM stage computes no spectra"),
+    ("Fig. 3g", "n_s ~ s^-tau near <k> = 2.1: DEM, experiment, ring CP", [("fig3_cp_comparison", "g (ring CP only)")],
+     "the DEM stage computes no n_s"),
+    ("Fig. 4a", "<k> against eta per N with the eta(<k>) fits", [("fig4_finite_size_scaling", "a")], ""),
+    ("Fig. 4b", "S2/S1 crossing (inset: zoom)", [("fig4_finite_size_scaling", "b (and b': single pass)")], ""),
+    ("Fig. 4c", "collapse of S1 (empty) and S2 (filled)", [("fig4_finite_size_scaling", "c")], ""),
+    ("Fig. 4d", "collapse of chi", [("fig4_finite_size_scaling", "d")], ""),
+    ("Fig. 4e,f", "DEM lifted collapses, N 500 / 1400 / 4000", [("dem_fss", "4e, 4f"), ("dem_shipped_fss", "4e, 4f")],
+     "needs DEM runs at several N inside the range of the eta(<k>; N) fits"),
+    ("ED Fig. 1a", "experimental setup (drawing)", [], "a drawing of the apparatus (no data)"),
+    ("ED Fig. 1b,c", "experiment: S1(t) of every trial", [("fig1_experiment_SIMULATED", "ED1b,c")],
+     "no experiment table"),
+    ("ED Fig. 1d,e", "DEM: S1(t) of every trial (1688 trials)", [],
+     "needs many DEM lifts per (theta, t); the quick DEM run lifts once per angle"),
+    ("ED Fig. 1f,g", "S1(theta) at fixed t, experiment and DEM", [],
+     "needs S1 at several angles at one t (the example table has two angles, the quick DEM run one lift each)"),
+    ("ED Fig. 2a-h", "DEM P(k) before / after lifting at theta 20, 72, 98, 112", [("dem_degree_distribution", "b, c"),
+                                                                               ("dem_shipped_degree_distribution", "b, c")],
+     "needs DEM lifts"),
+    ("ED Fig. 3a-c", "Eq. 2 fit parameters k0, alpha, t0 against theta", [("dem_shipped_degree_time", "d (values in the notes)"),
+                                                                         ("dem_degree_time", "d (values in the notes)")],
+     "needs <k>(t) at several angles"),
+    ("ED Fig. 3d-h", "<k>(t) of every trial, before / after lifting", [("dem_shipped_degree_time", "d (means)")],
+     "per-trial <k>(t) curves are not drawn (the means are)"),
+    ("ED Fig. 4a-d", "S1, chi vs <k> per DEM trial (in-container, lifted)", [("dem_percolation", "a, b (dots: trials)"),
+                                                                           ("dem_shipped_percolation", "a, b (dots: seeds)")],
+     "needs DEM runs"),
+    ("ED Fig. 4e,f", "S1, chi against (<k> - k_1/2)/k_1/2", [],
+     "needs lifted curves at several angles to rescale"),
+    ("ED Fig. 5a", "experiment: L_z(t)", [], "no measured L_z in the example table"),
+    ("ED Fig. 5b", "width W of the largest lifted cluster vs (<k> - k_1/2)/k_1/2", [],
+     "largest_W is in the DEM lift table, but no figure draws it yet"),
+    ("ED Fig. 6a-d", "in-container n_s against the ring CP curves; giant clusters isolated (red line)",
+     [("ed_fig6_cluster_sizes", "a-d (ring CP only)")], "the DEM stage computes no n_s"),
+    ("ED Fig. 6e-h", "lifted n_s against the ring CP curves", [], "the DEM stage computes no n_s of lifted clusters"),
+    ("ED Fig. 6i", "sum n_s against <k>, in-container", [("ed_fig6_cluster_sizes", "i (models only)")], ""),
+    ("ED Fig. 6j", "sum n_s against <k>, lifted", [], "the DEM stage computes no n_s of lifted clusters"),
+    ("ED Fig. 7a-c", "S1, S2, chi against eta per N (red line: eta_c)", [("ed_fig7_finite_size", "a-c")], ""),
+    ("ED Fig. 7d", "chi against abs(eta - eta_c^eff): two parallel branches", [("ed_fig7_finite_size", "d")], ""),
+    ("ED Fig. 7e,f", "DEM lifted S1, S2, chi against eta_eff", [("dem_fss", "ED7e, ED7f"), ("dem_shipped_fss", "ED7e, ED7f")],
+     "needs DEM runs inside the range of the eta(<k>; N) fits"),
+    ("ED Fig. 8a", "alpha shape of a packing (3D rendering)", [], "a 3D rendering of the alpha shape is not drawn"),
+    ("ED Fig. 8b,c", "eta(t) from the alpha-shape volume", [("dem_packing", "ED8b")], "needs the dem stage"),
+    ("ED Fig. 8d", "packing fraction phi(t)", [("dem_packing", "ED8d")], "needs the dem stage"),
+    ("ED Fig. 8e", "eta against <k> in the container", [], "not drawn yet (eta_alpha and <k> are in the DEM table)"),
+    ("ED Fig. 9a-c", "DEM lifted spectra at <k> 0.70, 0.33, 5.7", [], "the DEM stage computes no spectra"),
+    ("ED Fig. 9d-l", "ring CP, sphere CP, ER spectra (all clusters, largest)", [("ed_fig9_spectra", "d-l")], ""),
+    ("ED Fig. 9m-o", "symmetric motifs (sketches)", [], "schematic drawings (no data)"),
+    ("ED Fig. 10a,b", "geometry of two Hopf-linked rings (sketch)", [], "a geometric sketch (no data)"),
+]
+
+
+def _figure_files(results: dict) -> tuple[dict, dict]:
+    """({stem: PNG path relative to the run folder} of every figure this run wrote,
+    {stem: why it was not drawn})."""
+    files, skipped = {}, {}
+    for stem, ref in results.get("figures", {}).get("figures", {}).items():
+        (files if str(ref).endswith(".png") else skipped)[stem] = str(ref)
+    for key in ("dem", "dem_shipped"):
+        st = results.get(key, {})
+        files.update({k: str(v) for k, v in (st.get("figures") or {}).items()})
+        skipped.update({k: str(v) for k, v in (st.get("figures_skipped") or {}).items()})
+    return files, skipped
+
+
+def _link(path: str, out: Path | None = None) -> str:
+    """A Markdown link to a PNG, and to the PDF beside it when there is one."""
+    pdf = path[:-4] + ".pdf"
+    has_pdf = out is None or (Path(out) / pdf).exists()
+    return f"[{Path(path).name}]({path})" + (f" ([PDF]({pdf}))" if has_pdf else "")
+
+
+def figure_index(out, results: dict) -> tuple[list[str], list[str]]:
+    """The report's figure index: Markdown lines of a table with every panel of the paper's Figs. 1-4
+    and Extended Data Figs. 1-10, the file of this run that draws it (or its stand-in) and which
+    panel of it, or "not drawn" with the reason; then every figure file of the run.  Returns
+    (lines, figure file paths relative to ``out``)."""
+    out = Path(out)
+    files, skipped = _figure_files(results)
+    lines = ["Every panel of the paper's figures and the file of this run that draws it (or its stand-in); "
+             "SIMULATED marks the bundled example table, which is ring-model output, not measured data.", "",
+             "| paper panel | what the paper shows | drawn in (panel) | not drawn because |", "|---|---|---|---|"]
+    for panel, what, where, why in FIGURE_INDEX:
+        drawn = [f"{_link(files[stem], out)} ({label})" for stem, label in where if stem in files]
+        reasons = [f"{stem}: {skipped[stem]}" for stem, _ in where if stem in skipped and stem not in files]
+        if drawn:
+            # a stand-in or a partial counterpart says what is missing; a SIMULATED one says so
+            words = ("stand-in", "only", "means", "notes", "in-container")
+            full = any(stem in files and not any(w in label for w in words) for stem, label in where)
+            note = why if not full and why else ""
+            if any("SIMULATED" in stem for stem, _ in where if stem in files):
+                note = "SIMULATED EXAMPLE DATA (ring CP model), not measured"
+            lines.append(f"| {panel} | {what} | {'; '.join(drawn)} | {note or '—'} |")
+        else:
+            lines.append(f"| {panel} | {what} | not drawn | {'; '.join(reasons) or why} |")
+    listed = {stem for _, _, where, _ in FIGURE_INDEX for stem, _ in where}
+    extra = sorted(set(files) - listed)
+    paths = sorted(files.values())
+    lines += ["", f"All {len(paths)} figure files of this run (PNG; the PDF beside each):", ""]
+    lines += [f"- {_link(p, out)}" + (" (not a panel of the paper)" if Path(p).stem in extra else "") for p in paths]
+    if skipped:
+        lines += ["", "Figures not drawn in this run:", ""] + [f"- {stem}: {why}" for stem, why in sorted(skipped.items())]
+    return lines, paths
 
 
 def _dem_table(dem: dict) -> list[str]:
@@ -390,7 +549,9 @@ def write_report(out, results: dict, *, scale, root: int) -> dict:
     head = [
         "# tanglenet reproduce — report",
         "",
-        f"Kim, Wu & Han, *Percolation transition in entangled granular networks*: the Monte Carlo study, rerun by tanglenet "
+        f"Kim, Wu & Han, *Percolation transition in entangled granular networks* (Nat. Commun. 2025, "
+        f"doi [10.1038/s41467-025-66228-3](https://doi.org/10.1038/s41467-025-66228-3); arXiv 2509.00216): "
+        f"the Monte Carlo study, rerun by tanglenet "
         f"{__version__} (git {git_revision() or 'unknown'}) on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.",
         "",
         f"- scale: **{scale.name}** — {scale.note}",
@@ -414,24 +575,29 @@ def write_report(out, results: dict, *, scale, root: int) -> dict:
                       _notes_md(rows), "", "## Findings", ""] + [f"- {f}" for f in findings]
     if missing:
         body_md += [f"- not available in this run: {', '.join(missing)}"]
+    index_lines, figure_files = figure_index(out, results)
+    body_md += ["", "## Figure index", ""] + index_lines
     body_md += ["", "## Figures", ""]
+
+    def pdf_link(ref):
+        return [f"([PDF]({ref[:-4]}.pdf))"] if (out / f"{ref[:-4]}.pdf").exists() else []
+
     for stem, text in FIGURE_TEXT.items():
         ref = figs.get(stem, "not built")
         body_md += [f"### {stem}", "", text, ""]
-        body_md += [f"![{stem}]({ref})", f"([PDF]({ref[:-4]}.pdf))", ""] if str(ref).endswith(".png") else \
+        body_md += [f"![{stem}]({ref})"] + pdf_link(ref) + [""] if str(ref).endswith(".png") else \
             [f"*not available: {ref}*", ""]
     sections = _dem_sections(results)
     for title, table, dem_figs, skipped in sections:
         body_md += [f"## {title}", ""] + table + [""]
         for stem, ref in dem_figs.items():
-            body_md += [f"### {stem}", "", DEM_FIGURE_TEXT.get(stem, stem), "", f"![{stem}]({ref})",
-                        f"([PDF]({ref[:-4]}.pdf))", ""]
+            body_md += [f"### {stem}", "", DEM_FIGURE_TEXT.get(stem, stem), "", f"![{stem}]({ref})"] + pdf_link(ref) + [""]
         if skipped:
             body_md += ["### DEM figures not drawn", ""] + [f"- {stem}: {why}" for stem, why in skipped.items()] + [""]
     md = "\n".join(body_md) + "\n"
     atomic_write_text(out / "report.md", md)
     atomic_write_text(out / "report.html", _html(md, out))
-    return {"report_md": "report.md", "report_html": "report.html", "rows": rows}
+    return {"report_md": "report.md", "report_html": "report.html", "rows": rows, "figure_files": figure_files}
 
 
 def _html(md: str, out: Path) -> str:
