@@ -35,10 +35,10 @@ def spectrum(result, ax=None, *, filled: bool = True, color: str = "#56B4E9", la
     return ax
 
 
-def spectra_comparison(result: dict, ax=None, *, log: bool = True, xlim=(-4.5, 6.5)):
+def spectra_comparison(result: dict, ax=None, *, log: bool = True, xlim=None):
     r"""Fig. 3f: spectra at the same :math:`\langle k\rangle`; a label starting with "DEM" (the paper's lifted
     C-particles) is a blue area, every model an outline in its colour (ring CP black, ER red;
-    :data:`~tanglenet.plotting.style.MODEL_COLORS`)."""
+    :data:`~tanglenet.plotting.style.MODEL_COLORS`).  ``xlim``: default, every non-empty bin."""
     ax = new_axes(ax)
     for label, sd in result.items():
         word = str(label).split()[0].strip(",;:").lower()
@@ -49,6 +49,14 @@ def spectra_comparison(result: dict, ax=None, *, log: bool = True, xlim=(-4.5, 6
             ax.patches[-1].set_linestyle(MODEL_STYLES.get(word, "-"))
     if log:
         ax.set_yscale("log")
+    if xlim is None:
+        lo, hi = np.inf, -np.inf
+        for sd in result.values():
+            bins, dens = _get(sd, "bins"), _get(sd, "density")
+            nz = np.flatnonzero(dens > 0)
+            if nz.size:
+                lo, hi = min(lo, bins[nz[0]]), max(hi, bins[nz[-1] + 1])
+        xlim = (lo - 0.2, hi + 0.2) if np.isfinite(lo) else None
     if xlim:
         ax.set_xlim(*xlim)
     ax.legend(frameon=False, fontsize="small")

@@ -199,9 +199,13 @@ def extended_data_6(out, results) -> "Figure":
     pooled = pooled_cluster_sizes(out)
     for a, letter, (label, d) in zip(ax[:4], "abcd", pooled.items()):
         near = abs(d["mean_degree"] - 2.1) < 0.35  # the paper's s^-tau guide at <k> ~ 2.1
+        # a giant cluster (S1 >= 1/2, the paper's panels c, d): a lone marker and a red line at its size
+        giant = d["giant"] >= 0.5 * d["n"]
+        if not giant:
+            d = {k: v for k, v in d.items() if k != "giant"}
         percolation.cluster_size_distribution({f"ring CP, N = {d['n']}, {label}": d}, a, tau=PAPER_TAU if near else None,
                                               colors=[MODEL_COLORS["ring"]],
-                                              giant={label: d["giant"]} if d["giant"] > 50 else None)
+                                              giant={label: d["giant"]} if giant else None)
         _tag(a, letter)
     ring = _csv(out, "ring_broad_summary.csv")
     sph = _csv(out, "sphere_broad_summary.csv")

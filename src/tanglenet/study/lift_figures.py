@@ -142,8 +142,9 @@ def mean_degree_evolution(runs, ax=None, *, fits=True, path=None):
         ax.set_title("curves: Eq. 2, " + r"$k_0+\alpha\ln(1+t/t_0)$", fontsize="small")
         # wrapped, so no line runs past the right edge (mathtext counts as its source length: generous)
         text = "\n".join(textwrap.fill(n, 110, subsequent_indent="    ") for n in notes)
-        if note_ax is not None:
-            note_ax.text(0.0, 1.0, text, transform=note_ax.transAxes, fontsize="x-small", va="top", ha="left")
+        if note_ax is not None:  # an annotation of the panel (in ax.texts), placed in the note row
+            ax.annotate(text, xy=(0.0, 1.0), xycoords=note_ax.transAxes, fontsize="x-small", va="top", ha="left",
+                        annotation_clip=False)
         else:
             ax.text(0.0, -0.2, text, transform=ax.transAxes, fontsize="x-small", va="top", ha="left")
     _save(ax, path)
