@@ -170,6 +170,7 @@ def figure_4(out, results) -> "Figure":
     percolation.collapse(win, ax[3], eta_c=eta_c, observable="S1")
     percolation.collapse(win, ax[3], eta_c=eta_c, observable="S2")
     ax[3].set_ylabel(r"$S_i\,N^{\beta/\bar\nu}$")
+    ax[3].legend(frameon=False, fontsize="small", title=r"empty: $S_1$, filled: $S_2$", title_fontsize="small")
     exps = "({beta:.2f}, {gamma:.2f}, {nu_bar:.2f})".format(**PAPER_EXPONENTS)
     ax[3].set_title(rf"$\eta_c$ = {eta_c:.4f}, $(\beta, \gamma, \bar\nu)$ = {exps}", fontsize="small")
     percolation.collapse(win, ax[4], eta_c=eta_c, observable="chi")
@@ -201,8 +202,8 @@ def extended_data_6(out, results) -> "Figure":
         near = abs(d["mean_degree"] - 2.1) < 0.35  # the paper's s^-tau guide at <k> ~ 2.1
         # a giant cluster (S1 >= 1/2, the paper's panels c, d): a lone marker and a red line at its size
         giant = d["giant"] >= 0.5 * d["n"]
-        if not giant:
-            d = {k: v for k, v in d.items() if k != "giant"}
+        if not giant:  # no giant cluster: as in Fig. 3g, the line stops at N/20 (beyond: the finite system's largest)
+            d = dict(d, giant=0.1 * d["n"])
         percolation.cluster_size_distribution({f"ring CP, N = {d['n']}, {label}": d}, a, tau=PAPER_TAU if near else None,
                                               colors=[MODEL_COLORS["ring"]],
                                               giant={label: d["giant"]} if giant else None)
