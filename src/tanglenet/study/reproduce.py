@@ -45,13 +45,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from tqdm.auto import tqdm
-
 from ..ensembles import NZSpec, SweepSpec, load_trials, run_nz, run_sweep, summarize
-from ..fss import (collapse, excluded_volume_mc, fit_collapse, fit_collapse_systematics, fit_density_vs_degree, fit_tau_corrected,
+from ..fss import (collapse, excluded_volume_mc, fit_collapse_systematics, fit_density_vs_degree, fit_tau_corrected,
                    nz_ratio_threshold, ratio_threshold, spanning_threshold, wrapping_threshold)
 from ..io import check_output_folder, jsonable, read_json, write_json, write_manifest, write_npz, write_table
 from ..models import sample
+from ..progress import progress_bar
 from ..observables import adjacency_eigenvalues, fit_cluster_exponent, spectral_density
 from ..random import resolve_entropy
 from ..reference import EXPONENTS_3D, PAPER_ETA_C_RING, PAPER_EXPONENTS, report_references, value
@@ -174,7 +173,7 @@ class Context:
 
 
 def _tqdm(ctx: Context, total: int, desc: str):
-    return tqdm(total=total, desc=desc, unit="trial", disable=not ctx.progress, dynamic_ncols=True, leave=False)
+    return progress_bar(total=total, desc=desc, unit="trial", enabled=ctx.progress, leave=False)
 
 
 def _sweep(ctx: Context, name: str, spec):
@@ -515,10 +514,14 @@ def stage_spectra(ctx: Context) -> dict:
                 res.sort(key=lambda t: t[0])
                 dens_all = np.mean([t[1] for t in res], axis=0)
                 dens_big = np.mean([t[2] for t in res], axis=0)
+                # standard errors per bin over the samples (NaN for one sample): the figures' bands
+                sem = (lambda a: np.std(a, axis=0, ddof=1) / np.sqrt(len(a)) if len(a) > 1
+                       else np.full(np.shape(a)[1:], np.nan))
                 kmean = float(np.mean([t[3] for t in res]))
                 path = ctx.path("data", "spectra", f"{key}.npz")
                 write_npz(path, bins=SPECTRUM_BINS, all=dens_all, largest=dens_big, eta=eta, mean_degree=kmean,
-                          samples=len(res))
+                          samples=len(res), all_sem=sem(np.array([t[1] for t in res])),
+                          largest_sem=sem(np.array([t[2] for t in res])))
                 out[key] = {"model": model, "target_mean_degree": k, "eta": eta, "mean_degree": kmean,
                             "samples": len(res)}
             bar.close()
@@ -710,6 +713,11 @@ def run_reproduce(out, *, scale: str | Scale = "quick", workers: int | None = No
     if workers is None:
         workers = os.cpu_count() or 1
     ctx = Context(out=out, scale=sc, root=root, workers=int(workers), progress=progress)
+    # the seed first, always (also with progress off): a run that is stopped can be rerun exactly
+    sys.stderr.write(f"tanglenet reproduce: scale {sc.name}, seed (root entropy) {root}"
+                     f"{' (resumed)' if man is not None else ''}, {ctx.workers} worker(s), into {out}; "
+                     f"rerun the same with --seed {root}\n")
+    sys.stderr.flush()
     t_start = time.monotonic()
     total_share = sum(w for name, _, w in STAGES if name in chosen) or 1.0
     done_share = 0.0
