@@ -169,6 +169,8 @@ def test_missing_inputs_are_reported_not_raised(tmp_path):
 
     out = write_all_figures(tmp_path, {})
     assert set(out) == set(FIGURES)
+    # the experiment panels come from the bundled (simulated) example table, not from the stages
+    assert out.pop("fig1_experiment_SIMULATED").endswith(".png")
     assert all(v.startswith("error:") for v in out.values())
 
 

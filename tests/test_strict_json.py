@@ -147,7 +147,11 @@ def test_a_reproduce_run_resumes_from_old_and_new_stage_files(tmp_path, variant)
     c = res["collapse"]
     assert math.isnan(c["eta_c_used_err"]) and c["fit_beta"]["beta_err"] == INF and c["fit_beta"]["chi2"] == -INF
     ctx = Context(out=out, scale=SCALES["tiny"], root=5, workers=1, progress=False, results=res)
-    assert _periodic_ring_threshold(ctx) == (2.09, 0.02, "periodic wrapping (crossing)")
+    # the headline periodic estimator is the mean wrapping density: NaN in these files, so skipped
+    e, de, label = _periodic_ring_threshold(ctx)
+    assert math.isnan(e) and de == INF and label == ""
+    res["nz_periodic"]["ring"]["mean"] = {"eta_c": 2.1, "eta_c_err": 0.01}
+    assert _periodic_ring_threshold(ctx) == (2.1, 0.01, "periodic wrapping (mean)")
 
 
 # ------------------------------------------------------------------------------------ the commands
