@@ -68,7 +68,7 @@ def test_links_equals_the_command_line_and_brute_force(rng, tmp_path, capsys):
     cfg = tmp_path / "config.csv"
     pd.DataFrame(np.hstack([pos, nrm]), columns=["x", "y", "z", "nx", "ny", "nz"]).to_csv(cfg, index=False)
     for periodic in (False, True):
-        args = ["links", str(cfg), "--out", str(tmp_path / "e.csv"), "--box", str(length)]
+        args = ["links", str(cfg), "--out", str(tmp_path / "e.csv"), "--box", str(length), "--force"]
         cli_json(args + (["--periodic"] if periodic else []), capsys)
         cli_edges = pd.read_csv(tmp_path / "e.csv")[["i", "j"]].to_numpy()
         net = tn.links(cfg, box=length, periodic=periodic)
@@ -78,7 +78,7 @@ def test_links_equals_the_command_line_and_brute_force(rng, tmp_path, capsys):
         assert {tuple(sorted(p)) for p in brute.tolist()} == {tuple(p) for p in net.edges.tolist()}
         assert np.array_equal(tn.links(pos, nrm, box=Box.cube(length), periodic=periodic).edges, net.edges)
     # default box: the bounding region of the centres, as the command does
-    cli_json(["links", str(cfg), "--out", str(tmp_path / "e.csv")], capsys)
+    cli_json(["links", str(cfg), "--out", str(tmp_path / "e.csv"), "--force"], capsys)
     assert np.array_equal(tn.links(pos, nrm).edges, pd.read_csv(tmp_path / "e.csv")[["i", "j"]].to_numpy())
 
 

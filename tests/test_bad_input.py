@@ -140,6 +140,8 @@ CASES = [
     ("links-over-input", ["links", "cfg.csv", "--out", "cfg.csv"], 2, "is the input cfg.csv"),
     ("links-into-folder", ["links", "cfg.csv", "--out", "junk"], 2, "is a folder"),
     ("links-into-result", ["links", "cfg.csv", "--out", "R/x/edges.csv"], 2, "result folder"),
+    ("links-over-unrelated-file", ["links", "cfg.csv", "--out", "junk/notes.txt"], 2,
+     "junk/notes.txt exists; give another file name, or --force"),
     ("exp-summarize-over-input", ["experiment", "summarize", "d/trials.csv", "--out", "d", "--no-figures"], 2,
      "contains the input d/trials.csv"),
     ("fit-evolution-over-input", ["experiment", "fit-evolution", "d/series.csv", "--out", "d", "--no-figures"], 2,

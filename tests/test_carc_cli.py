@@ -65,14 +65,14 @@ def test_links_arc_criterion_round_trip(criterion, tmp_path, capsys):
     u = df[["ux", "uy", "uz"]].to_numpy()
     box = Box.cube(4.0)
     for extra, theta in (([], df["theta"].to_numpy()), (["--theta", "72"], 72.0)):
-        code, _, _ = run(["links", str(cfg), "--out", str(out), "--box", "4.0", "--criterion", criterion, *extra],
-                         capsys)
+        code, _, _ = run(["links", str(cfg), "--out", str(out), "--box", "4.0", "--criterion", criterion, *extra,
+                          "--force"], capsys)
         assert code == 0
         ori = arc_orientations(nrm, u, gap_cosines(gap_half_angle(theta, criterion)))
         ref = find_arc_links_brute_force(pos, ori, box=box)
         assert np.array_equal(pd.read_csv(out)[["i", "j"]].to_numpy(), ref) and len(ref) > 10
     # hopf (the default) ignores the openings
-    code, _, _ = run(["links", str(cfg), "--out", str(out), "--box", "4.0"], capsys)
+    code, _, _ = run(["links", str(cfg), "--out", str(out), "--box", "4.0", "--force"], capsys)
     hopf = pd.read_csv(out)
     assert code == 0 and len(hopf) > len(ref)
 

@@ -68,7 +68,7 @@ def test_links_round_trip(tmp_path, capsys):
     ref = find_links_brute_force(pos, nrm, box=Box.cube(4.0, periodic=True))
     assert np.array_equal(pd.read_parquet(outp).to_numpy(), ref)
     # without --box: bounding region, non-periodic -> same links as the 4.0 cube
-    code, _, _ = run(["links", str(cfg), "--out", str(out)], capsys)
+    code, _, _ = run(["links", str(cfg), "--out", str(out), "--force"], capsys)  # replaces the first table
     assert np.array_equal(pd.read_csv(out).to_numpy(), find_links_brute_force(pos, nrm, box=Box.cube(4.0)))
 
 

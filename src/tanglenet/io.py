@@ -500,12 +500,36 @@ def check_not_input(out, inputs, *, what: str = "--out") -> None:
             raise OutputRefused(f"{what} {out} contains the input {src}; write the result somewhere else")
 
 
-def check_output_file(out, *, inputs=(), what: str = "--out") -> None:
-    """Refuse an output file that is an input, an existing folder, or a file inside a result folder."""
+def check_output_file(out, *, inputs=(), what: str = "--out", force: bool = False,
+                      force_option: str | None = "--force") -> None:
+    """Refuse an output file that is an input, an existing folder, a file inside a result folder,
+    or (unless ``force``) any existing file: a command never replaces a file it cannot tell it made.
+
+    Parameters
+    ----------
+    out : path
+        The output file.
+    inputs : sequence of paths
+        The command's inputs (an output may not be one of them, even with ``force``).
+    what : str
+        The option's name in messages.
+    force : bool
+        Replace an existing file (never an input or a folder).
+    force_option : str or None
+        The option that sets ``force``, named in the message (None: the command has none).
+
+    Raises
+    ------
+    OutputRefused
+        A one-line reason naming ``out``.
+    """
     out = Path(out)
     check_not_input(out, inputs, what=what)
     if out.is_dir():
         raise OutputRefused(f"{what} {out} is a folder; give a file name")
+    if out.exists() and not force:
+        hint = f", or {force_option} to replace it" if force_option else ""
+        raise OutputRefused(f"{what} {out} exists; give another file name{hint}")
     if out.parent.is_file():
         raise OutputRefused(f"{what} {out}: {out.parent} is a file, not a folder")
     if out.name == "manifest.json" or (out.parent / "manifest.json").is_file():

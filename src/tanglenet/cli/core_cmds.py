@@ -80,6 +80,7 @@ def links(
     box: Optional[float] = typer.Option(None, help="Cube edge L of the box [0, L)^3; default: the bounding region of the data (non-periodic)."),
     periodic: bool = typer.Option(False, "--periodic/--walls", help="Periodic box (needs --box)."),
     json_out: bool = typer.Option(False, "--json", help="Print a JSON summary."),
+    force: bool = typer.Option(False, "--force", help="Replace an existing --out file (never an input)."),
     criterion: str = typer.Option("hopf", help=CRITERION_HELP + " a and b need the opening-direction columns "
                                   "ux, uy, uz (projected onto each ring plane and renormalised) and --theta or a "
                                   "theta column."),
@@ -88,7 +89,7 @@ def links(
                                     "(criterion b); default 1/8.8, the paper's DEM particles."),
 ):
     """Hopf links (or arc-aware links, --criterion a|b) between real ring-like particles (e.g. C-particles)."""
-    check_output_file(out, inputs=[config])
+    check_output_file(out, inputs=[config], force=force)
     net = api.links(config, radius=radius, box=box, periodic=periodic, criterion=criterion, theta=theta,
                     thickness=thickness)
     write_table(out, pd.DataFrame({"i": net.edges[:, 0].astype(np.int64), "j": net.edges[:, 1].astype(np.int64)}))
