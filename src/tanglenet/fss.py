@@ -28,7 +28,7 @@ import pandas as pd
 from scipy import optimize, special
 
 from . import reference
-from .observables import fit_cluster_exponent
+from .observables import fit_cluster_exponent, pooled_cluster_sizes
 from .shapes import get_shape
 from .random import make_rng
 from .spanning import SPAN_KINDS
@@ -1324,19 +1324,7 @@ def fit_tau_corrected(sizes, *, s_min: int = 5, s_max: int | None = None, omega:
     (True, True)
     """
 
-    if isinstance(sizes, (list, tuple)) and len(sizes) and np.ndim(sizes[0]) >= 1:
-        arrays = list(sizes)
-    else:
-        arrays = [sizes]
-    pooled = []
-    for a in arrays:
-        a = np.sort(np.asarray(a, dtype=np.int64))
-        if exclude_largest and a.size:
-            a = a[:-1]
-        pooled.append(a)
-    s = np.concatenate(pooled) if pooled else np.zeros(0, dtype=np.int64)
-    if s_min < 1:
-        raise ValueError(f"s_min must be >= 1, got {s_min}")
+    s = pooled_cluster_sizes(sizes, s_min=s_min, exclude_largest=exclude_largest)
     hi = int(s.max()) if s_max is None else int(s_max)
     w = s[(s >= s_min) & (s <= hi)]
     if np.unique(w).size < 3:

@@ -53,7 +53,7 @@ __all__ = [
     "EccentricityResult", "eccentricities", "mean_eccentricity", "node_eccentricity",
     "adjacency_eigenvalues", "SpectralDensity", "spectral_density", "average_spectral_density",
     "adjacency_spectrum", "SymmetricMotifs", "symmetric_motifs",
-    "TauFit", "fit_cluster_exponent",
+    "TauFit", "fit_cluster_exponent", "pooled_cluster_sizes",
     "OBSERVABLES", "EXTRA_OBSERVABLES", "compute_observables",
 ]
 
@@ -1923,6 +1923,50 @@ class TauFit:
     num_sizes: int
 
 
+def pooled_cluster_sizes(sizes, *, s_min: int = 1, exclude_largest: bool = True) -> np.ndarray:
+    """Cluster sizes of one sample, or of a list of samples pooled, as one int64 array (each
+    sample's largest cluster left out with ``exclude_largest``: near and above the threshold it is
+    the giant, not a member of n_s).
+
+    Parameters
+    ----------
+    sizes : array_like or list of array_like
+        Cluster sizes of one sample, or one array per sample.
+    s_min : int
+        The smallest size of the fit window (checked here: >= 1).
+    exclude_largest : bool
+        Leave each sample's largest cluster out.
+
+    Returns
+    -------
+    ndarray
+        The pooled sizes (each sample's sorted, concatenated).
+
+    Raises
+    ------
+    ValueError
+        If ``s_min < 1``.
+
+    Examples
+    --------
+    >>> pooled_cluster_sizes([[3, 1, 2], [5, 1]]).tolist()
+    [1, 2, 1]
+    """
+    if isinstance(sizes, (list, tuple)) and len(sizes) and np.ndim(sizes[0]) >= 1:
+        arrays = list(sizes)          # one array per sample
+    else:
+        arrays = [sizes]              # one sample
+    pooled = []
+    for a in arrays:
+        a = np.sort(np.asarray(a, dtype=np.int64))
+        if exclude_largest and a.size:
+            a = a[:-1]
+        pooled.append(a)
+    if s_min < 1:
+        raise ValueError(f"s_min must be >= 1, got {s_min}")
+    return np.concatenate(pooled) if pooled else np.zeros(0, dtype=np.int64)
+
+
 def fit_cluster_exponent(sizes, *, s_min: int = 1, s_max: int | None = None,
                          exclude_largest: bool = True) -> TauFit:
     r"""Exponent :math:`\tau` of :math:`n_s \sim s^{-\tau}` by maximum likelihood over a size window.
@@ -1976,19 +2020,7 @@ def fit_cluster_exponent(sizes, *, s_min: int = 1, s_max: int | None = None,
     """
     from scipy.optimize import brentq
 
-    if isinstance(sizes, (list, tuple)) and len(sizes) and np.ndim(sizes[0]) >= 1:
-        arrays = list(sizes)          # one array per sample
-    else:
-        arrays = [sizes]              # one sample
-    pooled = []
-    for a in arrays:
-        a = np.sort(np.asarray(a, dtype=np.int64))
-        if exclude_largest and a.size:
-            a = a[:-1]
-        pooled.append(a)
-    s = np.concatenate(pooled) if pooled else np.zeros(0, dtype=np.int64)
-    if s_min < 1:
-        raise ValueError(f"s_min must be >= 1, got {s_min}")
+    s = pooled_cluster_sizes(sizes, s_min=s_min, exclude_largest=exclude_largest)
     hi = int(s.max()) if s_max is None and s.size else (int(s_max) if s_max is not None else s_min)
     if hi <= s_min:
         raise ValueError(f"the window needs s_max > s_min, got s_min = {s_min}, s_max = {hi}")
