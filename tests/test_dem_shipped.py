@@ -64,8 +64,8 @@ def test_shipped_lifts_are_tabled_beside_their_snapshots_with_bond_prediction():
     groups = shipped_groups()
     lifted = [(r, p) for fs in groups.values() for r in fs for p in sorted(r.glob("lift_t*"))
               if (p / "summary.json").exists()]
-    if not lifted:
-        pytest.skip("no shipped run holds a lift")
+    # the package ships lifts (N = 500, t = 1 s, five angles): losing them is a failure, not a skip
+    assert len(lifted) >= 5, [str(p) for _, p in lifted]
     lifts, bonds = shipped_lifts(groups)
     assert len(lifts) == len(lifted) and len(bonds) == 3 * len(lifted)
     for run, folder in lifted:
