@@ -83,3 +83,43 @@ def test_shipped_lifts_are_tabled_beside_their_snapshots_with_bond_prediction():
         assert b.loc["a", "kept"] <= b.loc["b", "kept"] <= b.loc["hopf", "kept"]
         assert b.loc["hopf", "recall_co_member"] == 1.0
         assert b.loc["hopf", "precision_co_member"] == b.loc["hopf", "co_member_rate"]
+
+
+def test_clustering_and_lifted_cluster_sizes_of_the_shipped_networks_match_networkx():
+    """Fig. 3e,g tables against an independent implementation (networkx; C_i = 0 for k < 2,
+    averaged over all N, as the paper's Methods), and n_s summing to one particle per particle."""
+    import networkx as nx
+
+    from tanglenet.dem.results import clustering_table, lifted_cluster_sizes, load_lifts
+
+    groups = shipped_groups()
+    tab = clustering_table(groups)
+    runs = {r.name: r for fs in groups.values() for r in fs}
+    assert set(tab["state"]) == {"in-container", "lifted"}
+    # one in-container row per snapshot of every shipped run (computed from the network where the
+    # observables predate the column)
+    assert (tab["state"] == "in-container").sum() == sum(len(pd.read_csv(r / "observables.csv")) for r in runs.values())
+    checked = 0
+    for _, row in tab.iterrows():
+        run = runs[row["run"]]
+        if row["state"] == "lifted":
+            e = pd.read_parquet(run / f"lift_t{row['t']:.6f}" / "edges.parquet")[["i", "j"]].to_numpy()
+        else:
+            e = pd.read_parquet(run / "networks" / f"t{row['t']:.6f}.parquet")[["i", "j"]].to_numpy()
+        if checked >= 12 and row["state"] == "in-container":
+            continue
+        g = nx.Graph()
+        g.add_nodes_from(range(int(row["n"])))
+        g.add_edges_from(map(tuple, e))
+        assert row["clustering"] == pytest.approx(nx.average_clustering(g), abs=1e-12), (row["run"], row["t"])
+        assert row["mean_degree"] == pytest.approx(2 * g.number_of_edges() / row["n"], rel=1e-12)
+        checked += 1
+    sizes = lifted_cluster_sizes(groups, mean_degree=2.1)
+    assert len(sizes) == sum(1 for fs in groups.values() if any(load_lifts(r) for r in fs))
+    for d in sizes:
+        assert float(np.sum(d["s"] * d["n_s"])) == pytest.approx(1.0, abs=1e-12)
+        lf = next(x for x in load_lifts(runs[d["run"]]) if np.isclose(x.t, d["t"]))
+        g = nx.Graph()
+        g.add_nodes_from(range(lf.n))
+        g.add_edges_from(map(tuple, lf.edges))
+        assert d["giant"] == max(len(c) for c in nx.connected_components(g))

@@ -26,14 +26,15 @@ from ..fss import effective_density, fit_density_vs_degree
 from ..geometry import Box, gap_cosines, gap_half_angle
 from ..io import read_json, read_manifest
 from ..neighbors import arc_orientations, find_arc_links, sort_edges
-from ..observables import degree_distribution, eccentricities
+from ..observables import build_graph, cluster_size_distribution, degree_distribution, eccentricities, mean_clustering
 from ..stats import mean_sem
 from .particles import build_c_particle, opening_directions
 from .run import snapshot_name
 
 __all__ = ["Lift", "load_lift", "load_lifts", "runs_by_angle", "lift_table", "cluster_table", "degree_distributions",
            "time_series", "mean_degree_fits", "density_fits", "effective_density_points", "angle_label", "run_groups",
-           "run_observables", "observables_tables", "BOND_CRITERIA", "bond_prediction"]
+           "run_observables", "observables_tables", "BOND_CRITERIA", "bond_prediction", "clustering_table",
+           "lifted_cluster_sizes"]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -253,6 +254,61 @@ def degree_distributions(runs) -> list[dict]:
                     "P_k_err": mat.std(axis=0, ddof=1) / np.sqrt(m) if m > 1 else np.full(kmax, np.nan),
                     "mean_degree": float(np.mean([k for _, k, _ in items])), "replicas": m,
                     "n": sorted({n for _, _, n in items})})
+    return out
+
+
+def clustering_table(runs) -> pd.DataFrame:
+    r"""Fig. 3e: the mean clustering coefficient :math:`C` (paper's convention,
+    :func:`tanglenet.observables.mean_clustering`: :math:`C_i = 0` for :math:`k_i < 2`, averaged
+    over all N particles) of every in-container snapshot and every lifted network.
+
+    One row per (run, t, state) with ``label``, ``run`` (folder name), ``theta``, ``n``, ``t``,
+    ``state`` ("in-container": the ``clustering`` column of ``observables.csv``; "lifted": computed
+    here from the lifted links on all N particles), ``mean_degree`` (2M/N) and ``clustering``.
+    Runs made before ``observables.csv`` had the column are computed from ``networks/t<s>.parquet``;
+    a snapshot with neither gives no in-container row.
+    """
+    rows = []
+    for label, folders in run_groups(runs).items():
+        for run in folders:
+            obs = run_observables(run)
+            theta = float(_manifest(run)["params"]["theta"])
+            for _, r in obs.iterrows():
+                c = float(r["clustering"]) if "clustering" in obs else np.nan
+                net = Path(run) / "networks" / f"{snapshot_name(float(r['t']))}.parquet"
+                if not np.isfinite(c) and net.exists():  # runs made before the column: from the stored network
+                    e = pd.read_parquet(net)[["i", "j"]].to_numpy(np.int64).reshape(-1, 2)
+                    c = mean_clustering(build_graph(int(r["n"]), e))
+                if np.isfinite(c):
+                    rows.append({"label": label, "run": run.name, "theta": theta, "n": int(r["n"]), "t": float(r["t"]),
+                                 "state": "in-container", "mean_degree": float(r["mean_degree"]), "clustering": c})
+            for lf in load_lifts(run):
+                rows.append({"label": label, "run": run.name, "theta": lf.theta, "n": lf.n, "t": lf.t, "state": "lifted",
+                             "mean_degree": 2.0 * len(lf.edges) / lf.n,
+                             "clustering": mean_clustering(build_graph(lf.n, lf.edges))})
+    return pd.DataFrame(rows, columns=["label", "run", "theta", "n", "t", "state", "mean_degree", "clustering"])
+
+
+def lifted_cluster_sizes(runs, *, mean_degree: float = 2.1) -> list[dict]:
+    r"""Fig. 3g / Extended Data Fig. 6e-h: the cluster-size distribution :math:`n_s` (clusters of s
+    particles per particle) of the lifted network whose :math:`\langle k
+angle` is closest to
+    ``mean_degree``, one per label.
+
+    The lifted network's clusters are its connected components on all N particles (a lifted
+    cluster that broke into pieces on the way up counts as its pieces, as the network of Eq. 5
+    does; singletons included).  Each dict: ``label``, ``run``, ``t``, ``n``, ``mean_degree``,
+    ``s`` and ``n_s`` (sizes present only), ``giant`` (the largest size).
+    """
+    out = []
+    for label, folders in run_groups(runs).items():
+        lifts = [lf for run in folders for lf in load_lifts(run)]
+        if not lifts:
+            continue
+        lf = min(lifts, key=lambda x: abs(2.0 * len(x.edges) / x.n - mean_degree))
+        s, n_s = cluster_size_distribution(lf.n, lf.edges)
+        out.append({"label": label, "run": lf.run.name, "t": lf.t, "n": lf.n, "mean_degree": 2.0 * len(lf.edges) / lf.n,
+                    "s": s, "n_s": n_s, "giant": int(s.max())})
     return out
 
 

@@ -54,6 +54,7 @@ from ..plotting.dem import dem_panel, lifted_vs_time_panel, observable_vs_time
 from ..plotting.style import new_figure, panel_letter, save_figure
 from ..reference import PAPER_ETA_C_RING
 from . import lift_figures as pl
+from .figures import pooled_cluster_sizes
 
 __all__ = ["DemScale", "DEM_SCALES", "reproduce_stage", "shipped_groups", "shipped_table", "shipped_provenance",
            "shipped_stage"]
@@ -144,9 +145,12 @@ def _ring_results(out: Path) -> dict:
     """The ring-model results of the ``tanglenet reproduce`` run that holds ``out`` (= its ``dem/``):
     the curve tables ``ring`` (data/ring_broad_summary.csv) and ``eccentricity``
     (data/ring_eccentricity_summary.csv), the eta(<k>; N) ``fits`` (stages/ring_fss.json) and the
-    collapse's ``eta_c`` (stages/collapse.json); each None when that stage has not run."""
+    collapse's ``eta_c`` (stages/collapse.json), the non-periodic ``sphere`` curve table
+    (data/sphere_broad_summary.csv) and ``ring_sizes``, the ring n_s nearest <k> = 2.1 of the
+    ring_broad sweep (:func:`tanglenet.study.figures.pooled_cluster_sizes`); each None when that
+    stage has not run."""
     root = out.parent
-    res = {"ring": None, "eccentricity": None, "fits": None, "eta_c": None}
+    res = {"ring": None, "eccentricity": None, "fits": None, "eta_c": None, "sphere": None, "ring_sizes": None}
     try:
         if read_json(root / "manifest.json").get("kind") != "tanglenet.reproduce":
             return res
@@ -155,6 +159,14 @@ def _ring_results(out: Path) -> dict:
     for key, name in (("ring", "ring_broad_summary.csv"), ("eccentricity", "ring_eccentricity_summary.csv")):
         if (root / "data" / name).exists():
             res[key] = pd.read_csv(root / "data" / name)
+    if (root / "data" / "sphere_broad_summary.csv").exists():
+        sph = pd.read_csv(root / "data" / "sphere_broad_summary.csv")
+        res["sphere"] = sph[~sph["periodic"].astype(bool)] if "periodic" in sph else sph
+    try:
+        near = pooled_cluster_sizes(root, targets=(2.1,))
+        res["ring_sizes"] = next(iter(near.values()), None)
+    except (OSError, ValueError, KeyError):
+        pass
     for key, stage, field_ in (("fits", "ring_fss", "fits"), ("eta_c", "collapse", "eta_c_used")):
         p = root / "stages" / f"{stage}.json"
         if p.exists():
@@ -344,6 +356,8 @@ def shipped_stage(out_dir, *, root=None) -> dict:
         draw("dem_shipped_vertical_length", lambda p: pl.vertical_length_panel(groups, ring=ring["eccentricity"], path=p))
     else:
         skipped["dem_shipped_lifts"] = "no shipped run holds a lift yet (P(k) after lifting, L_z/D: Figs. 2b,c, 3c,d)"
+    draw("dem_shipped_networks", lambda p: pl.network_comparison_panel(groups, ring=ring["ring"], sphere=ring["sphere"],
+                                                                       ring_sizes=ring["ring_sizes"], path=p))
     if len({int(read_json(r / "manifest.json")["params"]["n"]) for fs in groups.values() for r in fs}) < 2:
         skipped["dem_shipped_fss"] = "the shipped runs have one N only: Fig. 4e,f needs several"
     elif not ring["fits"]:

@@ -24,8 +24,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..dem.results import (Lift, cluster_table, degree_distributions, effective_density_points, lift_table, load_lift,
-                           mean_degree_fits, run_groups, run_observables, time_series)
+from ..dem.results import (Lift, cluster_table, clustering_table, degree_distributions, effective_density_points,
+                           lift_table, lifted_cluster_sizes, load_lift, mean_degree_fits, run_groups, run_observables,
+                           time_series)
+from ..plotting import percolation
 from ..plotting.style import LABELS, MARKERS, MODEL_COLORS, band, color, new_axes, new_figure, panel_letter, save_figure
 from ..reference import PAPER_ETA_C_RING, PAPER_EXPONENTS
 from ..stats import mean_sem
@@ -33,7 +35,8 @@ from ..stats import mean_sem
 __all__ = ["lifted_vs_time", "lifted_time_panel",
            "mean_degree_evolution", "degree_distribution_panel", "percolation_vs_degree", "percolation_panel",
            "vertical_length_vs_eccentricity", "largest_vertical_length", "vertical_length_panel",
-           "effective_density_collapse", "lifted_clusters_3d", "PAPER_FSS"]
+           "effective_density_collapse", "lifted_clusters_3d", "clustering_vs_degree", "network_comparison_panel",
+           "PAPER_FSS"]
 
 #: eta_c and exponents of the paper's collapses (Fig. 4c-f; :mod:`tanglenet.reference`).
 PAPER_FSS = {"eta_c": PAPER_ETA_C_RING, **PAPER_EXPONENTS}
@@ -247,6 +250,68 @@ def percolation_panel(runs, *, ring=None, path=None):
     for ax, col, letter in zip(axes, ("S1", "chi"), "ab"):
         percolation_vs_degree(runs, col, ax, ring=ring)
         panel_letter(ax, letter)
+    return _save(fig, path)
+
+
+def clustering_vs_degree(runs, ax=None, *, ring=None, sphere=None, path=None):
+    r"""Fig. 3e: mean clustering coefficient :math:`C(\langle k\rangle)` of the in-container
+    (filled, every snapshot) and lifted (empty, every lift) DEM networks
+    (:func:`~tanglenet.dem.results.clustering_table`), mean :math:`\pm` s.e. over replicas per
+    (label, t), against the ring CP model (black curve) and the sphere CP model (dotted) when
+    their curve tables (rows with mean_degree, clustering[, clustering_sem], n) are given.
+    Returns the Axes."""
+    ax = new_axes(ax)
+    models = {f"{name} CP" + (f", N = {int(t['n'].iloc[0])}" if "n" in t and t["n"].nunique() == 1 else ""): t
+              for name, t in (("ring", _ring_table(ring)), ("sphere", sphere)) if t is not None and len(t)}
+    if models:
+        percolation.clustering(models, ax)
+        for line in ax.get_lines():  # the model curves are guides here: no markers
+            line.set_marker("")
+    tab = clustering_table(runs)
+    for i, label in enumerate(run_groups(runs)):
+        for state, filled in (("in-container", True), ("lifted", False)):
+            df = tab[(tab["label"] == label) & (tab["state"] == state)]
+            if not len(df):
+                continue
+            m = mean_sem(df, ["t"], ["mean_degree", "clustering"], count="replicas")
+            c = color(i)
+            many = m["replicas"] > 1
+            ax.errorbar(m["mean_degree"], m["clustering"], xerr=m["mean_degree_sem"].where(many),
+                        yerr=m["clustering_sem"].where(many), ls="none", marker=MARKERS[i % len(MARKERS)], ms=5, color=c,
+                        mfc=c if filled else "white", label=f"{label}, {state}", zorder=3)
+    ax.set_xlabel(LABELS["mean_degree"])
+    ax.set_ylabel(LABELS["clustering"])
+    ax.legend(frameon=False, fontsize="xx-small", loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2)
+    if path is not None:
+        _save(ax, path)
+    return ax
+
+
+def network_comparison_panel(runs, *, ring=None, sphere=None, ring_sizes=None, mean_degree: float = 2.1,
+                             tolerance: float = 0.5, path=None):
+    r"""Fig. 3e,g for the DEM networks: (e) :func:`clustering_vs_degree`; (g) :math:`n_s` of the
+    lifted network closest to :math:`\langle k\rangle` = ``mean_degree`` per label
+    (:func:`~tanglenet.dem.results.lifted_cluster_sizes`; only those within ``tolerance`` of it,
+    as the paper compares at one :math:`\langle k\rangle`), against the ring CP model's
+    :math:`n_s` near the same :math:`\langle k\rangle` (``ring_sizes``: one
+    ``{"s", "n_s", ...}`` dict, e.g. from :func:`tanglenet.study.figures.pooled_cluster_sizes`)
+    and the :math:`s^{-2.19}` line.  Returns the Figure."""
+    fig, axes = new_figure(9.4, 5.2, ncols=2)
+    clustering_vs_degree(runs, axes[0], ring=ring, sphere=sphere)
+    panel_letter(axes[0], "e")
+    curves, colors = {}, []
+    for i, d in enumerate(lifted_cluster_sizes(runs, mean_degree=mean_degree)):
+        if abs(d["mean_degree"] - mean_degree) > tolerance:
+            continue
+        curves[rf"{d['label']}, lifted, $t$ = {d['t']:g} s, $\langle k\rangle$ = {d['mean_degree']:.2f}"] = d
+        colors.append(color(i))
+    if ring_sizes is not None:
+        curves[rf"ring CP, N = {ring_sizes.get('n', '?')}, $\langle k\rangle$ = {ring_sizes['mean_degree']:.2f}"] = ring_sizes
+        colors.append(MODEL_COLORS["ring"])
+    if curves:
+        percolation.cluster_size_distribution(curves, axes[1], colors=colors)
+    axes[1].set_title(rf"lifted networks with $|\langle k\rangle - {mean_degree:g}| \leq {tolerance:g}$", fontsize="small")
+    panel_letter(axes[1], "g")
     return _save(fig, path)
 
 

@@ -403,6 +403,10 @@ DEM_FIGURE_TEXT = {
                                "Extended Data Fig. 4).",
     "dem_shipped_degree_time": "DEM, shipped runs — in-container <k>(t) with the Eq. 2 fit k0 + alpha ln(1 + t/t0) "
                                "where three or more times exist (Fig. 2d).",
+    "dem_shipped_networks": "DEM, shipped runs — (e) mean clustering coefficient C(<k>) of the in-container "
+                            "(filled, every snapshot) and lifted (empty) networks against the ring CP (black) and "
+                            "sphere CP (dotted) curves of this run; (g) n_s of the lifted networks with <k> within "
+                            "0.5 of 2.1 against the ring CP n_s near <k> = 2.1 and s^-2.19 (Fig. 3e,g).",
     "dem_shipped_degree_distribution": "DEM, shipped runs — P(k) before and after lifting, with the Poisson law of "
                                        "the same <k> (Fig. 2b,c; Extended Data Fig. 2).",
     "dem_shipped_vertical_length": "DEM, shipped runs — L_z/D of the lifted clusters against eccentricity "
@@ -487,12 +491,13 @@ FIGURE_INDEX = [
     ("Fig. 3d", "L_z/D vs <k>/k_1/2 and the ring CP mean eccentricity", [("fig3_cp_comparison", "d"),
                                                                         ("dem_vertical_length", "d"),
                                                                         ("dem_shipped_vertical_length", "d")], ""),
-    ("Fig. 3e", "C(<k>): DEM, ring CP, sphere CP (and ER)", [("fig3_cp_comparison", "e (models only)")],
-     "the DEM stage computes no clustering coefficient"),
+    ("Fig. 3e", "C(<k>): DEM, ring CP, sphere CP (and ER)", [("fig3_cp_comparison", "e (models only)"),
+                                                              ("dem_shipped_networks", "e (DEM, shipped runs)")], ""),
     ("Fig. 3f", "adjacency spectra at equal <k>: DEM area, ring CP and ER outlines",
      [("fig3_cp_comparison", "f (models only)")], "the DEM stage computes no spectra"),
-    ("Fig. 3g", "n_s ~ s^-tau near <k> = 2.1: DEM, experiment, ring CP", [("fig3_cp_comparison", "g (ring CP only)")],
-     "the DEM stage computes no n_s"),
+    ("Fig. 3g", "n_s ~ s^-tau near <k> = 2.1: DEM, experiment, ring CP", [("fig3_cp_comparison", "g (ring CP only)"),
+                                                                          ("dem_shipped_networks", "g (DEM lifted)")],
+     "the experiment n_s is not drawn (no figure draws n_s from the bundled, simulated example table)"),
     ("Fig. 4a", "<k> against eta per N with the eta(<k>) fits", [("fig4_finite_size_scaling", "a")], ""),
     ("Fig. 4b", "S2/S1 crossing (inset: zoom)", [("fig4_finite_size_scaling", "b (and b': single pass)")], ""),
     ("Fig. 4c", "collapse of S1 (empty) and S2 (filled)", [("fig4_finite_size_scaling", "c")], ""),
