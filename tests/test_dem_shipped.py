@@ -123,3 +123,26 @@ def test_clustering_and_lifted_cluster_sizes_of_the_shipped_networks_match_netwo
         g.add_nodes_from(range(lf.n))
         g.add_edges_from(map(tuple, lf.edges))
         assert d["giant"] == max(len(c) for c in nx.connected_components(g))
+
+
+def test_lifted_spectra_are_exact_and_their_references_share_n_and_mean_degree():
+    """Fig. 3f: the DEM panel is the exact spectrum of the lifted network (trace A = 0 and
+    trace A^2 = 2M: the first two moments), and the ring / ER references are drawn at the same N
+    and <k> from the recorded entropy (the same seed gives the same figure)."""
+    from tanglenet.dem.results import load_lifts
+    from tanglenet.observables import adjacency_eigenvalues
+    from tanglenet.study.dem import lifted_spectra
+
+    groups = shipped_groups()
+    a = lifted_spectra(groups, entropy=7, samples=3, max_panels=2)
+    b = lifted_spectra(groups, entropy=7, samples=3, max_panels=2)
+    assert [d["theta"] for d in a] == sorted(d["theta"] for d in a) and len(a) == 2
+    lifts = {(lf.theta, lf.t): lf for fs in groups.values() for r in fs for lf in load_lifts(r)}
+    for da, db in zip(a, b):
+        lf = lifts[(da["theta"], da["t"])]
+        ev = adjacency_eigenvalues(lf.n, lf.edges, part="all")
+        assert ev.size == lf.n and abs(ev.sum()) < 1e-8 and np.sum(ev ** 2) == pytest.approx(2 * len(lf.edges), rel=1e-9)
+        dem = next(v for k, v in da["spectra"].items() if k.startswith("DEM"))
+        assert np.sum(dem.density) * np.mean(np.diff(dem.bins)) == pytest.approx(1.0, rel=1e-9)
+        for key in da["spectra"]:
+            assert np.array_equal(da["spectra"][key].density, db["spectra"][key].density), key

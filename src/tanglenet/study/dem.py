@@ -41,16 +41,21 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
+from threadpoolctl import threadpool_limits
 
 from ..dem.config import replica_configs
-from ..dem.results import bond_prediction, effective_density_points, lift_table, load_lifts, observables_tables
+from ..dem.results import angle_label, bond_prediction, effective_density_points, lift_table, load_lifts, observables_tables
 from ..dem.run import snapshot_name
 from ..dem.shipped import shipped_runs
 from ..dem.worker import run_workers
 from ..io import jsonable, read_json
+from ..models import sample
+from ..observables import adjacency_eigenvalues, spectral_density
 from ..stats import mean_sem
 from ..plotting.dem import dem_panel, lifted_vs_time_panel, observable_vs_time
+from ..plotting.spectra import spectra_comparison
 from ..plotting.style import new_figure, panel_letter, save_figure
 from ..reference import PAPER_ETA_C_RING
 from . import lift_figures as pl
@@ -318,11 +323,13 @@ def shipped_provenance(groups: dict) -> list[dict]:
     return out
 
 
-def shipped_stage(out_dir, *, root=None) -> dict:
+def shipped_stage(out_dir, *, root=None, seed: int | None = None) -> dict:
     """Draw the DEM panels from the shipped paper-scale runs into ``out_dir/figures`` (nothing is
     simulated).  Returns ``available`` (False with a ``reason`` when nothing is shipped),
     ``table`` (:func:`shipped_table` rows), ``provenance`` (:func:`shipped_provenance`),
-    ``figures`` (stem -> path relative to ``out_dir``) and ``figures_skipped`` (stem -> why)."""
+    ``figures`` (stem -> path relative to ``out_dir``) and ``figures_skipped`` (stem -> why).
+    ``seed``: the root entropy of the model networks drawn beside the lifted spectra
+    (:func:`lifted_spectra`); without it that figure is not drawn."""
     groups = shipped_groups(root)
     if not groups:
         return {"available": False, "reason": "no DEM runs are shipped with this installation (tanglenet/data/dem)"}
@@ -356,6 +363,8 @@ def shipped_stage(out_dir, *, root=None) -> dict:
         draw("dem_shipped_vertical_length", lambda p: pl.vertical_length_panel(groups, ring=ring["eccentricity"], path=p))
     else:
         skipped["dem_shipped_lifts"] = "no shipped run holds a lift yet (P(k) after lifting, L_z/D: Figs. 2b,c, 3c,d)"
+    if seed is not None and any(load_lifts(r) for fs in groups.values() for r in fs):
+        draw("dem_shipped_spectra", lambda p: _spectra_figure(lifted_spectra(groups, entropy=seed), p))
     draw("dem_shipped_networks", lambda p: pl.network_comparison_panel(groups, ring=ring["ring"], sphere=ring["sphere"],
                                                                        ring_sizes=ring["ring_sizes"], path=p))
     if len({int(read_json(r / "manifest.json")["params"]["n"]) for fs in groups.values() for r in fs}) < 2:
@@ -373,6 +382,61 @@ def shipped_stage(out_dir, *, root=None) -> dict:
             "lifts": jsonable(lifts.to_dict("records"), finite_only=True),
             "bonds": jsonable(bonds.to_dict("records"), finite_only=True),
             "figures": figs, "figures_skipped": skipped}
+
+
+#: spawn key of the model networks drawn beside the lifted DEM spectra (shipped stage); with the
+#: run's root entropy they are one recorded stream.
+SPECTRA_SPAWN_KEY = (91,)
+
+
+def lifted_spectra(groups: dict, *, entropy: int, samples: int = 20, max_panels: int = 3) -> list[dict]:
+    r"""Fig. 3f / Extended Data Fig. 9 for the shipped lifts: the adjacency spectrum of each lifted
+    network (all N particles, :func:`tanglenet.observables.adjacency_eigenvalues`, exact) beside the
+    ring CP model and an ER graph of the same N and the same :math:`\langle k\rangle` (periodic
+    cube, :math:`\eta = \langle k\rangle`; ER :math:`p = \langle k\rangle/(N-1)`), ``samples``
+    networks each, averaged; the ring and ER draws come from ``SeedSequence(entropy,
+    spawn_key=SPECTRA_SPAWN_KEY + (panel, model, sample))``.
+
+    The lifts drawn: the smallest-angle lift first (the paper's theta = 20 deg panel), then the
+    others by angle, at most ``max_panels``.  Each dict: ``label``, ``theta``, ``t``, ``n``,
+    ``mean_degree`` and ``spectra`` (label -> :class:`~tanglenet.observables.SpectralDensity`;
+    the DEM entry's label starts with "DEM").
+    """
+    lifts = sorted((lf for fs in groups.values() for r in fs for lf in load_lifts(r)), key=lambda x: (x.theta, x.t, str(x.run)))
+    seen, chosen = set(), []
+    for lf in lifts:  # one lift per angle
+        if lf.theta not in seen:
+            seen.add(lf.theta)
+            chosen.append(lf)
+    out = []
+    with threadpool_limits(1, user_api="blas"):  # many small eigvalsh: threads only spin on a busy machine
+        for p, lf in enumerate(chosen[:max_panels]):
+            out.append(_lifted_spectrum(p, lf, entropy=entropy, samples=samples))
+    return out
+
+
+def _lifted_spectrum(p: int, lf, *, entropy: int, samples: int) -> dict:
+    """Panel ``p`` of :func:`lifted_spectra`: one lift's spectrum and its ring CP and ER references."""
+    k = 2.0 * len(lf.edges) / lf.n
+    spectra = {rf"DEM lifted, θ = {lf.theta:g}°, $t$ = {lf.t:g} s":
+               spectral_density(adjacency_eigenvalues(lf.n, lf.edges, part="all"))}
+    for m, model in enumerate(("ring", "er")):
+        vals = [adjacency_eigenvalues(lf.n, sample(model, lf.n, k, periodic=model == "ring",
+                                                   rng=np.random.SeedSequence(entropy, spawn_key=SPECTRA_SPAWN_KEY + (p, m, i))).edges,
+                                      part="all") for i in range(samples)]
+        spectra[f"{'ring CP' if model == 'ring' else 'ER'}, {samples} networks"] = spectral_density(np.concatenate(vals))
+    return {"label": angle_label(lf.theta), "theta": lf.theta, "t": lf.t, "n": lf.n, "mean_degree": k, "spectra": spectra}
+
+
+def _spectra_figure(panels: list[dict], path) -> None:
+    fig, axes = new_figure(4.2 * len(panels), 3.6, ncols=len(panels))
+    axes = np.atleast_1d(axes)
+    for i, (ax, d) in enumerate(zip(axes, panels)):
+        spectra_comparison(d["spectra"], ax)
+        ax.set_title(rf"N = {d['n']}, $\langle k\rangle$ = {d['mean_degree']:.2f}", fontsize="small")
+        ax.legend(frameon=False, fontsize="xx-small")
+        panel_letter(ax, "f" + "'" * i)
+    save_figure(fig, path)
 
 
 def shipped_lifts(groups: dict) -> tuple[pd.DataFrame, pd.DataFrame]:

@@ -403,6 +403,10 @@ DEM_FIGURE_TEXT = {
                                "Extended Data Fig. 4).",
     "dem_shipped_degree_time": "DEM, shipped runs — in-container <k>(t) with the Eq. 2 fit k0 + alpha ln(1 + t/t0) "
                                "where three or more times exist (Fig. 2d).",
+    "dem_shipped_spectra": "DEM, shipped runs — adjacency spectrum of the lifted network (blue area; one lift per "
+                           "angle, smallest angles first) against the ring CP model (periodic cube, eta = <k>) and "
+                           "ER graphs of the same N and <k> (20 networks each, outlines) (Fig. 3f; Extended Data "
+                           "Fig. 9 at the lifts' own <k>).",
     "dem_shipped_networks": "DEM, shipped runs — (e) mean clustering coefficient C(<k>) of the in-container "
                             "(filled, every snapshot) and lifted (empty) networks against the ring CP (black) and "
                             "sphere CP (dotted) curves of this run; (g) n_s of the lifted networks with <k> within "
@@ -494,7 +498,8 @@ FIGURE_INDEX = [
     ("Fig. 3e", "C(<k>): DEM, ring CP, sphere CP (and ER)", [("fig3_cp_comparison", "e (models only)"),
                                                               ("dem_shipped_networks", "e (DEM, shipped runs)")], ""),
     ("Fig. 3f", "adjacency spectra at equal <k>: DEM area, ring CP and ER outlines",
-     [("fig3_cp_comparison", "f (models only)")], "the DEM stage computes no spectra"),
+     [("fig3_cp_comparison", "f (models only)"), ("dem_shipped_spectra", "f (DEM lifted, N = 500, and models at its N, <k>)")],
+     ""),
     ("Fig. 3g", "n_s ~ s^-tau near <k> = 2.1: DEM, experiment, ring CP", [("fig3_cp_comparison", "g (ring CP only)"),
                                                                           ("dem_shipped_networks", "g (DEM lifted)")],
      "the experiment n_s is not drawn (no figure draws n_s from the bundled, simulated example table)"),
@@ -540,7 +545,8 @@ FIGURE_INDEX = [
     ("ED Fig. 8b,c", "eta(t) from the alpha-shape volume", [("dem_packing", "ED8b")], "needs the dem stage"),
     ("ED Fig. 8d", "packing fraction phi(t)", [("dem_packing", "ED8d")], "needs the dem stage"),
     ("ED Fig. 8e", "eta against <k> in the container", [], "not drawn yet (eta_alpha and <k> are in the DEM table)"),
-    ("ED Fig. 9a-c", "DEM lifted spectra at <k> 0.70, 0.33, 5.7", [], "the DEM stage computes no spectra"),
+    ("ED Fig. 9a-c", "DEM lifted spectra at <k> 0.70, 0.33, 5.7", [("dem_shipped_spectra", "f', f'' (other angles)")],
+     "the shipped lifts have <k> 2.1-3.3 (t = 1 s), not the paper's 0.70, 0.33, 5.7: drawn at their own <k>"),
     ("ED Fig. 9d-l", "ring CP, sphere CP, ER spectra (all clusters, largest)", [("ed_fig9_spectra", "d-l")], ""),
     ("ED Fig. 9m-o", "symmetric motifs (sketches)", [], "schematic drawings (no data)"),
     ("ED Fig. 10a,b", "geometry of two Hopf-linked rings (sketch)", [], "a geometric sketch (no data)"),

@@ -632,7 +632,7 @@ def stage_dem_shipped(ctx: Context) -> dict:
     recomputes its DEM runs instead (the ``dem`` stage) and skips this one."""
     if ctx.scale.name == "full":
         return {"available": False, "reason": "the full scale recomputes the DEM runs (dem stage) instead of reading them"}
-    res = dict(dem_stage.shipped_stage(ctx.out / "dem"))
+    res = dict(dem_stage.shipped_stage(ctx.out / "dem", seed=ctx.entropy))
     res["figures"] = {k: f"dem/{v}" for k, v in res.get("figures", {}).items()}
     return res
 
