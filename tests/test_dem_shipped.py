@@ -146,3 +146,28 @@ def test_lifted_spectra_are_exact_and_their_references_share_n_and_mean_degree()
         assert np.sum(dem.density) * np.mean(np.diff(dem.bins)) == pytest.approx(1.0, rel=1e-9)
         for key in da["spectra"]:
             assert np.array_equal(da["spectra"][key].density, db["spectra"][key].density), key
+
+
+def test_a_broken_or_foreign_shipped_run_is_left_out_with_its_reason(tmp_path):
+    """Bad input (issue 18): a shipped folder from another version or with a file missing is named
+    with the reason, and the panels are drawn from the rest; none usable: the stage says why."""
+    import shutil
+
+    from tanglenet.dem.shipped import check_shipped
+
+    root = tmp_path / "dem"
+    for info in shipped_runs()[:3]:
+        shutil.copytree(info["folder"], root / info["folder"].split("/")[-1])
+    a, b, c = sorted(p.name for p in root.iterdir())
+    meta = json.loads((root / a / "shipped.json").read_text())
+    (root / a / "shipped.json").write_text(json.dumps(dict(meta, format=99)))
+    (root / b / "observables.csv").unlink()
+    assert check_shipped(root / c) == (json.loads((root / c / "shipped.json").read_text()), None)
+    assert "another version" in check_shipped(root / a)[1] and "format 99" in check_shipped(root / a)[1]
+    assert "missing observables.csv" in check_shipped(root / b)[1]
+    res = shipped_stage(tmp_path / "out", root=root)
+    assert res["available"] and [p["folder"] for p in res["unusable"]] == [a, b]
+    assert [r.name for fs in shipped_groups(root).values() for r in fs] == [c]
+    (root / c / "networks" / sorted(p.name for p in (root / c / "networks").iterdir())[0]).unlink()
+    res = shipped_stage(tmp_path / "out2", root=root)
+    assert res["available"] is False and "missing networks/" in res["reason"] and a in res["reason"]

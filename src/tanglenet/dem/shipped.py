@@ -17,7 +17,10 @@ from pathlib import Path
 
 from ..io import canonical_json, read_json, write_json
 
-__all__ = ["ship_run", "shipped_runs", "shipped_root", "SHIPPED_FILES", "LIFT_FILES"]
+__all__ = ["ship_run", "shipped_runs", "shipped_root", "check_shipped", "SHIPPED_FILES", "LIFT_FILES", "SHIPPED_FORMAT"]
+
+#: layout version of a shipped run folder (``shipped.json`` ``format``; folders without it are 1)
+SHIPPED_FORMAT = 1
 
 #: files of a run folder that are shipped (snapshots/ and networks/ whole)
 SHIPPED_FILES = ("manifest.json", "observables.csv", "timing.json", "state.json")
@@ -69,7 +72,7 @@ def ship_run(run, dest, *, command: str | None = None) -> dict:
                 _copy(lift / name, tmp / lift.name / name)
         lifts.append(lift.name)
     state = read_json(run / "state.json")
-    info = {"source": str(run), "command": command, "entropy": manifest["entropy"],
+    info = {"format": SHIPPED_FORMAT, "source": str(run), "command": command, "entropy": manifest["entropy"],
             "n": manifest["params"]["n"], "theta": manifest["params"]["theta"],
             "times": [s["t"] for s in state.get("snapshots", [])], "lifts": lifts,
             "git_revision": manifest.get("git_revision"), "lammps_version": manifest.get("lammps_version")}
@@ -80,10 +83,47 @@ def ship_run(run, dest, *, command: str | None = None) -> dict:
     return info
 
 
-def shipped_runs(root=None) -> list[dict]:
-    """``shipped.json`` of every shipped run under ``root`` (default the package's), with its folder."""
+def check_shipped(folder) -> tuple[dict | None, str | None]:
+    """``(shipped.json contents, None)`` for a complete shipped run folder of this format, else
+    ``(contents or None, reason)``: unreadable ``shipped.json``, another format (written by another
+    version), or a file the figures read missing (manifest, observables with a row per snapshot,
+    each snapshot's particle table and network, each listed lift's tables)."""
+    folder = Path(folder)
+    try:
+        info = read_json(folder / "shipped.json")
+    except (OSError, ValueError) as exc:
+        return None, f"shipped.json unreadable ({exc})"
+    fmt = info.get("format", 1)
+    if fmt != SHIPPED_FORMAT:
+        return info, f"written by another version of tanglenet (format {fmt!r}; this one reads format {SHIPPED_FORMAT})"
+    need = ["manifest.json", "observables.csv"]
+    for t in info.get("times", []):
+        need += [f"snapshots/t{t:.6f}.parquet", f"networks/t{t:.6f}.parquet"]
+    for lift in info.get("lifts", []):
+        need += [f"{lift}/{name}" for name in LIFT_FILES if name != "lift_config.json"]
+    missing = [n for n in need if not (folder / n).is_file()]
+    if missing:
+        return info, f"missing {', '.join(missing[:4])}" + (f" and {len(missing) - 4} more" if len(missing) > 4 else "")
+    try:
+        with open(folder / "observables.csv", encoding="utf-8") as fh:
+            rows = max(sum(1 for _ in fh) - 1, 0)
+    except (OSError, UnicodeDecodeError) as exc:
+        return info, f"observables.csv unreadable ({exc})"
+    if rows != len(info.get("times", [])):
+        return info, f"observables.csv has {rows} rows for {len(info.get('times', []))} snapshot times"
+    return info, None
+
+
+def shipped_runs(root=None, *, problems: list | None = None) -> list[dict]:
+    """``shipped.json`` of every usable shipped run under ``root`` (default the package's), with its
+    folder (:func:`check_shipped`).  A run that is not usable is left out; with ``problems`` (a
+    list) it is appended there as ``{"folder": ..., "reason": ...}``."""
     root = Path(root) if root is not None else shipped_root()
     out = []
     for p in sorted(root.glob("*/shipped.json")):
-        out.append(dict(read_json(p), folder=str(p.parent)))
+        info, why = check_shipped(p.parent)
+        if why is None:
+            out.append(dict(info, folder=str(p.parent)))
+        elif problems is not None:
+            problems.append({"folder": p.parent.name, "reason": why})
     return out

@@ -273,11 +273,12 @@ def _figures(out: Path, tables: dict, lifts: dict, *, folders: dict | None = Non
 # the shipped paper-scale runs (tanglenet/data/dem): read, never rerun
 # ----------------------------------------------------------------------------------------------
 
-def shipped_groups(root=None) -> dict:
-    """The shipped DEM runs (:func:`tanglenet.dem.shipped.shipped_runs`) grouped by (N, theta):
-    ``{label: [run folders]}`` with labels "N = 500, θ = 20° (4 seeds)", in order of N then theta."""
+def shipped_groups(root=None, *, problems: list | None = None) -> dict:
+    """The usable shipped DEM runs (:func:`tanglenet.dem.shipped.shipped_runs`; the others go to
+    ``problems``) grouped by (N, theta): ``{label: [run folders]}`` with labels
+    "N = 500, θ = 20° (4 seeds)", in order of N then theta."""
     by = {}
-    for info in shipped_runs(root):
+    for info in shipped_runs(root, problems=problems):
         by.setdefault((int(info["n"]), float(info["theta"])), []).append(Path(info["folder"]))
     out = {}
     for (n, theta), folders in sorted(by.items()):
@@ -328,11 +329,17 @@ def shipped_stage(out_dir, *, root=None, seed: int | None = None) -> dict:
     simulated).  Returns ``available`` (False with a ``reason`` when nothing is shipped),
     ``table`` (:func:`shipped_table` rows), ``provenance`` (:func:`shipped_provenance`),
     ``figures`` (stem -> path relative to ``out_dir``) and ``figures_skipped`` (stem -> why).
+    ``unusable`` lists the shipped run folders left out and why (another version's format, a
+    missing file: :func:`tanglenet.dem.shipped.check_shipped`); the panels are drawn from the rest.
     ``seed``: the root entropy of the model networks drawn beside the lifted spectra
     (:func:`lifted_spectra`); without it that figure is not drawn."""
-    groups = shipped_groups(root)
+    problems: list = []
+    groups = shipped_groups(root, problems=problems)
     if not groups:
-        return {"available": False, "reason": "no DEM runs are shipped with this installation (tanglenet/data/dem)"}
+        why = "; ".join(f"{p['folder']}: {p['reason']}" for p in problems)
+        return {"available": False, "unusable": problems,
+                "reason": f"no usable DEM runs are shipped with this installation (tanglenet/data/dem)" + (
+                    f": {why}" if why else "")}
     out = Path(out_dir)
     fig_dir = out / "figures"
     ring = _ring_results(out)
@@ -381,7 +388,7 @@ def shipped_stage(out_dir, *, root=None, seed: int | None = None) -> dict:
             "table": jsonable(table.to_dict("records"), finite_only=True), "provenance": shipped_provenance(groups),
             "lifts": jsonable(lifts.to_dict("records"), finite_only=True),
             "bonds": jsonable(bonds.to_dict("records"), finite_only=True),
-            "figures": figs, "figures_skipped": skipped}
+            "figures": figs, "figures_skipped": skipped, "unusable": problems}
 
 
 #: spawn key of the model networks drawn beside the lifted DEM spectra (shipped stage); with the

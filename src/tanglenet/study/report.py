@@ -646,6 +646,8 @@ def _shipped_table(shipped: dict) -> list[str]:
                      f"{_num(p.get('wall_s'), 4)} |")
     commands = sorted({p["command"] for p in shipped.get("provenance", []) if p.get("command")})
     lines += [""] + [f"Command: {c}" for c in commands]
+    for p in shipped.get("unusable") or []:
+        lines += ["", f"**Left out:** shipped run `{p['folder']}`: {p['reason']}; its panels are drawn without it."]
     lifts = shipped.get("lifts") or []
     if lifts:
         lines += ["", "Lifted networks (`tanglenet dem lift`, plain mode, one lift per row) beside the in-container "
@@ -684,6 +686,10 @@ def _dem_sections(results: dict) -> list[tuple]:
     if shipped.get("available"):
         out.append(("DEM at the paper's sizes (shipped runs)", _shipped_table(shipped), shipped.get("figures", {}),
                     shipped.get("figures_skipped") or {}))
+    elif shipped.get("reason"):
+        out.append(("DEM at the paper's sizes (shipped runs)",
+                    [f"Not drawn: {shipped['reason']}. Every panel drawn from the shipped runs (the dem_shipped_* "
+                     "figures of the index) is missing; the rest of the report does not depend on them."], {}, {}))
     return out
 
 
