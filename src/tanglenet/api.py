@@ -808,6 +808,11 @@ def summarize(folder) -> pd.DataFrame:
 def threshold(folder, *, bootstrap: int = 400, seed: int = 0, collapse_fit: bool = True, window=None) -> dict:
     """Percolation thresholds of a result folder, every method: ``tanglenet threshold`` (its ``--json``).
 
+    The estimators and error bars are those of the ``tanglenet reproduce`` report (the same
+    function, :func:`tanglenet.thresholds.fitted_crossing`): S2/S1 crossings of consecutive N as
+    roots of cubic fits over a density window, their Birge-scaled inverse-variance mean as the
+    headline; periodic single-pass folders head with the extrapolated mean wrapping density.
+
     Parameters
     ----------
     folder : path
@@ -819,12 +824,15 @@ def threshold(folder, *, bootstrap: int = 400, seed: int = 0, collapse_fit: bool
     collapse_fit : bool
         Also fit data collapses (sweeps).
     window : (lo, hi) or "lo:hi", optional
-        Densities where S2/S1 crossings are searched.
+        Densities of the crossing fits (default: the model's threshold +- 0.2, see
+        :data:`tanglenet.thresholds.WINDOW_CENTRES`; all densities when fewer than 4 lie in it).
 
     Returns
     -------
     dict
-        ``methods`` (per method ``eta_c``, ``eta_c_err`` and the fit), ``groups``, ``literature``
+        ``headline`` (``method``, ``eta_c``, ``eta_c_err``), ``methods`` (per method ``eta_c``,
+        ``eta_c_err`` and the fit; crossings also ``mean_of_pairs`` and ``pairs``), ``groups``
+        (each with its ``window`` and ``window_source``), ``literature``
         (:func:`tanglenet.thresholds.threshold_report`).
 
     Examples
@@ -835,8 +843,10 @@ def threshold(folder, *, bootstrap: int = 400, seed: int = 0, collapse_fit: bool
     ...     rep = tn.threshold(d, bootstrap=20, collapse_fit=False)
     >>> sorted(rep["methods"])
     ['S2_S1_crossing', 'degree_fit']
-    >>> round(rep["methods"]["S2_S1_crossing"]["eta_c"], 3)   # far below <k>_c = 1 at N = 200, 800
-    0.702
+    >>> rep["headline"]["method"], rep["groups"][0]["window"]   # 3 grid points in 1 +- 0.2: all densities
+    ('S2_S1_crossing.mean_of_pairs', None)
+    >>> round(rep["headline"]["eta_c"], 2), round(rep["headline"]["eta_c_err"], 2)   # <k>_c = 1
+    (1.01, 0.05)
     """
     if isinstance(bootstrap, bool) or int(bootstrap) != bootstrap or not 10 <= bootstrap <= MAX_BOOTSTRAP:
         raise ValueError(f"bootstrap must be an integer between 10 and {MAX_BOOTSTRAP}, got {bootstrap!r}")

@@ -115,19 +115,50 @@ def threshold(
     n_boot: int = typer.Option(400, "--bootstrap", help="Bootstrap resamplings for the uncertainties."),
     seed: int = typer.Option(0, help="Seed of the bootstrap."),
     collapse_fit: bool = typer.Option(True, "--collapse-fit/--no-collapse-fit", help="Also fit data collapses (sweeps)."),
-    window: Optional[str] = typer.Option(None, help="lo:hi densities where S2/S1 crossings are searched."),
+    window: Optional[str] = typer.Option(None, help="lo:hi densities of the S2/S1 crossing fits (default: the "
+                                                    "model's threshold +- 0.2; periodic nz folders: their mean "
+                                                    "wrapping density +- 0.2)."),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ):
-    """Percolation thresholds: for each method eta_c and eta_c_err (eta = n v_ex), and the fit parameters."""
+    """Percolation thresholds, with the estimators and error bars of the `reproduce` report.
+
+    Per (model, boundary): the headline eta_c (eta = n v_ex) and, for every method, eta_c +- its
+    bootstrap error.  S2/S1 crossings are cubic fits over the density window, combined over
+    consecutive N by a Birge-scaled inverse-variance mean ("mean of pairs"; "two largest N" is the
+    last pair alone); periodic single-pass folders head with the extrapolated mean wrapping density.
+    """
     rep = api.threshold(folder, bootstrap=n_boot, seed=seed, collapse_fit=collapse_fit, window=window or None)
     if json_out:
         echo_json(rep)
         return
+
+    def line(name, eta_c, err, extra=""):
+        typer.echo(f"  {name:>36}: eta_c = {_fmt(eta_c)} +- {_fmt(err)}{extra}")
+
     for g in rep["groups"]:
-        typer.echo(f"{g['model']} ({'periodic' if g['periodic'] else 'walls'})")
+        win = "all densities" if g["window"] is None else f"{g['window'][0]:g}:{g['window'][1]:g}"
+        typer.echo(f"{g['model']} ({'periodic' if g['periodic'] else 'walls'}); crossing window {win} "
+                   f"({g['window_source']})")
+        h = g["headline"]
+        line("headline", h["eta_c"], h["eta_c_err"], f"  [{h['method']}]")
         for name, m in g["methods"].items():
-            if "eta_c" in m:
-                typer.echo(f"  {name:>24}: eta_c = {m['eta_c']:.5f} +- {m.get('eta_c_err', float('nan')):.5f}")
+            if "mean_of_pairs" in m:
+                mp = m["mean_of_pairs"]
+                line(f"{name} (mean of pairs)", mp.get("eta_c"), mp.get("eta_c_err"),
+                     f"  [{mp.get('pairs_used', 0)} pairs, Birge {_fmt(mp.get('birge'), 2)}]")
+                line(f"{name} (two largest N)", m.get("eta_c"), m.get("eta_c_err"))
+            elif "eta_c" in m:
+                line(name, m["eta_c"], m.get("eta_c_err"))
+            elif "error" in m:
+                typer.echo(f"  {name:>36}: not determined ({m['error']})")
+
+
+def _fmt(x, digits: int = 5) -> str:
+    """A number for the threshold table: NaN and missing values as 'nan'."""
+    try:
+        return f"{float(x):.{digits}f}"
+    except (TypeError, ValueError):
+        return "nan"
 
 
 @app.command("excluded-volume")

@@ -47,12 +47,13 @@ import pandas as pd
 
 from ..ensembles import NZSpec, SweepSpec, load_trials, run_nz, run_sweep, summarize
 from ..fss import (collapse, excluded_volume_mc, fit_collapse_systematics, fit_density_vs_degree, fit_tau_corrected,
-                   nz_ratio_threshold, ratio_threshold, spanning_threshold, wrapping_threshold)
+                   spanning_threshold, wrapping_threshold)
 from ..io import check_output_folder, jsonable, read_json, write_json, write_manifest, write_npz, write_table
 from ..models import sample
 from ..progress import progress_bar
 from ..observables import adjacency_eigenvalues, fit_cluster_exponent, spectral_density
 from ..random import resolve_entropy
+from ..thresholds import RATIO_HALF_WIDTH, fitted_crossing
 from ..reference import EXPONENTS_3D, PAPER_ETA_C_RING, PAPER_EXPONENTS, report_references, value
 from ..stats import interpolate, mean_sem, ratio_with_error, weighted_least_squares
 from ..dem.engine import lammps_info
@@ -217,9 +218,9 @@ def _periodic_ring_threshold(ctx: Context) -> tuple[float, float, str]:
     return best
 
 
-#: Half width of the density window of the S2/S1 crossing fits, and the degree of their polynomial.
-RATIO_HALF_WIDTH = 0.2
-RATIO_FIT_DEGREE = 3
+#: Half width of the density window of the S2/S1 crossing fits and the degree of their polynomial:
+#: :mod:`tanglenet.thresholds`, whose :func:`~tanglenet.thresholds.fitted_crossing` the stages call
+#: (the estimator of `tanglenet threshold` too).
 
 
 def _ratio_window(ctx: Context, half_width: float = RATIO_HALF_WIDTH) -> tuple[float, float]:
@@ -244,9 +245,7 @@ def stage_ring_fss(ctx: Context) -> dict:
     summ["ratio"], summ["ratio_sem"] = ratio_with_error(summ["S2"], summ["S2_sem"], summ["S1"], summ["S1_sem"])
     write_table(ctx.path("data", "ring_fss_summary.csv"), summ)
     window = _ratio_window(ctx)
-    thr = ratio_threshold(trials, n_boot=s.n_boot, seed=ctx.entropy % 2**32, window=window,
-                          fit_degree=RATIO_FIT_DEGREE)
-    thr["window"] = list(window)
+    thr = fitted_crossing(trials, n_boot=s.n_boot, seed=ctx.entropy % 2**32, window=window)
     thr["trials_per_point"] = s.fss_trials
     fits = fit_density_vs_degree(summ)
     k_over_eta = {}
@@ -317,13 +316,10 @@ def stage_nz_ring(ctx: Context) -> dict:
                  progress=ctx.progress)
     curves = res["curves"]
     window = _ratio_window(ctx)
-    thr = nz_ratio_threshold(curves, ensemble="fixed_m", n_boot=s.n_boot, seed=ctx.entropy % 2**32,
-                             window=window, fit_degree=RATIO_FIT_DEGREE)
-    thr["window"] = list(window)
+    thr = fitted_crossing(curves, ensemble="fixed_m", n_boot=s.n_boot, seed=ctx.entropy % 2**32, window=window)
     # the paper's fixed-eta curves for free: the Poisson convolution of the same sweeps
-    fixed_eta = nz_ratio_threshold(curves, ensemble="poisson", n_boot=s.n_boot, seed=ctx.entropy % 2**32,
-                                   window=window, fit_degree=RATIO_FIT_DEGREE)
-    fixed_eta["window"] = list(window)
+    fixed_eta = fitted_crossing(curves, ensemble="poisson", n_boot=s.n_boot, seed=ctx.entropy % 2**32,
+                                window=window)
     c = curves[curves["ensemble"] == "fixed_m"]
     agg = mean_sem(c, ["n", "eta"], ["S1", "S2"]).drop(columns="count")
     agg["ratio"], agg["ratio_sem"] = ratio_with_error(agg["S2"], agg["S2_sem"], agg["S1"], agg["S1_sem"])
