@@ -83,3 +83,37 @@ def test_shipped_lifts_are_tabled_beside_their_snapshots_with_bond_prediction():
         assert b.loc["a", "kept"] <= b.loc["b", "kept"] <= b.loc["hopf", "kept"]
         assert b.loc["hopf", "recall_co_member"] == 1.0
         assert b.loc["hopf", "precision_co_member"] == b.loc["hopf", "co_member_rate"]
+
+
+def test_shipped_degree_time_draws_only_determined_fits_and_lays_out_cleanly(tmp_path):
+    """Fig. 2d from the shipped runs: no matplotlib warning (the old figure warned "constrained_layout
+    not applied"), a curve only for the series whose Eq. 2 fit determines its parameters (N = 500,
+    theta = 20 and 112 deg, four seeds each), and "not determined" with the reason for the others
+    (one seed at three times, N = 1400 with t0 = 0.85 +- 1.4 s)."""
+    import warnings
+
+    from tanglenet.dem.results import mean_degree_fits
+    from tanglenet.study.lift_figures import mean_degree_evolution
+
+    groups = shipped_groups()
+    fits = mean_degree_fits(groups)
+    drawn = {(label, state) for label, d in fits.items() for state, f in d.items() if not isinstance(f, str)}
+    assert drawn == {("N = 500, θ = 20° (4 seeds)", "in-container"), ("N = 500, θ = 112° (4 seeds)", "in-container")}
+    for label, state in drawn:
+        f = fits[label][state]
+        assert f.undetermined is None and 0 < f.alpha < 5 and f.t0_relative_error < 1
+    assert fits["N = 1400, θ = 20° (1 seed)"]["in-container"].startswith("not determined: t0")
+    assert "one replica" in fits["N = 500, θ = 72° (1 seed)"]["in-container"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)
+        ax = mean_degree_evolution(groups, fits=fits, path=tmp_path / "k_t")
+        ax.figure.canvas.draw()
+    assert (tmp_path / "k_t.png").exists()
+    curves = [ln for ln in ax.lines if len(ln.get_xdata()) == 200]
+    assert len(curves) == len(drawn)
+    text = "\n".join(t.get_text() for t in ax.texts)
+    assert text.count("not determined") == sum(isinstance(f, str) for d in fits.values() for f in d.values())
+    # the panel keeps a usable size (the old layout collapsed it to a strip)
+    fig = ax.figure
+    box = ax.get_position()
+    assert box.height * fig.get_figheight() > 2.5 and box.width * fig.get_figwidth() > 5.0

@@ -126,3 +126,18 @@ def test_undetermined_t0_is_flagged():
     assert lin.t0_relative_error > 1
     good = fit_log_growth(TIMES, noisy(3), sigma=np.full(TIMES.size, SIGMA))
     assert good.t0_relative_error < 0.3
+
+
+def test_convex_data_are_flagged_undetermined_not_fitted():
+    """Three convex means (the shipped N = 1400, theta = 20 deg run before its t = 2 s snapshot): Eq. 2
+    is concave, so t0 runs to its bound and alpha to ~4e5; ``undetermined`` says so.  A concave law
+    with small errors is determined."""
+    from tanglenet.experiment.evolution import fit_log_growth
+
+    f = fit_log_growth([0.0, 0.5, 1.0], [2.241, 2.413, 2.681], sigma=[0.01] * 3)
+    assert f.t0_at_bound and f.alpha > 1e4
+    assert f.undetermined is not None and "edge of its search range" in f.undetermined
+    assert f.as_dict()["undetermined"] == f.undetermined
+    t = np.array([0.0, 0.25, 0.5, 1.0, 2.0])
+    good = fit_log_growth(t, 2.0 + 0.5 * np.log1p(t / 0.3), sigma=np.full(5, 0.005))
+    assert good.undetermined is None

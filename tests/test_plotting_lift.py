@@ -149,7 +149,9 @@ def test_mean_degree_fits_recover_eq2_and_say_why_not(runs, tmp_path):
     # the two replicas are the law + 0 and + 0.02: the means are the law + 0.01, with s.e. 0.01
     assert f.alpha == pytest.approx(K_LAW[1], rel=1e-3) and f.t0 == pytest.approx(K_LAW[2], rel=1e-3)
     assert f.k0 == pytest.approx(K_LAW[0] + 0.01, abs=1e-6)
-    assert not isinstance(fits["θ = 20°"]["lifted"], str)       # three lift times
+    # three lift times, but the two replicas drop the chain's link alternately: the lifted means are
+    # equal at every time, no growth, so t0 is not determined and no curve may be drawn as a fit
+    assert fits["θ = 20°"]["lifted"].startswith("not determined: singular covariance")
     assert "needs 3" in fits["θ = 112°"]["lifted"]                # one lift time
     ax = pl.mean_degree_evolution(groups, fits=fits, path=tmp_path / "k_t")
     assert _written(tmp_path / "k_t")

@@ -133,7 +133,7 @@ def threshold(
         return
 
     def line(name, eta_c, err, extra=""):
-        typer.echo(f"  {name:>36}: eta_c = {_fmt(eta_c)} +- {_fmt(err)}{extra}")
+        typer.echo(f"  {name:>40}: eta_c = {_fmt(eta_c)} +- {_fmt(err)}{extra}")
 
     for g in rep["groups"]:
         win = "all densities" if g["window"] is None else f"{g['window'][0]:g}:{g['window'][1]:g}"
@@ -150,7 +150,7 @@ def threshold(
             elif "eta_c" in m:
                 line(name, m["eta_c"], m.get("eta_c_err"))
             elif "error" in m:
-                typer.echo(f"  {name:>36}: not determined ({m['error']})")
+                typer.echo(f"  {name:>40}: not determined ({m['error']})")
 
 
 def _fmt(x, digits: int = 5) -> str:

@@ -14,7 +14,7 @@ particles: :math:`\langle k\rangle_{\rm lifted} = 2M/N` with M the lifted links,
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -276,31 +276,39 @@ def mean_degree_fits(runs) -> dict:
     and the lifted :math:`\langle k\rangle(t)` of each label (:func:`tanglenet.experiment.evolution.fit_log_growth`).
 
     Returns ``{label: {"in-container": fit or reason, "lifted": fit or reason}}``: a
-    :class:`~tanglenet.experiment.evolution.LogGrowthFit`, or a string saying why there is none
-    (fewer than 3 distinct times, or no convergence).  With replicas whose standard errors are
-    all > 0 the means are fitted with them as absolute errors; otherwise every run's point is
-    fitted unweighted (errors from the scatter, needs 4 points); with exactly 3 points and one
-    replica the curve goes through them (``extra["exact"]``; its errors mean nothing).
+    :class:`~tanglenet.experiment.evolution.LogGrowthFit`, or a string saying why there is none.
+    With replicas whose standard errors are all > 0 the means are fitted with them as absolute
+    errors (three times: the curve passes through the means, the parameter errors are propagated
+    from theirs, and there is no goodness of fit); otherwise every run's point is fitted
+    unweighted (errors from the scatter, needs 4 points).  "not determined: ..." (a string, never
+    a fit) where the data cannot constrain the three parameters: fewer than 3 distinct times, 3
+    times of one replica (the curve goes through any 3 points and nothing measures its errors),
+    or a fit that :attr:`~tanglenet.experiment.evolution.LogGrowthFit.undetermined` rejects
+    (:math:`t_0` at its bound, e.g. convex data, where :math:`\alpha` runs off to thousands, or a
+    relative error of :math:`t_0` or :math:`\alpha` of 1 or more).
     """
     out = {}
     for label, series in time_series(runs, "mean_degree").items():
         out[label] = {}
         for state, (t, y, e, df) in series.items():
             if len(t) < 3:
-                out[label][state] = f"{len(t)} time(s): Eq. 2 needs 3"
+                out[label][state] = f"not determined: {len(t)} time(s), Eq. 2 needs 3"
+                continue
+            weighted = bool(np.all(np.isfinite(e) & (e > 0)))
+            if not weighted and len(df) < 4:
+                out[label][state] = (f"not determined: {len(t)} times of one replica for 3 parameters (the curve "
+                                     "passes through any 3 points; nothing measures its errors)")
                 continue
             try:
-                if np.all(np.isfinite(e) & (e > 0)):
+                if weighted:
                     fit = fit_log_growth(t, y, sigma=e, label=f"{label}, {state}")
-                elif len(df) >= 4:
-                    fit = fit_log_growth(df["t"], df["mean_degree"], label=f"{label}, {state}")
                 else:
-                    fit = fit_log_growth(t, y, sigma=np.ones_like(y), label=f"{label}, {state}")
-                    fit = replace(fit, extra={"exact": True})
+                    fit = fit_log_growth(df["t"], df["mean_degree"], label=f"{label}, {state}")
             except ValueError as exc:
-                out[label][state] = str(exc)
+                out[label][state] = f"not determined: {exc}"
                 continue
-            out[label][state] = fit
+            why = fit.undetermined
+            out[label][state] = fit if why is None else f"not determined: {why}"
     return out
 
 

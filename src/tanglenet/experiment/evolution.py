@@ -126,6 +126,23 @@ class LogGrowthFit:
         return self.t0_err / self.t0
 
     @property
+    def undetermined(self) -> str | None:
+        r"""Why the data do not determine the fit, or None when they do: :math:`t_0` at the edge of its
+        search range (data not concave in t, e.g. linear growth: :math:`\alpha` and :math:`t_0` run
+        off together to absurd values), a singular covariance, or :math:`t_0` or :math:`\alpha` with
+        a relative error of 1 or more.  Such a fit is no result and should not be drawn as one."""
+        if self.t0_at_bound:
+            return (f"t0 ran to the edge of its search range (t0 = {self.t0:.3g}, alpha = {self.alpha:.3g}): "
+                    "the data are not concave in t, Eq. 2 cannot bend to them")
+        if not np.all(np.isfinite(self.errors)):
+            return "singular covariance: the data do not constrain the three parameters"
+        if not self.t0_relative_error < 1:
+            return f"t0 = {self.t0:.2g} +- {self.t0_err:.2g} s: relative error {self.t0_relative_error:.2g} >= 1"
+        if not self.alpha_err < abs(self.alpha):
+            return f"alpha = {self.alpha:.2g} +- {self.alpha_err:.2g}: relative error >= 1"
+        return None
+
+    @property
     def reduced_chi2(self) -> float:
         return self.chi2 / self.dof if self.dof > 0 else float("nan")
 
@@ -149,7 +166,7 @@ class LogGrowthFit:
                 "chi2": self.chi2, "dof": self.dof, "reduced_chi2": self.reduced_chi2, "p_value": self.p_value,
                 "n_points": int(self.t.size), "weighted": self.sigma is not None,
                 "absolute_sigma": self.absolute_sigma, "t0_at_bound": self.t0_at_bound,
-                "t0_relative_error": self.t0_relative_error,
+                "t0_relative_error": self.t0_relative_error, "undetermined": self.undetermined,
                 "corr_k0_t0": float(self.correlation[0, 2]), **self.extra}
 
 

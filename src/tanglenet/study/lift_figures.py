@@ -103,48 +103,66 @@ def lifted_time_panel(runs, *, path=None, in_container: bool = False):
 def mean_degree_evolution(runs, ax=None, *, fits=True, path=None):
     r"""Fig. 2d: :math:`\langle k\rangle(t)` of the in-container (filled) and lifted (empty) networks,
     mean :math:`\pm` s.e. over replicas, with the Eq. 2 fits :math:`k_0 + \alpha\ln(1+t/t_0)` (curves,
-    :func:`mean_degree_fits`, or the dict it returned passed as ``fits``; False: no fits); a
-    series with fewer than 3 times gets no curve, and the note under the panel says why.  Returns
-    the Axes."""
-    note_ax = None
-    if ax is None:  # a figure of its own: the fit notes get a row of their own below the panel
-        fig, (ax, note_ax) = new_figure(6.4, 5.2, nrows=2, gridspec_kw={"height_ratios": [3.2, 1.0]})
-        note_ax.set_axis_off()
-        panel_letter(ax, "d")
+    :func:`mean_degree_fits`, or the dict it returned passed as ``fits``; False: no fits).  Only
+    fits that determine their parameters are drawn; a series without one (fewer than 3 times, 3
+    times of one replica, a degenerate fit: "not determined", a string in ``fits``) gets no curve
+    and the note under the panel says why.  In a figure of its own the legend sits right of the
+    panel and the notes in a row below, sized to their lines.  Returns the Axes."""
+    import textwrap
+
     fitted = fits if isinstance(fits, dict) else mean_degree_fits(runs) if fits else {}
-    notes = []
-    for i, (label, series) in enumerate(time_series(runs, "mean_degree").items()):
+    series_all = time_series(runs, "mean_degree")
+    notes, curves = [], []
+    for i, (label, series) in enumerate(series_all.items()):
         for state, filled in (("in-container", True), ("lifted", False)):
             if state not in series:
                 continue
-            t, y, e, _ = series[state]
-            band(ax, t, y, e, color=color(i), filled=filled, line=False, marker=MARKERS[i % len(MARKERS)],
-                 markersize=4.5, label=f"{label}, {state}")
             f = fitted.get(label, {}).get(state)
             if f is None:
                 continue
             if isinstance(f, str):
                 notes.append(f"{label}, {state}: no fit ({f})")
                 continue
-            tt = np.linspace(0.0, float(np.max(t)), 200)
-            ax.plot(tt, f.predict(tt), color=color(i), lw=1.0, ls="-" if filled else "--")
-            notes.append(rf"{label}, {state}: $k_0$={f.k0:.2f}, $\alpha$={f.alpha:.2f}, $t_0$={f.t0:.2g} s"
-                         + (" (3 points: through them)" if f.extra.get("exact") else
-                            " ($t_0$ not determined by the data)" if f.t0_at_bound or not f.t0_relative_error < 1
-                            else ""))
+            if f.undetermined is not None:   # a fit passed in by hand: never drawn as a result
+                notes.append(f"{label}, {state}: no fit (not determined: {f.undetermined})")
+                continue
+            curves.append((i, filled, series[state][0], f))
+            notes.append(rf"{label}, {state}: $k_0$={f.k0:.2f}$\pm${f.k0_err:.2f}, "
+                         rf"$\alpha$={f.alpha:.2f}$\pm${f.alpha_err:.2f}, $t_0$={f.t0:.2g}$\pm${f.t0_err:.2g} s"
+                         + (" (3 times: through the means, no goodness of fit)" if f.dof == 0 else
+                            rf" ($\chi^2$/dof = {f.chi2:.2g}/{f.dof})"))
+    # wrapped, so no line runs past the right edge (mathtext counts as its source length: generous)
+    lines = [ln for n in notes for ln in textwrap.fill(n, 120, subsequent_indent="    ").splitlines()]
+    note_ax = None
+    if ax is None:  # a figure of its own: the fit notes get a row of their own, as tall as their lines
+        note_h = 0.16 * len(lines) + 0.15 if lines else 0.01
+        fig, (ax, note_ax) = new_figure(9.6, 3.6 + note_h, nrows=2,
+                                        gridspec_kw={"height_ratios": [3.6, note_h]})
+        note_ax.set_axis_off()
+        panel_letter(ax, "d")
+    for i, (label, series) in enumerate(series_all.items()):
+        for state, filled in (("in-container", True), ("lifted", False)):
+            if state in series:
+                t, y, e, _ = series[state]
+                band(ax, t, y, e, color=color(i), filled=filled, line=False, marker=MARKERS[i % len(MARKERS)],
+                     markersize=4.5, label=f"{label}, {state}")
+    for i, filled, t, f in curves:
+        tt = np.linspace(0.0, float(np.max(t)), 200)
+        ax.plot(tt, f.predict(tt), color=color(i), lw=1.0, ls="-" if filled else "--")
     ax.set_xlabel(r"$t$ (s)")
     ax.xaxis.set_major_locator(_locator(5, steps=[1, 2, 2.5, 5, 10]))
     ax.set_ylabel(LABELS["mean_degree"])
-    ax.legend(frameon=False, fontsize="x-small", loc="best")
+    if note_ax is not None:
+        ax.legend(frameon=False, fontsize="x-small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    else:
+        ax.legend(frameon=False, fontsize="x-small", loc="best")
     if notes:
-        import textwrap
-
-        ax.set_title("curves: Eq. 2, " + r"$k_0+\alpha\ln(1+t/t_0)$", fontsize="small")
-        # wrapped, so no line runs past the right edge (mathtext counts as its source length: generous)
-        text = "\n".join(textwrap.fill(n, 110, subsequent_indent="    ") for n in notes)
+        ax.set_title("curves: Eq. 2, " + r"$k_0+\alpha\ln(1+t/t_0)$, where the data determine it", fontsize="small")
+        text = "\n".join(lines)
         if note_ax is not None:  # an annotation of the panel (in ax.texts), placed in the note row
-            ax.annotate(text, xy=(0.0, 1.0), xycoords=note_ax.transAxes, fontsize="x-small", va="top", ha="left",
-                        annotation_clip=False)
+            ann = ax.annotate(text, xy=(0.0, 1.0), xycoords=note_ax.transAxes, fontsize="x-small", va="top",
+                              ha="left", annotation_clip=False)
+            ann.set_in_layout(False)   # the note row is sized for it; the layout must not shrink the panel
         else:
             ax.text(0.0, -0.2, text, transform=ax.transAxes, fontsize="x-small", va="top", ha="left")
     _save(ax, path)
