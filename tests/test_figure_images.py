@@ -114,3 +114,20 @@ def test_network_and_spectrum_figure():
     panel_letter(axes[0], "a")
     panel_letter(axes[1], "d")
     return fig
+
+
+@COMPARE
+def test_carc_threshold_figure():
+    """The report's C-arc figure (issue 19): eta_c(theta) of criteria a, b with error bars beside the
+    ring line and band; k_1/2(theta) with its linear fit, the ring line and DEM bounds as arrows."""
+    from tanglenet.plotting.carc import carc_threshold_panels
+
+    theta = np.array([0.0, 20, 46, 72, 98, 112, 151])
+    thr = {c: pd.DataFrame({"theta": theta, "eta_c_mean": 2.15 - s * theta / 150, "eta_c_mean_err": 0.04})
+           for c, s in (("a", 0.33), ("b", 0.25))}
+    kh = pd.DataFrame({"theta": theta, "k_half_hopf": 2.24 + 0.0001 * theta ** 2 + 0.01 * theta,
+                       "k_half_within": 2.24 + 0.012 * theta})
+    dem = pd.DataFrame({"theta": [20.0, 72.0, 112.0], "mean_degree": [2.15, 3.3, 3.02],
+                        "bound": ["lower", "upper", "lower"]})
+    return carc_threshold_panels(thr, kh, ring_eta_c=(2.1072, 0.001, "ring (Hopf) CP model"), dem_bounds=dem,
+                                 dem_note="DEM: one lift per angle (synthetic bounds for the image test).")

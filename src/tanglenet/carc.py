@@ -52,7 +52,8 @@ from .geometry import (ARC_CRITERIA, PAPER_THICKNESS_RATIO, Box, are_arcs_linked
 from .neighbors import KIND_ARC, arc_orientations, find_arc_links
 from .shapes import SHAPES, Shape, register, register_family
 
-__all__ = ["ArcShape", "carc_shape", "carc_name", "parse_carc_name", "CARC_PREFIX"]
+__all__ = ["ArcShape", "carc_shape", "carc_name", "parse_carc_name", "CARC_PREFIX", "SHIPPED_TABLES", "shipped_tables",
+           "lifted_k_half_bounds"]
 
 CARC_PREFIX = "carc"
 
@@ -168,3 +169,45 @@ def _from_name(name: str) -> Shape:
 
 
 register_family(CARC_PREFIX, _from_name)
+
+
+# ---------------------------------------------------------------------------------------
+# The measured tables shipped with the package (tanglenet/data/carc, docs/carc.md)
+# ---------------------------------------------------------------------------------------
+
+#: The shipped tables of the C-arc model (``tanglenet/data/carc``): name -> file.
+SHIPPED_TABLES = {"thresholds_a": "thresholds_a.csv", "thresholds_b": "thresholds_b.csv",
+                  "k_half_a": "k_half_a.csv", "excluded_volume": "excluded_volume.csv"}
+
+
+def shipped_tables() -> dict:
+    """The C-arc model's measured tables shipped with the package (``tanglenet/data/carc``, made by
+    the scripts of ``docs/carc/`` and described in docs/carc.md): ``{name: DataFrame}`` for the
+    names of :data:`SHIPPED_TABLES` (eta_c(theta) for criteria a and b, k_1/2(theta) for a, v_ex)."""
+    from importlib import resources
+
+    import pandas as pd
+
+    root = resources.files("tanglenet") / "data" / "carc"
+    out = {}
+    for name, fname in SHIPPED_TABLES.items():
+        with resources.as_file(root / fname) as path:
+            out[name] = pd.read_csv(path)
+    return out
+
+
+def lifted_k_half_bounds(lifts):
+    """What one lift per angle says about the lifted k_1/2 (the <k> where S1 = 1/2): with lifted S1
+    rising with <k>, a lift with S1 < 1/2 at <k> puts k_1/2 above <k> (a lower bound), one with
+    S1 > 1/2 below it (an upper bound).  ``lifts``: rows with theta, S1 and mean_degree (the lifted
+    values, e.g. :func:`tanglenet.dem.results.lift_table`).  Returns a DataFrame theta, t (when
+    given), S1, mean_degree, bound ("lower", "upper" or "equal"), sorted by theta."""
+    import pandas as pd
+
+    cols = [c for c in ("theta", "t", "S1", "mean_degree") if c in lifts.columns]
+    for c in ("theta", "S1", "mean_degree"):
+        if c not in lifts.columns:
+            raise ValueError(f"the lift table has no column {c!r}")
+    d = pd.DataFrame(lifts)[cols].copy()
+    d["bound"] = np.where(d["S1"] < 0.5, "lower", np.where(d["S1"] > 0.5, "upper", "equal"))
+    return d.sort_values("theta").reset_index(drop=True)

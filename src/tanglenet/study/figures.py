@@ -18,13 +18,17 @@ import pandas as pd
 from ..reference import PAPER_ETA_C_EFF, PAPER_ETA_C_RING, PAPER_EXPONENTS, PAPER_TAU
 
 from ..ensembles import load_arrays, load_trials, summarize_arrays
+from .dem import shipped_groups, shipped_lifts
 from ..experiment.weights import summarize_weights
+from ..carc import lifted_k_half_bounds, shipped_tables as carc_tables
 from ..plotting import experiment as experiment_plots
+from ..plotting.carc import carc_threshold_panels, linear_trend
+from ..reference import RING_ETA_C_MEASURED
 from ..plotting import networks, percolation, spectra
 from ..plotting.style import MODEL_COLORS, new_figure, panel_letter, save_figure
 
 __all__ = ["FIGURES", "write_all_figures", "figure_2", "figure_3", "figure_4", "extended_data_6",
-           "extended_data_7", "extended_data_9", "experiment_example", "EXAMPLE_MIN_MASS_G", "pooled_cluster_sizes", "mean_degree_distributions"]
+           "extended_data_7", "extended_data_9", "experiment_example", "carc_model", "carc_dem_bounds", "EXAMPLE_MIN_MASS_G", "pooled_cluster_sizes", "mean_degree_distributions"]
 
 
 def _tag(ax, letter: str) -> None:
@@ -318,6 +322,42 @@ def experiment_example(out, results) -> "Figure":
     return fig
 
 
+def carc_model(out, results) -> "Figure":
+    """The C-arc CP model (issue 19, docs/carc.md) from the shipped tables (``tanglenet/data/carc``):
+    eta_c(theta) of criteria a and b beside the ring model's measured 2.1072(10), and k_1/2(theta)
+    against the ring model's and the bounds the shipped DEM lifts put on the lifted k_1/2 (one
+    lift per angle: a bound, not a value).  Nothing is simulated; the report states the counts."""
+    t = carc_tables()
+    bounds, note = carc_dem_bounds()
+    ring = (RING_ETA_C_MEASURED.value, RING_ETA_C_MEASURED.error,
+            f"ring (Hopf) CP model, periodic N $\\leq$ 1e7: {RING_ETA_C_MEASURED.value:.4f}")
+    return carc_threshold_panels({"a": t["thresholds_a"], "b": t["thresholds_b"]}, t["k_half_a"], ring_eta_c=ring,
+                                 dem_bounds=bounds, dem_note=note)
+
+
+def carc_dem_bounds():
+    """(bounds table or None, a sentence): the shipped DEM lifts as bounds on the lifted k_1/2, with how
+    many of them the C-arc model's within-cluster k_1/2 respects, and the paper's trend."""
+    paper = ("Paper (Fig. 3a inset): the lifted k_1/2 rises linearly with theta; its values are not in the text, "
+             "so no paper line is drawn.")
+    groups = shipped_groups()
+    lifts = shipped_lifts(groups)[0] if groups else None
+    if lifts is None or not len(lifts):
+        return None, "No DEM points: no shipped run holds a lift. " + paper
+    b = lifted_k_half_bounds(lifts)
+    k = carc_tables()["k_half_a"].set_index("theta")["k_half_within"]
+    ok = 0
+    for r in b.itertuples():
+        m = k.get(float(r.theta), np.nan)
+        ok += bool((r.bound == "lower" and m > r.mean_degree) or (r.bound == "upper" and m < r.mean_degree))
+    times = ", ".join(sorted({f"{x:g} s" for x in b["t"]})) if "t" in b else "?"
+    s, _ = linear_trend(k.index.to_numpy(float), k.to_numpy(float))
+    note = (f"DEM: one lift per angle (t = {times}, N = 500): lifted S1 < 1/2 at <k> puts k_1/2 above it (arrow up), "
+            f"S1 > 1/2 below it (arrow down); the model's within-cluster k_1/2 (N = 4000) respects {ok} of "
+            f"{len(b)} bounds. Model slope {100 * s:.2f} per 100 deg. " + paper)
+    return b, note
+
+
 FIGURES = {
     "fig2_network_degree": figure_2,
     "fig3_cp_comparison": figure_3,
@@ -326,6 +366,7 @@ FIGURES = {
     "ed_fig7_finite_size": extended_data_7,
     "ed_fig9_spectra": extended_data_9,
     "fig1_experiment_SIMULATED": experiment_example,
+    "carc_thresholds": carc_model,
 }
 """File stem -> figure builder, in report order."""
 

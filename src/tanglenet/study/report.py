@@ -392,6 +392,16 @@ FIGURE_TEXT = {
                                  "of S1 over (t, theta), and S1 of every trial; summarised as `tanglenet experiment "
                                  "summarize` does, with clusters under 0.5 g dropped (the paper's 3.5 g would be 7 % "
                                  "of N = 300).",
+    "carc_thresholds": "C-arc CP model (issue 19, docs/carc.md; shipped tables tanglenet/data/carc, not rerun) — (a) "
+                       "eta_c(theta) = n_c v_ex(theta), the mean arc degree at the threshold, of criteria a and b "
+                       "(mean wrapping density of periodic single-pass sweeps, N = 1000-4000, extrapolated; error "
+                       "bars: the fit), beside the ring (Hopf) model's measured 2.1072(10); (b) k_1/2(theta), the "
+                       "Hopf degree where the largest arc cluster holds half the particles (walled N = 4000, 5 "
+                       "samples per density, no error bars; filled: Hopf links inside arc clusters, the analogue of "
+                       "a lifted network; open: all Hopf links) with its linear fit, the ring model's k_1/2 (black, "
+                       "the line of the paper's Fig. 3a inset) and the shipped DEM lifts (N = 500, one lift per "
+                       "angle) as lower / upper bounds on the lifted k_1/2 (arrows). The paper's inset trend is "
+                       "linear but its values are not in the text: no paper line is drawn.",
 }
 
 
@@ -475,8 +485,10 @@ FIGURE_INDEX = [
     ("Fig. 3a", "S1(<k>): DEM in-container and lifted on the ring CP curve", [("fig3_cp_comparison", "a"),
                                                                             ("dem_percolation", "a"),
                                                                             ("dem_shipped_percolation", "a")], ""),
-    ("Fig. 3a inset", "k_1/2 of the lifted networks against theta", [],
-     "needs lifted S1(<k>) curves at several angles (the quick DEM run lifts two angles once)"),
+    ("Fig. 3a inset", "k_1/2 of the lifted networks against theta",
+     [("carc_thresholds", "b (C-arc model stand-in; shipped DEM lifts as bounds)")],
+     "a lifted k_1/2 needs lifted S1(<k>) curves per angle; the shipped lifts (one time per angle) give lower / "
+     "upper bounds only, and the C-arc CP model's k_1/2(theta) stands in"),
     ("Fig. 3b", "chi(<k>), DEM and ring CP", [("fig3_cp_comparison", "b"), ("dem_percolation", "b"),
                                              ("dem_shipped_percolation", "b")], ""),
     ("Fig. 3b inset", "chi peak height of the lifted networks against theta", [],
