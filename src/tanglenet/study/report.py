@@ -412,7 +412,9 @@ DEM_FIGURE_TEXT = {
                                "over seeds, dots: single seeds) against the ring CP curve of this run (Fig. 3a,b; "
                                "Extended Data Fig. 4).",
     "dem_shipped_degree_time": "DEM, shipped runs — in-container <k>(t) with the Eq. 2 fit k0 + alpha ln(1 + t/t0) "
-                               "where three or more times exist (Fig. 2d).",
+                               "only where the data determine it (several seeds at three times, or four or more "
+                               "times, and no parameter with a relative error >= 1); the others say \"not "
+                               "determined\" and why, below the panel (Fig. 2d).",
     "dem_shipped_degree_distribution": "DEM, shipped runs — P(k) before and after lifting, with the Poisson law of "
                                        "the same <k> (Fig. 2b,c; Extended Data Fig. 2).",
     "dem_shipped_vertical_length": "DEM, shipped runs — L_z/D of the lifted clusters against eccentricity "
@@ -428,8 +430,8 @@ DEM_FIGURE_TEXT = {
     "dem_lifted_time": "DEM (LAMMPS) — S1 and chi of the clusters lifted out one by one against the shaking time t, "
                        "mean ± s.e. over replicas (Figs. 1f,g,i).",
     "dem_degree_time": "DEM (LAMMPS) — <k>(t) of the in-container (filled) and lifted (empty) networks with the Eq. 2 "
-                       "fits k0 + alpha ln(1 + t/t0) (curves) where a series has three or more times; the fitted "
-                       "parameters, or why there is no fit, below the panel (Fig. 2d).",
+                       "fits k0 + alpha ln(1 + t/t0) (curves) only where the data determine them; the fitted "
+                       "parameters, or why there is no fit (\"not determined\"), below the panel (Fig. 2d).",
     "dem_degree_distribution": "DEM (LAMMPS) — P(k) of the in-container network before lifting (filled) and of the "
                                "lifted network (the union of the lifted clusters' links on all N particles, empty) at "
                                "the lift times, with the Poisson P(k) of the same <k> (curves; Fig. 2b,c, Extended "
