@@ -9,7 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from tanglenet.carc import SHIPPED_TABLES, lifted_k_half_bounds, shipped_tables
+from tanglenet.carc import SHIPPED_TABLES, shipped_tables
+from tanglenet.dem.results import lifted_k_half
 from tanglenet.reference import RING_ETA_C_MEASURED
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "carc"
@@ -39,14 +40,19 @@ def test_shipped_tables_hold_the_ring_limit():
     assert k0["k_half_hopf"] == k0["k_half_within"] == k0["k_half_arc"]
 
 
-def test_lifted_bounds_follow_the_side_of_one_half():
-    lifts = pd.DataFrame({"theta": [72.0, 20.0, 46.0], "t": 1.0, "S1": [0.6, 0.246, 0.5],
-                          "mean_degree": [3.3, 2.148, 3.0]})
-    b = lifted_k_half_bounds(lifts)
-    assert b["theta"].tolist() == [20.0, 46.0, 72.0]
-    assert b["bound"].tolist() == ["lower", "equal", "upper"]
+def test_lifted_k_half_interpolates_a_bracket_and_bounds_the_rest():
+    lifts = pd.DataFrame({"theta": [72.0, 20.0, 46.0, 46.0, 46.0, 98.0, 98.0], "t": [1.0, 1.0, 0.5, 1.0, 0.0, 1.0, 2.0],
+                          "S1": [0.6, 0.246, 0.44, 0.834, 0.2, 0.55, 0.45], "mean_degree": [3.3, 2.148, 2.696, 3.024, 2.2, 3.0, 3.2]})
+    b = lifted_k_half(lifts).set_index("theta")
+    assert b.index.tolist() == [20.0, 46.0, 72.0, 98.0]
+    assert b["kind"].tolist() == ["lower", "interpolated", "upper", "crossed"]
+    assert b.loc[20.0, "k_half"] == 2.148 and b.loc[72.0, "k_half"] == 3.3
+    # S1 = 1/2 on the straight line through (2.696, 0.44) and (3.024, 0.834); the t = 0 lift lies below both
+    assert b.loc[46.0, "k_half"] == pytest.approx(2.696 + 0.06 / 0.394 * 0.328, rel=1e-12)
+    assert (b.loc[46.0, "k_lower"], b.loc[46.0, "k_upper"], b.loc[46.0, "lifts"]) == (2.696, 3.024, 3)
+    assert b.loc[98.0, "k_half"] == pytest.approx(3.1)
     with pytest.raises(ValueError, match="'mean_degree'"):
-        lifted_k_half_bounds(lifts.drop(columns="mean_degree"))
+        lifted_k_half(lifts.drop(columns="mean_degree"))
 
 
 def test_carc_figure_draws_the_tables_and_the_shipped_bounds():
@@ -65,13 +71,23 @@ def test_carc_figure_draws_the_tables_and_the_shipped_bounds():
     assert any(np.allclose(y, t["thresholds_b"]["eta_c_mean"]) for y in ys)
     assert any(np.allclose(ln.get_ydata(), RING_ETA_C_MEASURED.value) for ln in a.lines)
     bounds, note = carc_dem_bounds()
-    # the five shipped lifts (20, 46, 72, 98, 112 deg at t = 1 s): three lower bounds, two upper
-    assert bounds["theta"].tolist() == [20.0, 46.0, 72.0, 98.0, 112.0]
-    assert bounds["bound"].tolist() == ["lower", "upper", "upper", "lower", "lower"]
+    from tanglenet.study.dem import shipped_groups, shipped_lifts
+
+    lifts = shipped_lifts(shipped_groups())[0]
+    # one row per lifted angle (20, 46, 72, 98, 112 deg at least); its kind follows the sides of 1/2
+    assert bounds["theta"].tolist() == sorted(set(lifts["theta"])) and len(bounds) >= 5
+    for r in bounds.itertuples():
+        s1 = lifts.loc[lifts["theta"] == r.theta, "S1"]
+        expect = ("interpolated", "crossed") if (s1 < 0.5).any() and (s1 > 0.5).any() else (
+            ("lower",) if (s1 < 0.5).all() else ("upper",) if (s1 > 0.5).all() else ("equal",))
+        assert r.kind in expect, (r.theta, r.kind, s1.tolist())
     dem = [ln for ln in b.lines if ln.get_marker() == "D"]
-    assert sorted(float(ln.get_ydata()[0]) for ln in dem) == pytest.approx(sorted(bounds["mean_degree"]))
-    # 98 deg: lifted S1 = 0.296 at <k> = 3.22 but the model's within-cluster k_1/2 is 2.99: 4 of 5
-    assert "respects 4 of 5 bounds" in note and "values are not in the text" in note
+    assert sorted(float(ln.get_ydata()[0]) for ln in dem) == pytest.approx(sorted(bounds["k_half"]))
+    k = t["k_half_a"].set_index("theta")["k_half_within"]
+    agree = sum(bool((r.kind == "lower" and k[r.theta] > r.k_half) or (r.kind == "upper" and k[r.theta] < r.k_half)
+                     or (r.kind in ("interpolated", "crossed") and r.k_lower <= k[r.theta] <= r.k_upper))
+                for r in bounds.itertuples())
+    assert f"agrees with {agree} of {len(bounds)} angles" in note and "values are not in the text" in note
 
 
 def test_figure_index_lists_the_carc_figure_for_the_fig3a_inset(tmp_path):

@@ -119,7 +119,8 @@ def test_network_and_spectrum_figure():
 @COMPARE
 def test_carc_threshold_figure():
     """The report's C-arc figure (issue 19): eta_c(theta) of criteria a, b with error bars beside the
-    ring line and band; k_1/2(theta) with its linear fit, the ring line and DEM bounds as arrows."""
+    ring line and band; k_1/2(theta) with its linear fit, the ring line, DEM bounds as arrows and one
+    bracketed DEM k_1/2 with its bar."""
     from tanglenet.plotting.carc import carc_threshold_panels
 
     theta = np.array([0.0, 20, 46, 72, 98, 112, 151])
@@ -127,7 +128,8 @@ def test_carc_threshold_figure():
            for c, s in (("a", 0.33), ("b", 0.25))}
     kh = pd.DataFrame({"theta": theta, "k_half_hopf": 2.24 + 0.0001 * theta ** 2 + 0.01 * theta,
                        "k_half_within": 2.24 + 0.012 * theta})
-    dem = pd.DataFrame({"theta": [20.0, 72.0, 112.0], "mean_degree": [2.15, 3.3, 3.02],
-                        "bound": ["lower", "upper", "lower"]})
+    dem = pd.DataFrame({"theta": [20.0, 46.0, 72.0, 112.0], "k_half": [2.15, 2.75, 3.3, 3.02],
+                        "k_lower": [2.15, 2.70, np.nan, 3.02], "k_upper": [np.nan, 3.02, 3.3, np.nan],
+                        "kind": ["lower", "interpolated", "upper", "lower"]})
     return carc_threshold_panels(thr, kh, ring_eta_c=(2.1072, 0.001, "ring (Hopf) CP model"), dem_bounds=dem,
-                                 dem_note="DEM: one lift per angle (synthetic bounds for the image test).")
+                                 dem_note="DEM: synthetic bounds and one bracketed value for the image test.")

@@ -52,8 +52,7 @@ from .geometry import (ARC_CRITERIA, PAPER_THICKNESS_RATIO, Box, are_arcs_linked
 from .neighbors import KIND_ARC, arc_orientations, find_arc_links
 from .shapes import SHAPES, Shape, register, register_family
 
-__all__ = ["ArcShape", "carc_shape", "carc_name", "parse_carc_name", "CARC_PREFIX", "SHIPPED_TABLES", "shipped_tables",
-           "lifted_k_half_bounds"]
+__all__ = ["ArcShape", "carc_shape", "carc_name", "parse_carc_name", "CARC_PREFIX", "SHIPPED_TABLES", "shipped_tables"]
 
 CARC_PREFIX = "carc"
 
@@ -194,20 +193,3 @@ def shipped_tables() -> dict:
         with resources.as_file(root / fname) as path:
             out[name] = pd.read_csv(path)
     return out
-
-
-def lifted_k_half_bounds(lifts):
-    """What one lift per angle says about the lifted k_1/2 (the <k> where S1 = 1/2): with lifted S1
-    rising with <k>, a lift with S1 < 1/2 at <k> puts k_1/2 above <k> (a lower bound), one with
-    S1 > 1/2 below it (an upper bound).  ``lifts``: rows with theta, S1 and mean_degree (the lifted
-    values, e.g. :func:`tanglenet.dem.results.lift_table`).  Returns a DataFrame theta, t (when
-    given), S1, mean_degree, bound ("lower", "upper" or "equal"), sorted by theta."""
-    import pandas as pd
-
-    cols = [c for c in ("theta", "t", "S1", "mean_degree") if c in lifts.columns]
-    for c in ("theta", "S1", "mean_degree"):
-        if c not in lifts.columns:
-            raise ValueError(f"the lift table has no column {c!r}")
-    d = pd.DataFrame(lifts)[cols].copy()
-    d["bound"] = np.where(d["S1"] < 0.5, "lower", np.where(d["S1"] > 0.5, "upper", "equal"))
-    return d.sort_values("theta").reset_index(drop=True)

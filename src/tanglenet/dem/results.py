@@ -34,7 +34,7 @@ from .run import snapshot_name
 __all__ = ["Lift", "load_lift", "load_lifts", "runs_by_angle", "lift_table", "cluster_table", "degree_distributions",
            "time_series", "mean_degree_fits", "density_fits", "effective_density_points", "angle_label", "run_groups",
            "run_observables", "observables_tables", "BOND_CRITERIA", "bond_prediction", "clustering_table",
-           "lifted_cluster_sizes"]
+           "lifted_cluster_sizes", "lifted_k_half"]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -310,6 +310,55 @@ angle` is closest to
         out.append({"label": label, "run": lf.run.name, "t": lf.t, "n": lf.n, "mean_degree": 2.0 * len(lf.edges) / lf.n,
                     "s": s, "n_s": n_s, "giant": int(s.max())})
     return out
+
+
+def lifted_k_half(lifts) -> pd.DataFrame:
+    r"""Fig. 3a inset: the lifted :math:`k_{1/2}` (the :math:`\langle k\rangle` where the lifted
+    :math:`S_1 = 1/2`) of each angle, from its lifts (several shaking times and seeds pooled).
+
+    ``lifts``: rows with theta, S1 and mean_degree (the lifted values, e.g. :func:`lift_table`).
+    Per angle, ``k_lower`` is the largest lifted :math:`\langle k\rangle` with :math:`S_1 < 1/2`
+    and ``k_upper`` the smallest with :math:`S_1 > 1/2`.  With both and ``k_lower < k_upper`` the
+    crossing is bracketed: ``k_half`` interpolates linearly in S1 between those two lifts
+    (``kind`` "interpolated"; the bracket is its uncertainty, no error bar is claimed beyond it).
+    Otherwise ``k_half`` is a bound: "lower" (every lift has S1 < 1/2: :math:`k_{1/2} >`
+    ``k_lower``), "upper" (every lift S1 > 1/2), "equal" (a lift at S1 = 1/2 exactly) or
+    "crossed" (the S1 of the lifts is not monotonic in :math:`\langle k\rangle` across 1/2:
+    ``k_half`` the midpoint of the two).  Columns theta, lifts, k_half, k_lower, k_upper, kind,
+    sorted by theta.
+
+    Examples
+    --------
+    >>> t = pd.DataFrame({"theta": [46.0, 46.0, 20.0], "S1": [0.44, 0.834, 0.246],
+    ...                   "mean_degree": [2.696, 3.024, 2.148]})
+    >>> r = lifted_k_half(t)
+    >>> r[["theta", "kind"]].values.tolist(), round(float(r["k_half"].iloc[1]), 3)
+    ([[20.0, 'lower'], [46.0, 'interpolated']], 2.746)
+    """
+    for c in ("theta", "S1", "mean_degree"):
+        if c not in lifts.columns:
+            raise ValueError(f"the lift table has no column {c!r}")
+    rows = []
+    for theta, g in pd.DataFrame(lifts).groupby("theta", sort=True):
+        s1, k = g["S1"].to_numpy(float), g["mean_degree"].to_numpy(float)
+        below, above = s1 < 0.5, s1 > 0.5
+        lo = float(k[below].max()) if below.any() else np.nan
+        hi = float(k[above].min()) if above.any() else np.nan
+        if (s1 == 0.5).any():
+            kind, val = "equal", float(k[s1 == 0.5].mean())
+        elif below.any() and above.any():
+            s_lo = float(s1[below][np.argmax(k[below])])
+            s_hi = float(s1[above][np.argmin(k[above])])
+            if lo < hi:
+                kind, val = "interpolated", lo + (0.5 - s_lo) / (s_hi - s_lo) * (hi - lo)
+            else:
+                kind, val = "crossed", 0.5 * (lo + hi)
+        elif below.any():
+            kind, val = "lower", lo
+        else:
+            kind, val = "upper", hi
+        rows.append({"theta": float(theta), "lifts": len(g), "k_half": val, "k_lower": lo, "k_upper": hi, "kind": kind})
+    return pd.DataFrame(rows, columns=["theta", "lifts", "k_half", "k_lower", "k_upper", "kind"])
 
 
 def time_series(runs, column: str) -> dict:

@@ -5,7 +5,7 @@ of the C-arc model (mean arc degree at the threshold), criteria a and b with err
 the ring (Hopf) model's value; (b) :math:`k_{1/2}(\theta)` of the C-arc model in Hopf links (all,
 and inside arc clusters, the analogue of a lifted network) with its linear fit, the ring model's
 :math:`k_{1/2}` (the black line of the paper's Fig. 3a inset) and what the lifted DEM networks say:
-one lift per angle gives a bound on :math:`k_{1/2}`, not a value, drawn as a marker with an arrow.
+lifts that bracket S1 = 1/2 give :math:`k_{1/2}` (a filled marker, the bracket as its bar); lifts all on one side a bound (an open marker with an arrow).
 """
 
 from __future__ import annotations
@@ -43,8 +43,8 @@ def carc_threshold_panels(thresholds: dict, k_half, *, ring_eta_c, dem_bounds=No
     ring_eta_c : (value, error, label)
         The ring (Hopf) model's eta_c.
     dem_bounds : DataFrame, optional
-        :func:`tanglenet.carc.lifted_k_half_bounds` rows (theta, mean_degree, bound); None: no DEM
-        points, and ``dem_note`` says why.
+        :func:`tanglenet.dem.results.lifted_k_half` rows (theta, k_half, k_lower, k_upper, kind);
+        None: no DEM points, and ``dem_note`` says why.
     dem_note : str
         A line under panel b (the DEM points' meaning, or why there are none).
     """
@@ -83,14 +83,21 @@ def carc_threshold_panels(thresholds: dict, k_half, *, ring_eta_c, dem_bounds=No
     if dem_bounds is not None and len(dem_bounds):
         dem = MODEL_COLORS["dem"]
         span = float(np.nanmax(kh["k_half_hopf"]) - np.nanmin(kh["k_half_within"]))
-        for j, r in enumerate(dem_bounds.itertuples()):
-            up = r.bound == "lower"
-            ax.plot([r.theta], [r.mean_degree], "D", color=dem, mfc="white", ms=5.5, zorder=4,
-                    label="lifted DEM, N = 500 (one lift each): bound on $k_{1/2}$" if j == 0 else None)
-            if r.bound != "equal":
-                ax.annotate("", xy=(r.theta, r.mean_degree + (0.09 if up else -0.09) * span),
-                            xytext=(r.theta, r.mean_degree),
-                            arrowprops=dict(arrowstyle="-|>", color=dem, lw=1.0, shrinkA=3, shrinkB=0))
+        first_b = first_v = True
+        for r in dem_bounds.itertuples():
+            if r.kind in ("interpolated", "crossed", "equal"):
+                lo = r.k_half - r.k_lower if np.isfinite(r.k_lower) else 0.0
+                hi = r.k_upper - r.k_half if np.isfinite(r.k_upper) else 0.0
+                ax.errorbar([r.theta], [r.k_half], yerr=[[lo], [hi]], fmt="D", color=dem, ms=5.5, capsize=2, zorder=4,
+                            label="lifted DEM: $k_{1/2}$ between the bracketing lifts" if first_v else None)
+                first_v = False
+                continue
+            up = r.kind == "lower"
+            ax.plot([r.theta], [r.k_half], "D", color=dem, mfc="white", ms=5.5, zorder=4,
+                    label="lifted DEM: bound on $k_{1/2}$ (all lifts on one side)" if first_b else None)
+            first_b = False
+            ax.annotate("", xy=(r.theta, r.k_half + (0.09 if up else -0.09) * span), xytext=(r.theta, r.k_half),
+                        arrowprops=dict(arrowstyle="-|>", color=dem, lw=1.0, shrinkA=3, shrinkB=0))
     ax.set_xlabel(r"opening angle $\theta$ (deg)")
     ax.set_ylabel(r"$k_{1/2}$ (Hopf degree at $S_1 = 1/2$)")
     ax.set_title("k$_{1/2}$: C-arc model (walled, N = 4000) and lifted DEM (Fig. 3a inset)", fontsize="small")

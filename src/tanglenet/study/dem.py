@@ -59,7 +59,7 @@ from ..plotting.spectra import spectra_comparison
 from ..plotting.style import new_figure, panel_letter, save_figure
 from ..reference import PAPER_ETA_C_RING
 from . import lift_figures as pl
-from .figures import pooled_cluster_sizes
+from .run_data import pooled_cluster_sizes
 
 __all__ = ["DemScale", "DEM_SCALES", "reproduce_stage", "shipped_groups", "shipped_table", "shipped_provenance",
            "shipped_stage"]
@@ -152,7 +152,7 @@ def _ring_results(out: Path) -> dict:
     (data/ring_eccentricity_summary.csv), the eta(<k>; N) ``fits`` (stages/ring_fss.json) and the
     collapse's ``eta_c`` (stages/collapse.json), the non-periodic ``sphere`` curve table
     (data/sphere_broad_summary.csv) and ``ring_sizes``, the ring n_s nearest <k> = 2.1 of the
-    ring_broad sweep (:func:`tanglenet.study.figures.pooled_cluster_sizes`); each None when that
+    ring_broad sweep (:func:`tanglenet.study.run_data.pooled_cluster_sizes`); each None when that
     stage has not run."""
     root = out.parent
     res = {"ring": None, "eccentricity": None, "fits": None, "eta_c": None, "sphere": None, "ring_sizes": None}

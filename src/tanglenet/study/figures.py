@@ -17,10 +17,11 @@ import pandas as pd
 
 from ..reference import PAPER_ETA_C_EFF, PAPER_ETA_C_RING, PAPER_EXPONENTS, PAPER_TAU
 
-from ..ensembles import load_arrays, load_trials, summarize_arrays
 from .dem import shipped_groups, shipped_lifts
+from ..dem.results import lifted_k_half
+from .run_data import _csv, mean_degree_distributions, pooled_cluster_sizes
 from ..experiment.weights import summarize_weights
-from ..carc import lifted_k_half_bounds, shipped_tables as carc_tables
+from ..carc import shipped_tables as carc_tables
 from ..plotting import experiment as experiment_plots
 from ..plotting.carc import carc_threshold_panels, linear_trend
 from ..reference import RING_ETA_C_MEASURED
@@ -33,57 +34,6 @@ __all__ = ["FIGURES", "write_all_figures", "figure_2", "figure_3", "figure_4", "
 
 def _tag(ax, letter: str) -> None:
     panel_letter(ax, letter)
-
-
-def _csv(out: Path, name: str) -> pd.DataFrame:
-    return pd.read_csv(Path(out) / "data" / name)
-
-
-def _arrays(out: Path, sweep: str):
-    folder = Path(out) / "sweeps" / sweep
-    return load_trials(folder), load_arrays(folder)
-
-
-def mean_degree_distributions(out, targets=(1.0, 2.1, 3.0, 5.0)) -> list[dict]:
-    """Mean P(k) of the ring N = 4000 sweep at the grid points whose <k> is closest to ``targets``."""
-    trials, arrays = _arrays(out, "ring_broad")
-    summ = _csv(out, "ring_broad_summary.csv")
-    avg = summarize_arrays(trials, arrays[arrays["name"] == "P_k"])
-    res = []
-    for k in targets:
-        row = summ.iloc[int(np.argmin(np.abs(summ["mean_degree"] - k)))]
-        key = next((kk for kk in avg if np.isclose(kk[3], row["eta"])), None)
-        if key is None:
-            continue
-        d = avg[key]["P_k"]
-        res.append({"P_k": d["mean"], "P_k_err": d["sem"], "mean_degree": float(row["mean_degree"]),
-                    "label": rf"$\eta = {row['eta']:.1f}$, $\langle k\rangle = {row['mean_degree']:.2f}$"})
-    return res
-
-
-def pooled_cluster_sizes(out, targets=(1.0, 2.1, 3.0, 5.0)) -> dict:
-    """Trial-averaged n_s of the ring N = 4000 sweep at the <k> closest to ``targets``.
-
-    The sweep store keeps n_s per trial as a dense histogram ``n_s[s - 1]``
-    (:mod:`tanglenet.ensembles`), so the average is :func:`~tanglenet.ensembles.summarize_arrays`.
-    """
-    trials, arrays = _arrays(out, "ring_broad")
-    summ = _csv(out, "ring_broad_summary.csv")
-    avg = summarize_arrays(trials, arrays[arrays["name"] == "n_s"])
-    res = {}
-    for k in targets:
-        row = summ.iloc[int(np.argmin(np.abs(summ["mean_degree"] - k)))]
-        key = next((kk for kk in avg if np.isclose(kk[3], row["eta"])), None)
-        if key is None:
-            continue
-        ns = np.asarray(avg[key]["n_s"]["mean"], dtype=float)
-        err = np.asarray(avg[key]["n_s"]["sem"], dtype=float)
-        s = np.arange(1, ns.size + 1)
-        keep = ns > 0
-        res[rf"$\langle k\rangle = {row['mean_degree']:.2f}$"] = {
-            "s": s[keep], "n_s": ns[keep], "n_s_err": err[keep], "n": int(row["n"]),
-            "mean_degree": float(row["mean_degree"]), "giant": float(row["S1"]) * int(row["n"])}
-    return res
 
 
 def figure_2(out, results) -> "Figure":
@@ -336,25 +286,35 @@ def carc_model(out, results) -> "Figure":
 
 
 def carc_dem_bounds():
-    """(bounds table or None, a sentence): the shipped DEM lifts as bounds on the lifted k_1/2, with how
-    many of them the C-arc model's within-cluster k_1/2 respects, and the paper's trend."""
+    """(lifted k_1/2 table or None, a sentence): the lifted k_1/2 of each angle from the shipped DEM
+    lifts (:func:`tanglenet.dem.results.lifted_k_half`: interpolated where the lifts bracket S1 = 1/2,
+    a bound where they do not), how many of them the C-arc model's within-cluster k_1/2 agrees
+    with, and the paper's trend."""
     paper = ("Paper (Fig. 3a inset): the lifted k_1/2 rises linearly with theta; its values are not in the text, "
              "so no paper line is drawn.")
     groups = shipped_groups()
     lifts = shipped_lifts(groups)[0] if groups else None
     if lifts is None or not len(lifts):
         return None, "No DEM points: no shipped run holds a lift. " + paper
-    b = lifted_k_half_bounds(lifts)
+    b = lifted_k_half(lifts)
     k = carc_tables()["k_half_a"].set_index("theta")["k_half_within"]
     ok = 0
     for r in b.itertuples():
         m = k.get(float(r.theta), np.nan)
-        ok += bool((r.bound == "lower" and m > r.mean_degree) or (r.bound == "upper" and m < r.mean_degree))
-    times = ", ".join(sorted({f"{x:g} s" for x in b["t"]})) if "t" in b else "?"
+        ok += bool((r.kind == "lower" and m > r.k_half) or (r.kind == "upper" and m < r.k_half)
+                   or (r.kind in ("interpolated", "crossed") and r.k_lower <= m <= r.k_upper))
+    times = ", ".join(sorted({f"{x:g} s" for x in lifts["t"]})) if "t" in lifts else "?"
+    ns = ", ".join(sorted({str(int(x)) for x in lifts["n"]})) if "n" in lifts else "?"
     s, _ = linear_trend(k.index.to_numpy(float), k.to_numpy(float))
-    note = (f"DEM: one lift per angle (t = {times}, N = 500): lifted S1 < 1/2 at <k> puts k_1/2 above it (arrow up), "
-            f"S1 > 1/2 below it (arrow down); the model's within-cluster k_1/2 (N = 4000) respects {ok} of "
-            f"{len(b)} bounds. Model slope {100 * s:.2f} per 100 deg. " + paper)
+    inter = b[b["kind"] == "interpolated"]
+    trend = ""
+    if len(inter) >= 2:
+        sd, _ = linear_trend(inter["theta"].to_numpy(float), inter["k_half"].to_numpy(float))
+        trend = f" Lifted DEM slope over the {len(inter)} bracketed angles {100 * sd:.2f} per 100 deg."
+    note = (f"DEM: {len(lifts)} lifts (N = {ns}, t = {times}); filled: k_1/2 interpolated between the two lifts that "
+            f"bracket S1 = 1/2 (bar: the bracket); open with arrow: a bound (every lift of that angle on one side). "
+            f"The model's within-cluster k_1/2 (N = 4000) agrees with {ok} of {len(b)} angles. Model slope "
+            f"{100 * s:.2f} per 100 deg.{trend} " + paper)
     return b, note
 
 

@@ -312,7 +312,7 @@ def network_comparison_panel(runs, *, ring=None, sphere=None, ring_sizes=None, m
     (:func:`~tanglenet.dem.results.lifted_cluster_sizes`; only those within ``tolerance`` of it,
     as the paper compares at one :math:`\langle k\rangle`), against the ring CP model's
     :math:`n_s` near the same :math:`\langle k\rangle` (``ring_sizes``: one
-    ``{"s", "n_s", ...}`` dict, e.g. from :func:`tanglenet.study.figures.pooled_cluster_sizes`)
+    ``{"s", "n_s", ...}`` dict, e.g. from :func:`tanglenet.study.run_data.pooled_cluster_sizes`)
     and the :math:`s^{-2.19}` line.  Returns the Figure."""
     fig, axes = new_figure(9.4, 5.2, ncols=2)
     clustering_vs_degree(runs, axes[0], ring=ring, sphere=sphere)
