@@ -97,5 +97,5 @@ def test_figure_index_lists_the_carc_figure_for_the_fig3a_inset(tmp_path):
     (tmp_path / "figures" / "carc_thresholds.png").write_bytes(b"")
     lines, paths = figure_index(tmp_path, {"figures": {"figures": {"carc_thresholds": "figures/carc_thresholds.png"}}})
     row = next(ln for ln in lines if ln.startswith("| Fig. 3a inset |"))
-    assert "carc_thresholds.png" in row and "bounds" in row and "not drawn |" not in row
+    assert "carc_thresholds.png" in row and "lifted DEM k_1/2" in row and "not drawn |" not in row
     assert "figures/carc_thresholds.png" in paths

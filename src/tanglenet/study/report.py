@@ -399,8 +399,9 @@ FIGURE_TEXT = {
                        "Hopf degree where the largest arc cluster holds half the particles (walled N = 4000, 5 "
                        "samples per density, no error bars; filled: Hopf links inside arc clusters, the analogue of "
                        "a lifted network; open: all Hopf links) with its linear fit, the ring model's k_1/2 (black, "
-                       "the line of the paper's Fig. 3a inset) and the shipped DEM lifts (N = 500, one lift per "
-                       "angle) as lower / upper bounds on the lifted k_1/2 (arrows). The paper's inset trend is "
+                       "the line of the paper's Fig. 3a inset) and the lifted DEM k_1/2 of the shipped lifts "
+                       "(N = 500; filled diamond: interpolated between the two lifts that bracket S1 = 1/2, bar: "
+                       "the bracket; open diamond and arrow: a bound). The paper's inset trend is "
                        "linear but its values are not in the text: no paper line is drawn.",
 }
 
@@ -496,9 +497,9 @@ FIGURE_INDEX = [
                                                                             ("dem_percolation", "a"),
                                                                             ("dem_shipped_percolation", "a")], ""),
     ("Fig. 3a inset", "k_1/2 of the lifted networks against theta",
-     [("carc_thresholds", "b (C-arc model stand-in; shipped DEM lifts as bounds)")],
-     "a lifted k_1/2 needs lifted S1(<k>) curves per angle; the shipped lifts (one time per angle) give lower / "
-     "upper bounds only, and the C-arc CP model's k_1/2(theta) stands in"),
+     [("carc_thresholds", "b (lifted DEM k_1/2 from the shipped lifts beside the C-arc model)")],
+     "the lifted k_1/2 is interpolated only where an angle's lifts bracket S1 = 1/2 (others: bounds); N = 500, "
+     "one seed, not the paper's N = 4000 ensemble"),
     ("Fig. 3b", "chi(<k>), DEM and ring CP", [("fig3_cp_comparison", "b"), ("dem_percolation", "b"),
                                              ("dem_shipped_percolation", "b")], ""),
     ("Fig. 3b inset", "chi peak height of the lifted networks against theta", [],
