@@ -42,9 +42,11 @@ def test_the_table_is_the_mean_and_standard_error_over_seeds():
     table = shipped_table(groups)
     label, folders = next(iter(groups.items()))
     obs = pd.concat([pd.read_csv(f / "observables.csv") for f in folders])
+    assert obs.groupby("t").size().max() == len(folders) > 1
     for t, g in obs.groupby("t"):
         row = table[(table["label"] == label) & np.isclose(table["t"], t)].iloc[0]
-        assert row["seeds"] == len(folders) == len(g)
+        # the seeds that reached t (a run shaken on to a later t than its replicas counts there alone)
+        assert row["seeds"] == len(g) <= len(folders)
         assert row["S1"] == pytest.approx(g["S1"].mean())
         if len(g) > 1:
             assert row["S1_sem"] == pytest.approx(g["S1"].std(ddof=1) / np.sqrt(len(g)))
