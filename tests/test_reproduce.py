@@ -195,3 +195,37 @@ def test_a_failing_stage_degrades_gracefully(tiny_run, tmp_path, monkeypatch):
     assert res["figures"]["figures"]["fig4_finite_size_scaling"] == "figures/fig4_finite_size_scaling.png"
     md = (dst / "report.md").read_text()
     assert "stage spectra not available: RuntimeError: no spectra today" in md
+
+
+def test_every_stage_records_wall_and_cpu_seconds(tiny_run):
+    out, res = tiny_run
+    for name, _, _ in STAGES:
+        d = json.loads((out / "stages" / f"{name}.json").read_text())
+        assert d["seconds"] >= 0 and d["cpu_seconds"] >= 0, name
+    assert sum(json.loads((out / "stages" / f"{n}.json").read_text())["cpu_seconds"] for n, _, _ in STAGES) > 0
+    head = (out / "report.md").read_text().split("## Comparison table")[0]
+    assert "wall clock" in head and "CPU time of the stages" in head
+
+
+def test_density_fits_degrade_per_size():
+    """One N whose eta(<k>) fit cannot be made (here: 3 densities) leaves the others; the reason is kept,
+    and the report says which sizes were not fitted (the ring_fss stage no longer fails on it)."""
+    from tanglenet.study.reproduce import _density_fits
+    from tanglenet.study.report import _fit_notes
+
+    k = np.linspace(0.5, 4.0, 8)
+    good = pd.DataFrame({"n": 1000, "mean_degree": k, "eta": 1.05 * k + 0.02 * k ** 2.5})
+    short = pd.DataFrame({"n": 250, "mean_degree": k[:3], "eta": k[:3]})
+    fits, failed = _density_fits(pd.concat([short, good], ignore_index=True))
+    assert list(fits) == [1000] and list(failed) == [250]
+    assert "at least 4 densities" in failed[250]
+    assert fits[1000]["ill_determined"] == []
+    assert abs(fits[1000]["p3"] - 2.5) < 1e-3
+    notes = _fit_notes({"ring_fss": {"fits": fits, "fits_failed": failed}})
+    assert len(notes) == 1 and "not fitted at this scale" in notes[0] and "N = 250" in notes[0]
+    # a straight line: the power-law term is not determined; kept as an interpolant and said so
+    noise = np.random.default_rng(3).normal(0, 0.01, k.size)
+    lin = pd.DataFrame({"n": 500, "mean_degree": k, "eta": 1.1 * k + noise})
+    fits, failed = _density_fits(lin)
+    assert not failed and fits[500]["ill_determined"]  # p2 -> 0 leaves p3 free (or p3 -> 1, p1 ~ -p2)
+    assert "ill-determined" in _fit_notes({"ring_fss": {"fits": fits, "fits_failed": {}}})[0]

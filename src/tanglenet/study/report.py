@@ -676,6 +676,29 @@ def _dem_sections(results: dict) -> list[tuple]:
     return out
 
 
+def _fit_notes(results: dict) -> list[str]:
+    """What became of the eta(<k>; N) fits of the ring_fss stage (Fig. 4a; eta_eff of the DEM panels):
+    the sizes fitted, those that could not be (and why), those whose parameters are ill-determined."""
+    rf = results.get("ring_fss", {})
+    if not rf or rf.get("failed"):
+        return []
+    fits, failed = rf.get("fits") or {}, rf.get("fits_failed") or {}
+    sizes = sorted(int(n) for n in fits)
+    out = []
+    if failed:
+        why = "; ".join(f"N = {int(n)}: {msg}" for n, msg in sorted(failed.items(), key=lambda kv: int(kv[0])))
+        out.append(f"eta(<k>; N) fits (Fig. 4a; eta_eff of the DEM panels): not fitted at this scale for "
+                   f"{len(failed)} size(s) ({why}); fitted for N = {', '.join(map(str, sizes)) or 'none'}. "
+                   "Fig. 4a draws no curve and the DEM panels use no eta_eff for the sizes not fitted.")
+    ill = {int(n): f.get("ill_determined") for n, f in fits.items() if f.get("ill_determined")}
+    if ill:
+        txt = "; ".join(f"N = {n}: {', '.join(v)}" for n, v in sorted(ill.items()))
+        out.append(f"eta(<k>; N) fits with ill-determined parameters (standard error above 10x the value; "
+                   f"near a straight line p2 <k>^p3 is not determined: p3 -> 1 makes p1 and p2 degenerate, p2 -> 0 leaves p3 free) ({txt}): the curves still describe the points and are "
+                   "used only inside their <k> range; their parameters are not a result.")
+    return out
+
+
 def write_report(out, results: dict, *, scale, root: int) -> dict:
     """Write ``report.md``, ``report.html`` and ``report_table.csv`` into ``out``; returns their names and the rows."""
     out = Path(out)
@@ -686,6 +709,13 @@ def write_report(out, results: dict, *, scale, root: int) -> dict:
     shipped = results.get("dem_shipped", {})
     secs = {k: v.get("seconds") for k, v in results.items() if isinstance(v, dict) and "seconds" in v}
     total = sum(x for x in secs.values() if x)
+    cpus = {k: v.get("cpu_seconds") for k, v in results.items() if isinstance(v, dict) and v.get("cpu_seconds") is not None}
+    loads = [v["load_average"][0] for v in results.values()
+             if isinstance(v, dict) and isinstance(v.get("load_average"), list) and v["load_average"]]
+    cpu_line = (f"- CPU time of the stages (this process, its threads and its finished workers): "
+                f"{sum(cpus.values()):.0f} s ({', '.join(f'{k} {v:.0f} s' for k, v in cpus.items())})"
+                + (f"; 1-min load average at the ends of the stages {min(loads):.1f}-{max(loads):.1f}" if loads else "")
+                if cpus else None)
     head = [
         "# tanglenet reproduce — report",
         "",
@@ -697,7 +727,8 @@ def write_report(out, results: dict, *, scale, root: int) -> dict:
         f"- scale: **{scale.name}** — {scale.note}",
         f"- root entropy (seed): `{root}`",
         f"- computing time of the stages: {total:.0f} s "
-        f"({', '.join(f'{k} {v:.0f} s' for k, v in secs.items() if v is not None)})",
+        f"({', '.join(f'{k} {v:.0f} s' for k, v in secs.items() if v is not None)}; wall clock)",
+        *([cpu_line] if cpu_line else []),
         f"- DEM figures (live run): {'included' if dem.get('available') else 'not available — ' + str(dem.get('reason', 'stage not run'))}",
         f"- DEM figures (shipped paper-scale runs): "
         f"{'included' if shipped.get('available') else 'not available — ' + str(shipped.get('reason', 'stage not run'))}",
@@ -706,7 +737,7 @@ def write_report(out, results: dict, *, scale, root: int) -> dict:
         "are (tanglenet − reference)/σ. A dash means no number exists (or no uncertainty, for quality measures).",
         "",
     ]
-    findings = _findings(rows)
+    findings = _findings(rows) + _fit_notes(results)
     missing = [r["quantity"] for r in rows if not np.isfinite(r["value"])]
     failed = {k: v.get("error") for k, v in results.items() if isinstance(v, dict) and v.get("failed")}
     if failed:

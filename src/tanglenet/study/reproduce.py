@@ -248,14 +248,46 @@ def stage_ring_fss(ctx: Context) -> dict:
                           fit_degree=RATIO_FIT_DEGREE)
     thr["window"] = list(window)
     thr["trials_per_point"] = s.fss_trials
-    fits = fit_density_vs_degree(summ)
+    fits, fits_failed = _density_fits(summ)
     k_over_eta = {}
     for n, g in summ.groupby("n"):
         k = interpolate(PAPER_ETA_C_RING, g["eta"], g["mean_degree"])
         ke = interpolate(PAPER_ETA_C_RING, g["eta"], g["mean_degree_sem"])
         k_over_eta[int(n)] = {"eta": PAPER_ETA_C_RING, "mean_degree": k, "ratio": k / PAPER_ETA_C_RING,
                               "ratio_err": ke / PAPER_ETA_C_RING}
-    return {"threshold": thr, "fits": fits, "k_over_eta": k_over_eta, "trials": int(len(trials))}
+    return {"threshold": thr, "fits": fits, "fits_failed": fits_failed, "k_over_eta": k_over_eta,
+            "trials": int(len(trials))}
+
+
+#: A parameter of the eta(<k>) fit whose standard error exceeds this many times its value is "ill-determined".
+FIT_ILL_DETERMINED = 10.0
+
+
+def _density_fits(summ: pd.DataFrame) -> tuple[dict, dict]:
+    """The eta(<k>; N) fits (:func:`tanglenet.fss.fit_density_vs_degree`) one N at a time, so that one
+    N whose fit cannot be made (too few densities, no convergence: the tiny scale's few trials) leaves
+    the others and the rest of the stage standing.  Returns ``(fits, failed)``, ``failed`` mapping N to
+    the reason; a fit whose parameters are ill-determined (near a straight line: p3 -> 1 makes p1 and
+    p2 degenerate, p2 -> 0 leaves p3 free; a
+    standard error above :data:`FIT_ILL_DETERMINED` times the value) is kept, as an interpolant inside
+    its <k> range (the only use of the fits), and says so in ``ill_determined``."""
+    fits, failed = {}, {}
+    for n, g in summ.groupby("n"):
+        try:
+            f = fit_density_vs_degree(g)[int(n)]
+        except (ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
+            failed[int(n)] = str(exc)
+            continue
+        vals = np.array([f["p1"], f["p2"], f["p3"]])
+        errs = np.array([f["p1_err"], f["p2_err"], f["p3_err"]])
+        if not np.all(np.isfinite(vals)):
+            failed[int(n)] = f"N = {int(n)}: the eta(<k>) fit gave non-finite parameters"
+            continue
+        bad = [name for name, v, e in zip(("p1", "p2", "p3"), vals, errs)
+               if not np.isfinite(e) or e > FIT_ILL_DETERMINED * max(abs(v), 1e-12)]
+        f["ill_determined"] = bad
+        fits[int(n)] = f
+    return fits, failed
 
 
 def stage_ring_broad(ctx: Context) -> dict:
@@ -671,6 +703,13 @@ def load_stage(out, name: str) -> dict | None:
     return read_json(p) if p.exists() else None
 
 
+def _cpu_seconds() -> float:
+    """CPU seconds of this process (all its threads) and of its finished, waited-for children (the
+    sweep and spectra pools, the DEM workers: each pool is shut down within its stage)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
 def _fmt_time(sec: float) -> str:
     sec = max(0, int(round(sec)))
     return f"{sec // 60}m{sec % 60:02d}s" if sec >= 60 else f"{sec}s"
@@ -733,7 +772,7 @@ def run_reproduce(out, *, scale: str | Scale = "quick", workers: int | None = No
         if name not in chosen:
             continue
         ctx.log(f"[{i + 1}/{len(STAGES)}] {name} ...")
-        t0 = time.monotonic()
+        t0, c0 = time.monotonic(), _cpu_seconds()
         try:
             res = jsonable(fn(ctx))
         except Exception as exc:  # degrade: later stages and the report go on, a rerun retries this one
@@ -746,13 +785,16 @@ def run_reproduce(out, *, scale: str | Scale = "quick", workers: int | None = No
             failed.append(name)
             continue
         res["seconds"] = time.monotonic() - t0
+        res["cpu_seconds"] = _cpu_seconds() - c0
+        res["load_average"] = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
         write_json(out / "stages" / f"{name}.json", res)
         (out / "stages" / f"{name}.failed.json").unlink(missing_ok=True)
         ctx.results[name] = res
         done_share += share
         el = time.monotonic() - t_start
         left = el * (total_share - done_share) / done_share if done_share > 0 else float("nan")
-        ctx.log(f"[{i + 1}/{len(STAGES)}] {name} done in {_fmt_time(res['seconds'])}; elapsed {_fmt_time(el)}, "
+        ctx.log(f"[{i + 1}/{len(STAGES)}] {name} done in {_fmt_time(res['seconds'])} "
+                f"({res['cpu_seconds']:.0f} s CPU); elapsed {_fmt_time(el)}, "
                 f"about {_fmt_time(left) if np.isfinite(left) else '?'} left")
     if failed:
         ctx.log(f"stages that failed (rerun to retry them): {', '.join(failed)}")
