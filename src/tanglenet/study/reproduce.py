@@ -96,6 +96,7 @@ class Scale:
     ecc_trials: int = 3
     n_boot: int = 200
     spectra_degrees: tuple[float, ...] = (0.33, 0.70, 5.7)
+    nz_step: float = 0.005
     note: str = ""
 
 
@@ -109,11 +110,12 @@ SCALES = {
     "quick": Scale("quick", vex_samples=2_000_000, fss_ns=(500, 1400, 4000, 8000, 16000),
                    fss_etas=_grid(1.5, 3.0, 0.05), fss_trials=30, broad_n=4000, broad_etas=_grid(0.2, 8.0, 0.2),
                    broad_trials=15, ecc_trials=5, er_degrees=_grid(0.4, 8.0, 0.4), er_trials=8,
-                   nz_ns=(500, 1400, 4000, 8000, 16000), nz_samples=300, periodic_ns=(8000, 27000, 64000, 125000),
-                   periodic_samples=30, ns_n=4000, ns_samples=100, tau_n=125000, tau_samples=8, spectra_n=2000,
-                   spectra_samples=3, drawing_n=1000, n_boot=200,
-                   note="the paper's sizes N = 500 ... 16000 with 30 trials per point (paper: more), "
-                        "single-pass sweeps up to N = 125000, spectra of N = 2000 networks, 3 per point (paper: N = 4000, 300)"),
+                   nz_ns=(500, 1400, 4000, 8000, 16000), nz_samples=150, nz_step=0.01,
+                   periodic_ns=(4000, 8000, 16000, 32000), periodic_samples=30, ns_n=4000, ns_samples=100,
+                   tau_n=125000, tau_samples=8, spectra_n=1000, spectra_samples=3, drawing_n=1000, n_boot=200,
+                   note="the paper's sizes N = 500 ... 16000 with 30 trials per point (paper: more), 150 single-pass "
+                        "sweeps per size in walled cubes, periodic single-pass sweeps N = 4000 ... 32000, one periodic "
+                        "N = 125000 box for tau, spectra of N = 1000 networks, 3 per point (paper: N = 4000, 300)"),
     "full": Scale("full", vex_samples=100_000_000, fss_ns=(500, 1400, 4000, 8000, 16000),
                   fss_etas=_grid(1.5, 3.0, 0.025), fss_trials=500, broad_n=4000, broad_etas=_grid(0.1, 10.0, 0.1),
                   broad_trials=200, ecc_trials=100, er_degrees=_grid(0.2, 10.0, 0.2), er_trials=100,
@@ -344,7 +346,7 @@ def stage_nz_ring(ctx: Context) -> dict:
     s = ctx.scale
     folder = ctx.out / "sweeps" / "nz_ring"
     spec = NZSpec(model="ring", ns=s.nz_ns, samples=s.nz_samples, periodic=False, max_density=3.0,
-                  densities=_grid(1.2, 3.0, 0.005))
+                  densities=_grid(1.2, 3.0, s.nz_step))
     res = run_nz(spec, folder, seed=None if (folder / "manifest.json").exists() else ctx.entropy,
                  progress=ctx.progress)
     curves = res["curves"]
