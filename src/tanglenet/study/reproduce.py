@@ -97,6 +97,7 @@ class Scale:
     ecc_trials: int = 3
     n_boot: int = 200
     spectra_degrees: tuple[float, ...] = (0.33, 0.70, 5.7)
+    nz_step: float = 0.005
     note: str = ""
 
 
@@ -110,11 +111,12 @@ SCALES = {
     "quick": Scale("quick", vex_samples=2_000_000, fss_ns=(500, 1400, 4000, 8000, 16000),
                    fss_etas=_grid(1.5, 3.0, 0.05), fss_trials=30, broad_n=4000, broad_etas=_grid(0.2, 8.0, 0.2),
                    broad_trials=15, ecc_trials=5, er_degrees=_grid(0.4, 8.0, 0.4), er_trials=8,
-                   nz_ns=(500, 1400, 4000, 8000, 16000), nz_samples=300, periodic_ns=(8000, 27000, 64000, 125000),
-                   periodic_samples=30, ns_n=4000, ns_samples=100, tau_n=125000, tau_samples=8, spectra_n=2000,
-                   spectra_samples=3, drawing_n=1000, n_boot=200,
-                   note="the paper's sizes N = 500 ... 16000 with 30 trials per point (paper: more), "
-                        "single-pass sweeps up to N = 125000, spectra of N = 2000 networks, 3 per point (paper: N = 4000, 300)"),
+                   nz_ns=(500, 1400, 4000, 8000, 16000), nz_samples=150, nz_step=0.01,
+                   periodic_ns=(4000, 8000, 16000, 32000), periodic_samples=30, ns_n=4000, ns_samples=100,
+                   tau_n=125000, tau_samples=8, spectra_n=1000, spectra_samples=3, drawing_n=1000, n_boot=200,
+                   note="the paper's sizes N = 500 ... 16000 with 30 trials per point (paper: more), 150 single-pass "
+                        "sweeps per size in walled cubes, periodic single-pass sweeps N = 4000 ... 32000, one periodic "
+                        "N = 125000 box for tau, spectra of N = 1000 networks, 3 per point (paper: N = 4000, 300)"),
     "full": Scale("full", vex_samples=100_000_000, fss_ns=(500, 1400, 4000, 8000, 16000),
                   fss_etas=_grid(1.5, 3.0, 0.025), fss_trials=500, broad_n=4000, broad_etas=_grid(0.1, 10.0, 0.1),
                   broad_trials=200, ecc_trials=100, er_degrees=_grid(0.2, 10.0, 0.2), er_trials=100,
@@ -247,14 +249,46 @@ def stage_ring_fss(ctx: Context) -> dict:
     window = _ratio_window(ctx)
     thr = fitted_crossing(trials, n_boot=s.n_boot, seed=ctx.entropy % 2**32, window=window)
     thr["trials_per_point"] = s.fss_trials
-    fits = fit_density_vs_degree(summ)
+    fits, fits_failed = _density_fits(summ)
     k_over_eta = {}
     for n, g in summ.groupby("n"):
         k = interpolate(PAPER_ETA_C_RING, g["eta"], g["mean_degree"])
         ke = interpolate(PAPER_ETA_C_RING, g["eta"], g["mean_degree_sem"])
         k_over_eta[int(n)] = {"eta": PAPER_ETA_C_RING, "mean_degree": k, "ratio": k / PAPER_ETA_C_RING,
                               "ratio_err": ke / PAPER_ETA_C_RING}
-    return {"threshold": thr, "fits": fits, "k_over_eta": k_over_eta, "trials": int(len(trials))}
+    return {"threshold": thr, "fits": fits, "fits_failed": fits_failed, "k_over_eta": k_over_eta,
+            "trials": int(len(trials))}
+
+
+#: A parameter of the eta(<k>) fit whose standard error exceeds this many times its value is "ill-determined".
+FIT_ILL_DETERMINED = 10.0
+
+
+def _density_fits(summ: pd.DataFrame) -> tuple[dict, dict]:
+    """The eta(<k>; N) fits (:func:`tanglenet.fss.fit_density_vs_degree`) one N at a time, so that one
+    N whose fit cannot be made (too few densities, no convergence: the tiny scale's few trials) leaves
+    the others and the rest of the stage standing.  Returns ``(fits, failed)``, ``failed`` mapping N to
+    the reason; a fit whose parameters are ill-determined (near a straight line: p3 -> 1 makes p1 and
+    p2 degenerate, p2 -> 0 leaves p3 free; a
+    standard error above :data:`FIT_ILL_DETERMINED` times the value) is kept, as an interpolant inside
+    its <k> range (the only use of the fits), and says so in ``ill_determined``."""
+    fits, failed = {}, {}
+    for n, g in summ.groupby("n"):
+        try:
+            f = fit_density_vs_degree(g)[int(n)]
+        except (ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
+            failed[int(n)] = str(exc)
+            continue
+        vals = np.array([f["p1"], f["p2"], f["p3"]])
+        errs = np.array([f["p1_err"], f["p2_err"], f["p3_err"]])
+        if not np.all(np.isfinite(vals)):
+            failed[int(n)] = f"N = {int(n)}: the eta(<k>) fit gave non-finite parameters"
+            continue
+        bad = [name for name, v, e in zip(("p1", "p2", "p3"), vals, errs)
+               if not np.isfinite(e) or e > FIT_ILL_DETERMINED * max(abs(v), 1e-12)]
+        f["ill_determined"] = bad
+        fits[int(n)] = f
+    return fits, failed
 
 
 def stage_ring_broad(ctx: Context) -> dict:
@@ -311,7 +345,7 @@ def stage_nz_ring(ctx: Context) -> dict:
     s = ctx.scale
     folder = ctx.out / "sweeps" / "nz_ring"
     spec = NZSpec(model="ring", ns=s.nz_ns, samples=s.nz_samples, periodic=False, max_density=3.0,
-                  densities=_grid(1.2, 3.0, 0.005))
+                  densities=_grid(1.2, 3.0, s.nz_step))
     res = run_nz(spec, folder, seed=None if (folder / "manifest.json").exists() else ctx.entropy,
                  progress=ctx.progress)
     curves = res["curves"]
@@ -667,6 +701,13 @@ def load_stage(out, name: str) -> dict | None:
     return read_json(p) if p.exists() else None
 
 
+def _cpu_seconds() -> float:
+    """CPU seconds of this process (all its threads) and of its finished, waited-for children (the
+    sweep and spectra pools, the DEM workers: each pool is shut down within its stage)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
 def _fmt_time(sec: float) -> str:
     sec = max(0, int(round(sec)))
     return f"{sec // 60}m{sec % 60:02d}s" if sec >= 60 else f"{sec}s"
@@ -729,7 +770,7 @@ def run_reproduce(out, *, scale: str | Scale = "quick", workers: int | None = No
         if name not in chosen:
             continue
         ctx.log(f"[{i + 1}/{len(STAGES)}] {name} ...")
-        t0 = time.monotonic()
+        t0, c0 = time.monotonic(), _cpu_seconds()
         try:
             res = jsonable(fn(ctx))
         except Exception as exc:  # degrade: later stages and the report go on, a rerun retries this one
@@ -742,13 +783,16 @@ def run_reproduce(out, *, scale: str | Scale = "quick", workers: int | None = No
             failed.append(name)
             continue
         res["seconds"] = time.monotonic() - t0
+        res["cpu_seconds"] = _cpu_seconds() - c0
+        res["load_average"] = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
         write_json(out / "stages" / f"{name}.json", res)
         (out / "stages" / f"{name}.failed.json").unlink(missing_ok=True)
         ctx.results[name] = res
         done_share += share
         el = time.monotonic() - t_start
         left = el * (total_share - done_share) / done_share if done_share > 0 else float("nan")
-        ctx.log(f"[{i + 1}/{len(STAGES)}] {name} done in {_fmt_time(res['seconds'])}; elapsed {_fmt_time(el)}, "
+        ctx.log(f"[{i + 1}/{len(STAGES)}] {name} done in {_fmt_time(res['seconds'])} "
+                f"({res['cpu_seconds']:.0f} s CPU); elapsed {_fmt_time(el)}, "
                 f"about {_fmt_time(left) if np.isfinite(left) else '?'} left")
     if failed:
         ctx.log(f"stages that failed (rerun to retry them): {', '.join(failed)}")
