@@ -47,6 +47,7 @@ from .io import (atomic_write_text, read_configuration, read_edges, read_manifes
 from .models import sample as sample_model
 from .neighbors import arc_orientations, find_arc_links, find_links, sort_edges
 from .observables import ClusterSummary, _parse_names, build_graph, cluster_summary, compute_observables
+from .parallel_random import BLOCK_SIZE
 from .random import resolve_entropy, seed_sequence
 from .resources import require_memory
 from .view import rings_figure
@@ -373,7 +374,7 @@ class Network:
 # ---------------------------------------------------------------------------------------
 
 def sample(model: str = "ring", *, n: int, eta: float, periodic: bool = False, seed: int | None = None,
-           diameter: float = 1.0) -> Network:
+           diameter: float = 1.0, streams: str = "single") -> Network:
     r"""Sample one network of a continuum-percolation model (or an ER graph): ``tanglenet sample``.
 
     Parameters
@@ -390,11 +391,17 @@ def sample(model: str = "ring", *, n: int, eta: float, periodic: bool = False, s
         Root ``SeedSequence`` entropy; fresh (and recorded in ``provenance["seed"]``) if omitted.
     diameter : float
         Object diameter D (the unit of length).
+    streams : {"single", "blocks"}
+        The random streams of the configuration (:data:`tanglenet.models.STREAMS`): ``single``
+        (default; one generator, the draws of every earlier seeded result) or ``blocks``
+        (block-spawned streams drawn in parallel: the same network for any number of threads, and
+        faster at large N).  Recorded in ``provenance["streams"]`` (and the block size in
+        ``provenance["block_size"]``), so in the manifest of ``Network.save``.
 
     Returns
     -------
     Network
-        With ``provenance``: model, n, eta, periodic, seed, diameter, radius, seconds, version.
+        With ``provenance``: model, n, eta, periodic, seed, streams, diameter, radius, seconds, version.
 
     Examples
     --------
@@ -406,10 +413,12 @@ def sample(model: str = "ring", *, n: int, eta: float, periodic: bool = False, s
     0.069
     """
     entropy = resolve_entropy(seed)
-    s = sample_model(model, n, eta, periodic=periodic, rng=entropy, diameter=diameter)
+    s = sample_model(model, n, eta, periodic=periodic, rng=entropy, diameter=diameter, streams=streams)
     prov = {"source": "sample", "model": model, "n": int(n), "eta": float(eta), "periodic": bool(periodic),
-            "seed": entropy, "diameter": float(diameter), "radius": float(diameter) / 2.0,
+            "seed": entropy, "streams": s.streams, "diameter": float(diameter), "radius": float(diameter) / 2.0,
             "seconds": float(s.seconds), "tanglenet_version": __version__}
+    if s.streams == "blocks":
+        prov["block_size"] = BLOCK_SIZE
     return Network(n=int(n), edges=sort_edges(s.edges).astype(np.int64), positions=s.positions, normals=s.normals,
                    box=s.box, provenance=prov)
 

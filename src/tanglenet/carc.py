@@ -123,13 +123,15 @@ class ArcShape(Shape):
         return super().half_extents(np.asarray(normals)[:, :3], n, diameter)
 
     def links(self, positions, normals, *, box: Box, diameter: float = 1.0,
-              expected_links: int | None = None) -> np.ndarray:
-        """Edges ``(M, 2)``, i < j, by the fused cell-list pass with the arc kernel."""
+              expected_links: int | None = None, cell_order: bool = False):
+        """Edges ``(M, 2)``, i < j, by the fused cell-list pass with the arc kernel (a
+        :class:`tanglenet.neighbors.CellLinks` with ``cell_order``)."""
         ori = np.asarray(normals, dtype=np.float64)
         if ori.ndim != 2 or ori.shape[1] != 6:
             raise ValueError(f"a C-arc configuration needs (N, 6) orientations (normal, opening), got {ori.shape}")
         rows = arc_orientations(ori[:, :3], ori[:, 3:6], self.gap_cos)
-        return find_arc_links(positions, rows, box=box, radius=diameter / 2.0, expected_links=expected_links)
+        return find_arc_links(positions, rows, box=box, radius=diameter / 2.0, expected_links=expected_links,
+                              cell_order=cell_order)
 
 
 def _build(theta: float, criterion: str, thickness_ratio: float) -> ArcShape:

@@ -6,15 +6,24 @@ in the parent array), :func:`find_offset` (each node keeps its image offset to i
 wrapping), :func:`find_record` (parent and offset packed in one record, the periodic sweep's
 layout), and :func:`csr_by_later` (links grouped by their later end, the order objects arrive).  Cluster labels are numbered 0, 1, ... in the order of the first node of
 each cluster, so the labelling depends only on the graph, not on the edge order.
+
+:func:`label_cell_links` is the parallel labelling of a sample (issue 21): the links of the cell
+pass, still in the cell-sorted numbering and grouped by chunks of cells, are merged chunk by chunk
+in parallel (a chunk's union-find touches only its own nodes), the few links between chunks
+serially, and the labels are numbered by first node in parallel passes: the same labels as
+:func:`label_clusters`, for any number of threads.
 """
 
 from __future__ import annotations
+
+import types
 
 import numba
 import numpy as np
 
 __all__ = ["find_root", "union", "label_clusters", "cluster_sizes", "validate_edges", "find_sized", "find_offset",
-           "find_record", "pack_offset", "unpack_offset", "fits_packed", "csr_by_later"]
+           "find_record", "pack_offset", "unpack_offset", "fits_packed", "csr_by_later", "label_cell_links",
+           "PARALLEL_MIN_N"]
 
 
 @numba.njit(cache=True, inline="always")
@@ -238,3 +247,235 @@ def find_sized(parent, a):
             return p
         parent[x] = g
         x = g
+
+
+# ---------------------------------------------------------------------------------------
+# The parallel labelling of the cell pass (tanglenet.neighbors.CellLinks)
+# ---------------------------------------------------------------------------------------
+
+#: Below this many nodes the serial builds run (thread start-up costs more than the work), as in
+#: :mod:`tanglenet.neighbors`.  Same results either way.
+PARALLEL_MIN_N = 50_000
+
+
+@numba.njit(cache=True, inline="always")
+def _link_first(parent, order, a, b):
+    """Merge the sets of sorted positions a and b; the root is the one with the smaller original row,
+    so every root is its cluster's first node (linking by index, path halving)."""
+    ra = find_root(parent, a)
+    rb = find_root(parent, b)
+    if ra == rb:
+        return
+    if order[rb] < order[ra]:
+        ra, rb = rb, ra
+    parent[rb] = ra
+
+
+def _chunk_unions_py(parent, order, edges, bounds, offsets, cross):
+    """Per chunk (in parallel): merge its links with both ends in the chunk; count the others."""
+    nchunk = bounds.shape[0] - 1
+    for ch in numba.prange(nchunk):
+        lo = bounds[ch]
+        hi = bounds[ch + 1]
+        for q in range(lo, hi):
+            parent[q] = q
+        x = 0
+        for k in range(offsets[ch], offsets[ch + 1]):
+            b = edges[k, 1]
+            if lo <= b < hi:
+                _link_first(parent, order, edges[k, 0], b)
+            else:
+                x += 1
+        cross[ch] = x
+
+
+def _split_py(order, edges, bounds, offsets, xoff, xbuf):
+    """Per chunk (in parallel): copy its links to other chunks into ``xbuf``; rewrite every link as its
+    original rows ``(min, max)``."""
+    nchunk = bounds.shape[0] - 1
+    for ch in numba.prange(nchunk):
+        lo = bounds[ch]
+        hi = bounds[ch + 1]
+        w = xoff[ch]
+        for k in range(offsets[ch], offsets[ch + 1]):
+            a = edges[k, 0]
+            b = edges[k, 1]
+            if not (lo <= b < hi):
+                xbuf[w, 0] = a
+                xbuf[w, 1] = b
+                w += 1
+            i = order[a]
+            j = order[b]
+            if i < j:
+                edges[k, 0] = i
+                edges[k, 1] = j
+            else:
+                edges[k, 0] = j
+                edges[k, 1] = i
+
+
+@numba.njit(cache=True)
+def _cross_unions(parent, order, xbuf):
+    for k in range(xbuf.shape[0]):
+        _link_first(parent, order, xbuf[k, 0], xbuf[k, 1])
+
+
+@numba.njit(cache=True)
+def _walk_root(parent, q):
+    """The root of q without changing the array (safe beside other readers).
+
+    ``r`` is an int64 from the start: a ``prange`` index is unsigned, and numba types the union of
+    uint64 and int32 as float64 - the walk written inline in the ``prange`` body never ended."""
+    r = np.int64(q)
+    while parent[r] != r:
+        r = parent[r]
+    return r
+
+
+def _first_nodes_py(parent, order, first, nblock):
+    """first[order[q]] = order[root of q]: each node's cluster as its first node (read-only walks), and
+    the number of roots (first nodes) in each of ``nblock`` ranges of original rows."""
+    n = parent.shape[0]
+    for q in numba.prange(n):
+        first[order[q]] = order[_walk_root(parent, q)]
+    counts = np.zeros(nblock, dtype=np.int64)
+    for tt in numba.prange(nblock):
+        t = np.int64(tt)
+        v0 = t * n // nblock
+        v1 = (t + 1) * n // nblock
+        c = 0
+        for v in range(v0, v1):
+            if first[v] == v:
+                c += 1
+        counts[t] = c
+    return counts
+
+
+def _number_py(first, base):
+    """Labels 0, 1, ... by first node: roots get -(label + 1) block by block, the others then read their
+    root's, and the roots' signs are restored (each pass in parallel; ``base``: labels before each block)."""
+    n = first.shape[0]
+    nblock = base.shape[0]
+    for tt in numba.prange(nblock):
+        t = np.int64(tt)
+        v0 = t * n // nblock
+        v1 = (t + 1) * n // nblock
+        c = base[t]
+        for v in range(v0, v1):
+            if first[v] == v:
+                first[v] = -(c + 1)
+                c += 1
+    for v in numba.prange(n):
+        r = first[v]
+        if r >= 0:
+            first[v] = -first[r] - 1
+    for v in numba.prange(n):
+        if first[v] < 0:
+            first[v] = -first[v] - 1
+
+
+@numba.njit(cache=True)
+def _sizes(labels, nc):
+    sizes = np.zeros(nc, dtype=np.int64)
+    for v in range(labels.shape[0]):
+        sizes[labels[v]] += 1
+    return sizes
+
+
+def _variant(func, suffix: str):
+    """A copy of ``func`` under another qualified name (numba names its cache files after it: the serial
+    and the parallel build need different names; as :func:`tanglenet.neighbors._variant`)."""
+    g = types.FunctionType(func.__code__, func.__globals__, func.__name__ + suffix, func.__defaults__,
+                           func.__closure__)
+    g.__qualname__ = func.__qualname__ + suffix
+    g.__doc__ = func.__doc__
+    return g
+
+
+def _builds(func):
+    return numba.njit(parallel=True, cache=True)(_variant(func, "_par")), numba.njit(cache=True)(_variant(func, "_ser"))
+
+
+_chunk_unions_par, _chunk_unions_ser = _builds(_chunk_unions_py)
+_split_par, _split_ser = _builds(_split_py)
+_first_nodes_par, _first_nodes_ser = _builds(_first_nodes_py)
+_number_par, _number_ser = _builds(_number_py)
+
+
+def label_cell_links(n: int, links, *, seconds: dict | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""Edges, cluster labels and sizes from the cell pass's links (:class:`tanglenet.neighbors.CellLinks`).
+
+    1. Per chunk of cells, in parallel: a union-find over the chunk's own nodes merges the links
+       with both ends in the chunk (linking by index: every root is its cluster's first node, in
+       the original numbering), and counts the links to other chunks.
+    2. Per chunk, in parallel: those links are copied aside and every link is rewritten in place
+       as its original rows ``(i, j)``, ``i < j`` (the edges of ``find_links``, in the same order).
+    3. Serially: the links between chunks are merged (a few per cent of all).
+    4. In parallel: every node's first node (read-only root walks), then labels 0, 1, ... in the
+       order of the first nodes (a prefix count over blocks of rows); sizes by one serial count.
+
+    No step depends on the number of threads, so neither does the result: the labels are exactly
+    those of :func:`label_clusters` (numbered by first node).
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes.
+    links : tanglenet.neighbors.CellLinks
+        ``find_links(..., cell_order=True)``; its ``edges`` are rewritten in place.
+    seconds : dict, optional
+        Filled with the seconds of each step (``local``, ``split``, ``cross``, ``label``) and the
+        number of links between chunks (``cross_links``).
+
+    Returns
+    -------
+    edges : (m, 2) int array
+        ``links.edges``, now original rows ``i < j``.
+    labels : (n,) int array
+        Cluster of each node, numbered by first node.
+    sizes : (n_clusters,) int64 array
+        Nodes per cluster.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tanglenet.geometry import Box
+    >>> from tanglenet.neighbors import find_links
+    >>> pos = np.array([[1.0, 1.0, 1.0], [1.5, 1.0, 1.0], [3.0, 3.0, 3.0], [2.9, 3.0, 3.3]])
+    >>> cl = find_links(pos, None, box=Box.cube(4.0), kind="sphere", cell_order=True)
+    >>> e, labels, sizes = label_cell_links(4, cl)
+    >>> sorted(map(tuple, e.tolist())), labels.tolist(), sizes.tolist()
+    ([(0, 1), (2, 3)], [0, 0, 1, 1], [2, 2])
+    """
+    import time
+
+    edges, order, bounds, offsets = links.edges, links.order, links.bounds, links.offsets
+    n = int(n)
+    if order.shape[0] != n or bounds[-1] != n or offsets[-1] != edges.shape[0]:
+        raise ValueError(f"cell links of {order.shape[0]} nodes and {edges.shape[0]} links do not match n = {n}")
+    par = n >= PARALLEL_MIN_N
+    t0 = time.perf_counter()
+    parent = np.empty(n, dtype=order.dtype)
+    cross = np.zeros(len(bounds) - 1, dtype=np.int64)
+    (_chunk_unions_par if par else _chunk_unions_ser)(parent, order, edges, bounds, offsets, cross)
+    t1 = time.perf_counter()
+    xoff = np.zeros(len(cross) + 1, dtype=np.int64)
+    np.cumsum(cross, out=xoff[1:])
+    xbuf = np.empty((int(xoff[-1]), 2), dtype=edges.dtype)
+    (_split_par if par else _split_ser)(order, edges, bounds, offsets, xoff, xbuf)
+    t2 = time.perf_counter()
+    _cross_unions(parent, order, xbuf)
+    t3 = time.perf_counter()
+    del xbuf
+    first = np.empty(n, dtype=order.dtype)
+    nblock = max(1, min(n, 4 * numba.get_num_threads())) if par else 1
+    counts = (_first_nodes_par if par else _first_nodes_ser)(parent, order, first, nblock)
+    del parent
+    base = np.zeros(nblock, dtype=np.int64)
+    np.cumsum(counts[:-1], out=base[1:])
+    (_number_par if par else _number_ser)(first, base)
+    sizes = _sizes(first, int(counts.sum()))
+    if seconds is not None:
+        seconds.update(local=t1 - t0, split=t2 - t1, cross=t3 - t2, label=time.perf_counter() - t3,
+                       cross_links=int(xoff[-1]))
+    return edges, first, sizes

@@ -27,15 +27,29 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import carc  # noqa: F401  (registers the carc-* family of shapes: C-arc models by name)
-from .clusters import label_clusters
+from .clusters import label_cell_links, label_clusters
 from .geometry import Box
+from .neighbors import CellLinks
 from .observables import ClusterSummary, cluster_summary
-from .random import make_rng
+from .parallel_random import BLOCK_SIZE, CONFIGURATION_KEY, block_configuration
+from .random import make_rng, resolve_entropy
 from .resources import require_memory
 from .shapes import Shape, get_shape, shape_names
 
-__all__ = ["MODELS", "model_names", "excluded_volume", "box_for", "Sample", "sample", "draw_configuration", "sample_configuration",
-           "links_of", "expected_links", "configuration_memory", "BYTES_PER_OBJECT", "BYTES_PER_LINK"]
+__all__ = ["MODELS", "STREAMS", "model_names", "excluded_volume", "box_for", "Sample", "sample", "draw_configuration",
+           "sample_configuration", "links_of", "links_and_clusters", "expected_links", "configuration_memory",
+           "block_stream_key", "BYTES_PER_OBJECT", "BYTES_PER_LINK"]
+
+#: The random streams of a configuration draw (``streams=``):
+#:
+#: ``single``
+#:     one PCG64 generator for the whole configuration: all N positions, then all N orientations
+#:     (the package's stream before issue 21; the default, so every seeded result stays as it was).
+#: ``blocks``
+#:     blocks of :data:`tanglenet.parallel_random.BLOCK_SIZE` objects, block ``b`` from
+#:     ``SeedSequence(entropy, spawn_key=key + (2, b))`` (its positions, then its orientations),
+#:     drawn by a thread pool: the same configuration for any number of threads, and faster.
+STREAMS = ("single", "blocks")
 
 #: Memory of a sample, per object (centres, normals, their cell-sorted copies, cell keys, labels) and
 #: per link (the link buffer with its slack, the sorted edge list, the cluster pass): the estimate
@@ -165,7 +179,50 @@ def box_for(model: str | Shape, n: int, density: float, *, periodic: bool = Fals
     return Box.cube(length, periodic=periodic)
 
 
-def draw_configuration(model: str | Shape, n: int, box: Box, *, rng) -> tuple[np.ndarray, np.ndarray | None]:
+def _check_streams(streams) -> str:
+    if not isinstance(streams, str) or streams not in STREAMS:
+        raise ValueError(f"unknown streams {streams!r}; choose one of {', '.join(STREAMS)}")
+    return streams
+
+
+def block_stream_key(rng) -> tuple[int, tuple[int, ...]]:
+    """The ``(entropy, spawn key)`` of the block streams of ``rng``: an integer entropy (or None: fresh
+    entropy) with the key ``(CONFIGURATION_KEY,)``, or a SeedSequence's entropy with its own key plus it.
+
+    Parameters
+    ----------
+    rng : int, SeedSequence or None
+        A Generator is refused: its state is not an entropy that a record could reproduce.
+
+    Returns
+    -------
+    entropy : int
+    spawn_key : tuple of int
+        Block ``b`` draws from ``SeedSequence(entropy, spawn_key=spawn_key + (b,))``.
+
+    Raises
+    ------
+    ValueError
+        For a Generator or anything else that is not an entropy.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> block_stream_key(7), block_stream_key(np.random.SeedSequence(7, spawn_key=(3, 1)))
+    ((7, (2,)), (7, (3, 1, 2)))
+    """
+    if isinstance(rng, np.random.SeedSequence):
+        if not isinstance(rng.entropy, (int, np.integer)):
+            raise ValueError("streams='blocks' needs a SeedSequence with one integer entropy")
+        return int(rng.entropy), tuple(int(k) for k in rng.spawn_key) + (CONFIGURATION_KEY,)
+    if rng is None or (isinstance(rng, (int, np.integer)) and not isinstance(rng, bool)):
+        return resolve_entropy(rng), (CONFIGURATION_KEY,)
+    raise ValueError(f"streams='blocks' needs an integer entropy or a SeedSequence (a record of the draw), "
+                     f"got {type(rng).__name__}")
+
+
+def draw_configuration(model: str | Shape, n: int, box: Box, *, rng, streams: str = "single",
+                       block_size: int | None = None) -> tuple[np.ndarray, np.ndarray | None]:
     """``n`` centres uniform in ``box``, then (oriented shapes) ``n`` normals uniform on the sphere.
 
     The one random draw of a configuration: samples, single-pass sweeps, spanning sweeps and the
@@ -178,6 +235,13 @@ def draw_configuration(model: str | Shape, n: int, box: Box, *, rng) -> tuple[np
     box : Box
     rng : Generator, SeedSequence or int
         Keyword-only; an integer is a root entropy (:func:`tanglenet.random.make_rng`).
+    streams : {"single", "blocks"}
+        :data:`STREAMS`: one generator (default), or block-spawned streams drawn in parallel
+        (:func:`tanglenet.parallel_random.block_configuration`; ``rng`` must then be an integer
+        entropy or a SeedSequence, :func:`block_stream_key`).
+    block_size : int, optional
+        Objects per block of ``streams="blocks"`` (part of what the draw depends on); default
+        :data:`tanglenet.parallel_random.BLOCK_SIZE`, the one ``sample`` records.
 
     Returns
     -------
@@ -192,9 +256,14 @@ def draw_configuration(model: str | Shape, n: int, box: Box, *, rng) -> tuple[np
     >>> pos.shape, bool((pos < 2.0).all()), bool(abs((nrm**2).sum(axis=1) - 1).max() < 1e-12)
     ((4, 3), True, True)
     """
+    shape = get_shape(model)
+    if _check_streams(streams) == "blocks":
+        entropy, key = block_stream_key(rng)
+        return block_configuration(int(n), box.lengths, shape.sample_orientations, entropy=entropy,
+                                   spawn_key=key, block_size=BLOCK_SIZE if block_size is None else block_size)
     rng = make_rng(rng)
     positions = rng.random((int(n), 3)) * np.asarray(box.lengths)
-    return positions, get_shape(model).sample_orientations(int(n), rng=rng)
+    return positions, shape.sample_orientations(int(n), rng=rng)
 
 
 @dataclass(frozen=True)
@@ -203,7 +272,9 @@ class Sample:
 
     ``positions`` ``(N, 3)`` and ``normals`` ``(N, 3)`` (None where the model has none),
     ``edges`` ``(M, 2)`` with i < j, ``labels`` ``(N,)`` cluster labels, ``sizes`` cluster
-    sizes, ``summary`` S1, S2, chi, <k>, number of links.
+    sizes, ``summary`` S1, S2, chi, <k>, number of links; ``streams`` the random streams of the
+    draw (:data:`STREAMS`); ``timings`` the seconds of the draw (``rng``), the link pass
+    (``links``) and the labelling (``label``).
     """
 
     model: str
@@ -217,10 +288,12 @@ class Sample:
     sizes: np.ndarray
     summary: ClusterSummary
     seconds: float = field(default=0.0, compare=False)
+    streams: str = "single"
+    timings: dict = field(default_factory=dict, compare=False, repr=False)
 
 
 def sample_configuration(model: str, n: int, density: float, *, periodic: bool = False, rng,
-                         diameter: float = 1.0) -> tuple[Box, np.ndarray, np.ndarray | None]:
+                         diameter: float = 1.0, streams: str = "single") -> tuple[Box, np.ndarray, np.ndarray | None]:
     """The box at ``density`` and a configuration drawn in it (:func:`draw_configuration`).
 
     Parameters
@@ -231,6 +304,8 @@ def sample_configuration(model: str, n: int, density: float, *, periodic: bool =
     periodic : bool
     rng : Generator, SeedSequence or int
     diameter : float
+    streams : {"single", "blocks"}
+        The random streams (:func:`draw_configuration`).
 
     Returns
     -------
@@ -241,7 +316,7 @@ def sample_configuration(model: str, n: int, density: float, *, periodic: bool =
     Raises
     ------
     ValueError
-        For an unknown model, N <= 0 or a density that is not finite and >= 0.
+        For an unknown model, N <= 0, a density that is not finite and >= 0 or unknown ``streams``.
 
     Examples
     --------
@@ -250,8 +325,9 @@ def sample_configuration(model: str, n: int, density: float, *, periodic: bool =
     ((10, 3), True)
     """
     _check(model, n, density)
+    _check_streams(streams)
     box = box_for(model, n, density, periodic=periodic, diameter=diameter)
-    positions, normals = draw_configuration(model, n, box, rng=rng)
+    positions, normals = draw_configuration(model, n, box, rng=rng, streams=streams)
     return box, positions, normals
 
 
@@ -282,6 +358,55 @@ def links_of(model: str | Shape, positions, normals, *, box: Box, diameter: floa
     n = len(positions)
     density = n * shape.excluded_volume(diameter) / box.volume
     return shape.links(positions, normals, box=box, diameter=diameter, expected_links=expected_links(n, density) + 16)
+
+
+def links_and_clusters(model: str | Shape, positions, normals, *, box: Box, diameter: float = 1.0,
+                       seconds: dict | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Edges and clusters of a configuration: the cell pass, then the parallel labelling in its
+    numbering (:func:`tanglenet.clusters.label_cell_links`) - shapes without a compiled kernel get
+    :func:`links_of` and :func:`tanglenet.clusters.label_clusters`.
+
+    Parameters
+    ----------
+    model : str or Shape
+    positions, normals : (n, 3) arrays (normals None for spheres)
+    box : Box
+    diameter : float
+    seconds : dict, optional
+        Filled with the seconds of the link pass (``links``) and of the labelling (``label``).
+
+    Returns
+    -------
+    edges : (m, 2) int array
+        As :func:`links_of` (the same rows in the same order).
+    labels : (n,) int array
+        Clusters numbered by first node (as :func:`tanglenet.clusters.label_clusters`).
+    sizes : (n_clusters,) int64 array
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tanglenet.geometry import Box
+    >>> pos = np.array([[1.0, 1.0, 1.0], [1.5, 1.0, 1.0], [3.0, 3.0, 3.0]])
+    >>> e, labels, sizes = links_and_clusters("sphere", pos, None, box=Box.cube(4.0))
+    >>> e.tolist(), labels.tolist(), sizes.tolist()
+    ([[0, 1]], [0, 0, 1], [2, 1])
+    """
+    shape = get_shape(model)
+    n = len(positions)
+    density = n * shape.excluded_volume(diameter) / box.volume
+    t0 = time.perf_counter()
+    res = shape.links(positions, normals, box=box, diameter=diameter, expected_links=expected_links(n, density) + 16,
+                      cell_order=True)
+    t1 = time.perf_counter()
+    if isinstance(res, CellLinks):
+        edges, labels, sizes = label_cell_links(n, res)
+    else:
+        edges = res
+        labels, sizes = label_clusters(n, edges)
+    if seconds is not None:
+        seconds.update(links=t1 - t0, label=time.perf_counter() - t1)
+    return edges, labels, sizes
 
 
 def expected_links(n: int, density: float) -> int:
@@ -352,7 +477,7 @@ def _er_edges(n: int, mean_degree: float, rng: np.random.Generator) -> np.ndarra
 
 
 def sample(model: str, n: int, density: float, *, periodic: bool = False, rng=None,
-           diameter: float = 1.0) -> Sample:
+           diameter: float = 1.0, streams: str = "single") -> Sample:
     r"""Sample one network of ``model`` with ``n`` objects at ``density`` (eta; <k> for er).
 
     ``rng`` is a Generator, a SeedSequence or an integer entropy (keyword-only).
@@ -369,6 +494,12 @@ def sample(model: str, n: int, density: float, *, periodic: bool = False, rng=No
         Periodic cube; the paper's samples have walls.
     rng : Generator, SeedSequence or int
     diameter : float
+    streams : {"single", "blocks"}
+        The random streams of the configuration (:data:`STREAMS`).  ``single`` (default): one
+        generator, the draws of every earlier seeded result.  ``blocks``: block-spawned streams
+        drawn by a thread pool - the same configuration, edges and labels for any number of threads
+        (numba's and the pool's), and the fast choice at large N (docs/engine.md); ``rng`` must then
+        be an integer entropy or a SeedSequence (:func:`block_stream_key`).  Continuum models only.
 
     Returns
     -------
@@ -378,8 +509,9 @@ def sample(model: str, n: int, density: float, *, periodic: bool = False, rng=No
     Raises
     ------
     ValueError
-        For an unknown model, N <= 0, a density < 0 (or 0 for a continuum model), or an ER mean
-        degree above N - 1.
+        For an unknown model, N <= 0, a density < 0 (or 0 for a continuum model), an ER mean
+        degree above N - 1, unknown ``streams``, or ``streams="blocks"`` with a Generator or
+        for ``er``.
 
     References
     ----------
@@ -395,20 +527,30 @@ def sample(model: str, n: int, density: float, *, periodic: bool = False, rng=No
     1500
     """
     _check(model, n, density)
+    if _check_streams(streams) == "blocks":
+        if model == "er":
+            raise ValueError("streams='blocks' applies to the continuum models; model 'er' draws its edges "
+                             "from one generator (use streams='single')")
+        block_stream_key(rng)  # refuses a Generator before any work
     require_memory(configuration_memory(n, density), f"a sample of N = {n} at density {density:g}", "lower --n")
     t0 = time.perf_counter()
-    rng = make_rng(rng)
+    timings = {}
     if model == "er":
-        edges = _er_edges(n, density, rng)
+        edges = _er_edges(n, density, make_rng(rng))
         box = positions = normals = None
+        t1 = time.perf_counter()
+        labels, sizes = label_clusters(n, edges)
+        timings.update(rng=t1 - t0, links=0.0, label=time.perf_counter() - t1)
     elif density == 0:
         raise ValueError("a continuum model needs eta > 0")
     else:
-        box, positions, normals = sample_configuration(model, n, density, periodic=periodic, rng=rng,
-                                                       diameter=diameter)
-        edges = links_of(model, positions, normals, box=box, diameter=diameter)
-    labels, sizes = label_clusters(n, edges)
+        box, positions, normals = sample_configuration(model, n, density, periodic=periodic,
+                                                       rng=rng if streams == "blocks" else make_rng(rng),
+                                                       diameter=diameter, streams=streams)
+        timings["rng"] = time.perf_counter() - t0
+        edges, labels, sizes = links_and_clusters(model, positions, normals, box=box, diameter=diameter,
+                                                  seconds=timings)
     summary = cluster_summary(sizes, n, len(edges))
     return Sample(model=model, n=n, density=float(density), box=box, positions=positions, normals=normals,
                   edges=edges, labels=labels, sizes=sizes, summary=summary,
-                  seconds=time.perf_counter() - t0)
+                  seconds=time.perf_counter() - t0, streams=streams, timings=timings)

@@ -16,6 +16,7 @@ Cost: O(N) time; memory about 60 bytes per particle beyond the configuration its
 from __future__ import annotations
 
 import types
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -23,7 +24,7 @@ import numpy as np
 from .geometry import (Box, are_arcs_linked, are_disks_intersecting, are_rings_linked, arc_link, disks_intersect,
                        hopf_chords, hopf_eq5, is_hopf_linked, project_openings, validate_configuration)
 
-__all__ = ["KIND_RING", "KIND_RING_RADII", "KIND_DISK", "KIND_SPHERE", "KIND_ARC", "find_links",
+__all__ = ["CellLinks", "KIND_RING", "KIND_RING_RADII", "KIND_DISK", "KIND_SPHERE", "KIND_ARC", "find_links",
            "find_links_brute_force", "find_arc_links", "find_arc_links_brute_force", "arc_orientations",
            "candidate_pairs", "cutoff_for", "sort_edges"]
 
@@ -223,8 +224,12 @@ def _link_pass(spos, snrm, srad, start, m, lengths, periodic, stencil, full, kin
 
 
 @numba.njit(cache=True, inline="always")
-def _test_range(a, b0, b1, spos, snrm, srad, lengths, periodic, kind, radius, cut2, order, buf, base, cap, cnt):
-    """Test particle a against sorted particles b0..b1-1; append links to buf; return the new count."""
+def _test_range(a, b0, b1, spos, snrm, srad, lengths, periodic, kind, radius, cut2, order, buf, base, cap, cnt,
+                raw=False):
+    """Test particle a against sorted particles b0..b1-1; append links to buf; return the new count.
+
+    A link is written as the original rows ``(min, max)`` of ``order[a], order[b]``, or (``raw``)
+    as the sorted positions ``(a, b)`` themselves (the cluster pass of ``cell_order=True``)."""
     ax = spos[a, 0]
     ay = spos[a, 1]
     az = spos[a, 2]
@@ -244,7 +249,10 @@ def _test_range(a, b0, b1, spos, snrm, srad, lengths, periodic, kind, radius, cu
         elif r2 >= cut2:
             continue
         if _pair(kind, rx, ry, rz, snrm, a, b, srad, radius):
-            if cnt < cap:
+            if cnt < cap and raw:
+                buf[base + cnt, 0] = a
+                buf[base + cnt, 1] = b
+            elif cnt < cap:
                 i = order[a]
                 j = order[b]
                 if i < j:
@@ -276,11 +284,12 @@ def _xsegments(cx, mx, periodic):
 
 
 def _link_rows_py(spos, snrm, srad, start, m, lengths, periodic, kind, radius, cut2, chunk_cells, cap,
-                  order, buf, only, row_of, row_y, row_z):
+                  order, buf, only, raw, row_of, row_y, row_z):
     """Half-stencil pass in x-rows: cells sorted with x fastest, so the three x-neighbours of a cell
     are one contiguous run of particles.  Chunk ``ch`` covers cells ``chunk_cells[ch]..[ch+1]`` and
     writes at most ``cap[ch]`` links at ``buf[base[ch]:]``; it always returns its exact count, so a
-    chunk that overflowed can be rerun with the right capacity.  ``only`` lists the chunks to run."""
+    chunk that overflowed can be rerun with the right capacity.  ``only`` lists the chunks to run;
+    ``raw`` writes sorted positions instead of original rows (see ``_test_range``)."""
     mx, my, mz = m[0], m[1], m[2]
     nrun = only.shape[0]
     counts = np.zeros(nrun, dtype=np.int64)
@@ -308,14 +317,14 @@ def _link_rows_py(spos, snrm, srad, start, m, lengths, periodic, kind, radius, c
             for a in range(a0, a1):
                 if has_next and nxt == cx + 1:
                     cnt = _test_range(a, a + 1, start[c + 2], spos, snrm, srad, lengths, periodic, kind,
-                                      radius, cut2, order, buf, base, capacity, cnt)
+                                      radius, cut2, order, buf, base, capacity, cnt, raw)
                 else:
                     cnt = _test_range(a, a + 1, a1, spos, snrm, srad, lengths, periodic, kind,
-                                      radius, cut2, order, buf, base, capacity, cnt)
+                                      radius, cut2, order, buf, base, capacity, cnt, raw)
                     if has_next:
                         cn = c - cx + nxt
                         cnt = _test_range(a, start[cn], start[cn + 1], spos, snrm, srad, lengths, periodic,
-                                          kind, radius, cut2, order, buf, base, capacity, cnt)
+                                          kind, radius, cut2, order, buf, base, capacity, cnt, raw)
             # rows (dy, dz) with (dz, dy) > (0, 0): (1, 0), (-1, 1), (0, 1), (1, 1)
             lo1, hi1, lo2, hi2 = _xsegments(cx, mx, periodic)
             for r in range(4):
@@ -333,13 +342,13 @@ def _link_rows_py(spos, snrm, srad, start, m, lengths, periodic, kind, radius, c
                 b1 = start[rowbase + hi1 + 1]
                 for a in range(a0, a1):
                     cnt = _test_range(a, b0, b1, spos, snrm, srad, lengths, periodic, kind, radius, cut2,
-                                      order, buf, base, capacity, cnt)
+                                      order, buf, base, capacity, cnt, raw)
                 if lo2 <= hi2:
                     b0 = start[rowbase + lo2]
                     b1 = start[rowbase + hi2 + 1]
                     for a in range(a0, a1):
                         cnt = _test_range(a, b0, b1, spos, snrm, srad, lengths, periodic, kind, radius, cut2,
-                                          order, buf, base, capacity, cnt)
+                                          order, buf, base, capacity, cnt, raw)
         counts[q] = cnt
     return counts
 
@@ -379,8 +388,10 @@ def _pick(par, ser, n):
 
 
 def _rows_links(spos, snrm, srad, start, m, lengths, periodic, kind_code, radius, cut2, order,
-                index_dtype, expected_links, rows):
-    """Run the x-row pass: one pass if ``expected_links`` (a capacity hint) suffices, else two."""
+                index_dtype, expected_links, rows, raw=False):
+    """Run the x-row pass: one pass if ``expected_links`` (a capacity hint) suffices, else two.
+
+    Returns the links (in chunk order), the links per chunk and the chunks' first cells."""
     ncell = int(np.prod(m))
     n = spos.shape[0]
     nchunk = int(min(ncell, max(1, 16 * numba.get_num_threads(), n // 4096))) if n >= PARALLEL_MIN_N else 1
@@ -399,7 +410,7 @@ def _rows_links(spos, snrm, srad, start, m, lengths, periodic, kind_code, radius
     everyone = np.arange(nchunk, dtype=np.int64)
     link_rows = _pick(_link_rows_par, _link_rows_ser, n)
     counts = link_rows(spos, snrm, srad, start, m, lengths, periodic, kind_code, radius, cut2,
-                        chunk_cells, cap, order, buf, everyone, *rows)
+                        chunk_cells, cap, order, buf, everyone, raw, *rows)
     over = np.flatnonzero(counts > per)
     total = int(counts.sum())
     if over.size == 0:
@@ -411,13 +422,13 @@ def _rows_links(spos, snrm, srad, start, m, lengths, periodic, kind_code, radius
             if b != pos_out and k:
                 buf[pos_out:pos_out + k] = buf[b:b + k]
             pos_out += k
-        return buf[:total]
+        return buf[:total], counts, chunk_cells
     cap2 = np.zeros((nchunk, 2), dtype=np.int64)
     cap2[over, 1] = counts[over]
     cap2[over, 0] = np.concatenate([[0], np.cumsum(counts[over])[:-1]])
     buf2 = np.empty((max(int(counts[over].sum()), 1), 2), dtype=index_dtype)
     link_rows(spos, snrm, srad, start, m, lengths, periodic, kind_code, radius, cut2,
-              chunk_cells, cap2, order, buf2, over.astype(np.int64), *rows)
+              chunk_cells, cap2, order, buf2, over.astype(np.int64), raw, *rows)
     out = np.empty((total, 2), dtype=index_dtype)
     pos_out = 0
     over_set = set(over.tolist())
@@ -426,7 +437,24 @@ def _rows_links(spos, snrm, srad, start, m, lengths, periodic, kind_code, radius
         src, b = (buf2, int(cap2[ch, 0])) if ch in over_set else (buf, int(cap[ch, 0]))
         out[pos_out:pos_out + k] = src[b:b + k]
         pos_out += k
-    return out
+    return out, counts, chunk_cells
+
+
+class CellLinks(NamedTuple):
+    """The links of ``find_links(..., cell_order=True)`` in the cell-sorted numbering, by chunk.
+
+    ``edges[k] = (a, b)``: sorted positions of the two ends (``order[a]``, ``order[b]`` are the
+    original rows); chunk ``ch`` owns the sorted positions ``bounds[ch] .. bounds[ch + 1] - 1`` and
+    its links are ``edges[offsets[ch]:offsets[ch + 1]]``, each with its first end ``a`` in the chunk
+    (the second may lie anywhere).  :func:`tanglenet.clusters.label_cell_links` turns them into the
+    original ``(i, j)`` rows, ``i < j``, in the same order as ``find_links`` returns them, and labels
+    the clusters, the chunks in parallel.
+    """
+
+    edges: np.ndarray
+    order: np.ndarray
+    bounds: np.ndarray
+    offsets: np.ndarray
 
 
 def _grid(box: Box, cutoff: float, n: int) -> np.ndarray:
@@ -442,7 +470,8 @@ def _grid(box: Box, cutoff: float, n: int) -> np.ndarray:
 
 
 def find_links(positions, normals=None, *, box: Box, kind: str | int = "ring", radius: float = 0.5,
-               radii=None, validate: bool = True, expected_links: int | None = None) -> np.ndarray:
+               radii=None, validate: bool = True, expected_links: int | None = None,
+               cell_order: bool = False) -> np.ndarray | CellLinks:
     """All linked pairs of a configuration, by one O(N) cell-list pass.
 
     Parameters
@@ -464,13 +493,16 @@ def find_links(positions, normals=None, *, box: Box, kind: str | int = "ring", r
         A capacity hint (e.g. N eta / 2 for a model sample).  With it the links are found in one
         pass; chunks that overflow are rerun.  Without it: two passes (count, then write).
         The result is the same either way.
+    cell_order : bool
+        Return a :class:`CellLinks` (links in the cell-sorted numbering, by chunk) for the
+        parallel cluster pass :func:`tanglenet.clusters.label_cell_links` instead of the edges.
 
     Returns
     -------
     edges : (m, 2) int array
         Row indices ``i < j`` of linked pairs (int32 if n < 2**31), in cell order - a
         deterministic order independent of the number of threads.  Sort with
-        ``np.lexsort`` if a sorted list is needed.
+        ``np.lexsort`` if a sorted list is needed.  A :class:`CellLinks` with ``cell_order``.
     """
     kind_code = _KINDS[kind] if isinstance(kind, str) else int(kind)
     if validate:
@@ -505,8 +537,14 @@ def find_links(positions, normals=None, *, box: Box, kind: str | int = "ring", r
     stencil, full = _stencil(m, box.periodic)
     cut2 = cutoff * cutoff
     if not full:
-        return _rows_links(spos, snrm, srad, start, m, lengths, box.periodic, kind_code, float(radius), cut2,
-                           order, index_dtype, expected_links, rows)
+        edges, counts, chunk_cells = _rows_links(spos, snrm, srad, start, m, lengths, box.periodic, kind_code,
+                                                 float(radius), cut2, order, index_dtype, expected_links, rows,
+                                                 raw=bool(cell_order))
+        if not cell_order:
+            return edges
+        offsets = np.zeros(len(counts) + 1, dtype=np.int64)
+        np.cumsum(counts, out=offsets[1:])
+        return CellLinks(edges, order, start[chunk_cells].astype(np.int64), offsets)
     dummy_out = np.zeros((1, 2), dtype=index_dtype)
     dummy_off = np.zeros(1, dtype=np.int64)
     counts = _link_pass(spos, snrm, srad, start, m, lengths, box.periodic, stencil, full, kind_code,
@@ -517,6 +555,9 @@ def find_links(positions, normals=None, *, box: Box, kind: str | int = "ring", r
     out = np.empty((int(offsets[-1]), 2), dtype=index_dtype)
     _link_pass(spos, snrm, srad, start, m, lengths, box.periodic, stencil, full, kind_code,
                float(radius), cut2, True, offsets, order, out, *rows)
+    if cell_order:  # the full stencil (a small periodic box): one chunk in the original numbering
+        return CellLinks(out, np.arange(n, dtype=index_dtype), np.array([0, n], dtype=np.int64),
+                         np.array([0, len(out)], dtype=np.int64))
     return out
 
 
@@ -562,11 +603,12 @@ def arc_orientations(normals, openings, gap_cos) -> np.ndarray:
 
 
 def find_arc_links(positions, orientations, *, box: Box, radius: float = 0.5,
-                   expected_links: int | None = None) -> np.ndarray:
+                   expected_links: int | None = None, cell_order: bool = False) -> np.ndarray | CellLinks:
     """Arc-aware links of open C-particles (:func:`tanglenet.geometry.arc_link`) by the fused
     cell-list pass of :func:`find_links` (same cutoff 2R: arc links are Hopf links).
 
-    ``orientations``: ``(n, 7)`` rows of :func:`arc_orientations`.  Returns edges ``i < j`` in cell order.
+    ``orientations``: ``(n, 7)`` rows of :func:`arc_orientations`.  Returns edges ``i < j`` in cell order
+    (a :class:`CellLinks` with ``cell_order``).
     """
     pos, _, _ = validate_configuration(positions)
     ori = np.ascontiguousarray(orientations, dtype=np.float64)
@@ -574,7 +616,7 @@ def find_arc_links(positions, orientations, *, box: Box, radius: float = 0.5,
         raise ValueError(f"arc orientations must have shape ({len(pos)}, 7) (normal, opening, cos alpha), "
                          f"got {ori.shape}")
     return find_links(pos, ori, box=box, kind=KIND_ARC, radius=radius, validate=False,
-                      expected_links=expected_links)
+                      expected_links=expected_links, cell_order=cell_order)
 
 
 def find_arc_links_brute_force(positions, orientations, *, box: Box, radius: float = 0.5) -> np.ndarray:

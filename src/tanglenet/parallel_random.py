@@ -10,32 +10,45 @@ Measured (N = 10^6 rows of 5 doubles, 2 cores, load ~0.9 with a benchmark alongs
 on 2 threads, 0.041 s on 1, against 0.029 s for one ``Generator.random`` call - filling memory
 is most of the cost.
 
-Not wired into :func:`tanglenet.models.sample` (its stream is one generator for the whole
-configuration, and every seeded result of the package depends on it): a sampler that adopts
-these streams changes its draws once, on purpose.
+:func:`block_configuration` is the configuration draw of ``tanglenet.models.sample(...,
+streams="blocks")``: block ``b`` of objects takes its positions and then its orientations from one
+generator of its own.  The default ``streams="single"`` keeps the one generator of the whole
+configuration (every seeded result of the package before issue 21 depends on it).
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
 from .random import resolve_entropy
 
-__all__ = ["BLOCK_SIZE", "block_random", "block_unit_vectors"]
+__all__ = ["BLOCK_SIZE", "CONFIGURATION_KEY", "block_random", "block_unit_vectors", "block_configuration", "block_generator"]
 
 BLOCK_SIZE = 1 << 16
 """Rows per block: 65536 rows of 3 doubles (1.5 MiB) - large enough that a block's fill dwarfs the
 thread hand-off, small enough to balance two to sixteen threads at N = 10^6."""
 
 
+#: The spawn-key entry of a configuration's block streams: block ``b`` of the configuration drawn from
+#: entropy ``e`` with spawn key ``k`` uses ``SeedSequence(e, spawn_key=k + (CONFIGURATION_KEY, b))``
+#: (``k + (1,)`` is the observables' stream of a sample, :func:`tanglenet.observables.compute_observables`).
+CONFIGURATION_KEY = 2
+
+
+def block_generator(entropy: int, spawn_key: tuple[int, ...], b: int) -> np.random.Generator:
+    """The generator of block ``b``: ``PCG64(SeedSequence(entropy, spawn_key=spawn_key + (b,)))``."""
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(int(entropy),
+                                                                      spawn_key=tuple(spawn_key) + (int(b),))))
+
+
 def _fill(out, entropy, spawn_key, b, block_size):
     lo = b * block_size
     hi = min(out.shape[0], lo + block_size)
-    gen = np.random.Generator(np.random.PCG64(np.random.SeedSequence(entropy, spawn_key=spawn_key + (b,))))
-    gen.random(out=out[lo:hi])
+    block_generator(entropy, spawn_key, b).random(out=out[lo:hi])
 
 
 def block_random(n: int, columns: int = 1, *, entropy: int | None, spawn_key: tuple[int, ...] = (),
@@ -73,3 +86,114 @@ def block_unit_vectors(n: int, *, entropy: int | None, spawn_key: tuple[int, ...
     phi = 2.0 * np.pi * u[:, 1]
     sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t * cos_t))
     return np.column_stack([sin_t * np.cos(phi), sin_t * np.sin(phi), cos_t])
+
+
+def _threads(threads, nblocks):
+    if threads is None:
+        import numba  # the numba thread count drives both pools: numba.set_num_threads(1) is serial
+
+        threads = numba.get_num_threads()
+    if isinstance(threads, bool) or int(threads) != threads or int(threads) < 1:
+        raise ValueError(f"threads must be a positive integer, got {threads!r}")
+    return max(1, min(nblocks, int(threads)))
+
+
+def block_configuration(n: int, lengths, orientations: Callable[..., np.ndarray | None], *, entropy: int,
+                        spawn_key: tuple[int, ...] = (), block_size: int = BLOCK_SIZE,
+                        threads: int | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    r"""``n`` centres uniform in ``[0, L_x) x [0, L_y) x [0, L_z)`` and their orientations, by blocks.
+
+    Block ``b`` holds objects ``b * block_size`` to ``(b + 1) * block_size - 1``; its generator
+    (:func:`block_generator` with ``spawn_key``) first fills the block's ``(rows, 3)`` positions
+    (uniforms times the box lengths, as the single stream), then draws the block's orientations
+    with ``orientations(rows, rng=generator)`` (a shape's ``sample_orientations``; None for
+    spheres).  The blocks are drawn by a thread pool (numpy releases the GIL while it fills and
+    transforms an array): the result depends on ``(entropy, spawn_key, n, block_size)`` only, never on
+    ``threads`` or on the order in which the blocks ran.
+
+    Parameters
+    ----------
+    n : int
+        Number of objects (>= 0).
+    lengths : (3,) array_like
+        Box edge lengths (the box origin is 0).
+    orientations : callable
+        ``orientations(rows, rng=generator)`` -> ``(rows, k)`` array or None.
+    entropy : int
+        Root ``SeedSequence`` entropy (recorded by the caller).
+    spawn_key : tuple of int
+        The configuration's spawn key; ``tanglenet.models.sample`` passes ``key + (CONFIGURATION_KEY,)``.
+    block_size : int
+        Objects per block (fixed: part of what the draw depends on).
+    threads : int, optional
+        Threads of the pool (default ``numba.get_num_threads()``): the speed, never the values.
+
+    Returns
+    -------
+    positions : (n, 3) float array
+    orientations : (n, k) float array or None
+
+    Raises
+    ------
+    ValueError
+        For ``n < 0``, ``block_size < 1``, ``threads < 1`` or an orientation draw of the wrong length.
+
+    Examples
+    --------
+    >>> from tanglenet.geometry import random_unit_vectors
+    >>> pos, nrm = block_configuration(10, [2.0, 2.0, 2.0], random_unit_vectors, entropy=3, block_size=4)
+    >>> pos.shape, nrm.shape, bool((pos < 2.0).all())
+    ((10, 3), (10, 3), True)
+    >>> p1, n1 = block_configuration(10, [2.0, 2.0, 2.0], random_unit_vectors, entropy=3, block_size=4, threads=1)
+    >>> bool((p1 == pos).all() and (n1 == nrm).all())
+    True
+    """
+    n = int(n)
+    if n < 0:
+        raise ValueError(f"need n >= 0 objects, got {n}")
+    if isinstance(block_size, bool) or int(block_size) < 1:
+        raise ValueError(f"block_size must be >= 1, got {block_size}")
+    bs = int(block_size)
+    entropy = int(entropy)
+    key = tuple(int(k) for k in spawn_key)
+    lengths = np.asarray(lengths, dtype=np.float64).reshape(3)
+    positions = np.empty((n, 3), dtype=np.float64)
+    nblocks = -(-n // bs)
+    threads = _threads(threads, max(nblocks, 1))
+    if n == 0:
+        return positions, orientations(0, rng=block_generator(entropy, key, 0))
+
+    def draw(b):
+        lo, hi = b * bs, min(n, (b + 1) * bs)
+        gen = block_generator(entropy, key, b)
+        p = positions[lo:hi]
+        gen.random(out=p)
+        p *= lengths
+        o = orientations(hi - lo, rng=gen)
+        if o is not None and len(o) != hi - lo:
+            raise ValueError(f"the orientation draw gave {len(o)} rows for a block of {hi - lo}")
+        return o
+
+    first = draw(0)
+    if first is None:  # a shape without orientation (spheres): positions only
+        if threads == 1:
+            for b in range(1, nblocks):
+                draw(b)
+        else:
+            with ThreadPoolExecutor(max_workers=threads) as pool:
+                list(pool.map(draw, range(1, nblocks)))
+        return positions, None
+    out = np.empty((n,) + first.shape[1:], dtype=first.dtype)
+    out[:len(first)] = first
+
+    def draw_into(b):
+        o = draw(b)
+        out[b * bs:b * bs + len(o)] = o
+
+    if threads == 1:
+        for b in range(1, nblocks):
+            draw_into(b)
+    else:
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            list(pool.map(draw_into, range(1, nblocks)))
+    return positions, out

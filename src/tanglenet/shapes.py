@@ -162,7 +162,7 @@ class Shape:
         return r * np.sqrt(np.clip(1.0 - nrm * nrm, 0.0, None))
 
     def links(self, positions, normals, *, box: Box, diameter: float = 1.0,
-              expected_links: int | None = None) -> np.ndarray:
+              expected_links: int | None = None, cell_order: bool = False):
         """Edges ``(M, 2)``, i < j, of a configuration of this shape (the compiled kernel if it has one).
 
         Parameters
@@ -177,11 +177,14 @@ class Shape:
             The objects' diameter D.
         expected_links : int, optional
             A guess of the number of links, to size the compiled kernel's output.
+        cell_order : bool
+            A shape with a compiled kernel then returns the cell pass's
+            :class:`tanglenet.neighbors.CellLinks` (for the parallel labelling); the others their edges.
 
         Returns
         -------
         (M, 2) int array
-            Linked pairs, i < j.
+            Linked pairs, i < j (or a ``CellLinks``, see ``cell_order``).
 
         Examples
         --------
@@ -194,7 +197,7 @@ class Shape:
         """
         if self.kernel is not None:
             return find_links(positions, normals, box=box, kind=self.kernel, radius=diameter / 2.0, validate=False,
-                              expected_links=expected_links)
+                              expected_links=expected_links, cell_order=cell_order)
         pos = np.asarray(positions, dtype=np.float64)
         pairs = candidate_pairs(pos, box=box, cutoff=self.cutoff(diameter))
         if len(pairs) == 0:

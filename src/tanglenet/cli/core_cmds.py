@@ -45,6 +45,9 @@ def sample(
     eta: float = typer.Option(..., "--eta", help="Reduced density eta = n v_ex (n = N/V); for er the mean degree <k>."),
     periodic: bool = typer.Option(False, "--periodic/--walls", help="Periodic cube (minimum image) instead of the paper's non-periodic cube."),
     seed: Optional[int] = typer.Option(None, help="Root SeedSequence entropy; fresh entropy (reported) if omitted."),
+    streams: str = typer.Option("single", help="Random streams of the configuration: 'single' (one generator, the "
+                                "draws of every earlier seeded result) or 'blocks' (block-spawned streams drawn in "
+                                "parallel: the same network for any thread count, faster at large N). Reported."),
     observables: Optional[str] = typer.Option(None, help="Comma list of extra network observables, or 'all'."),
     spectrum_method: str = typer.Option("auto", help="Spectrum: 'exact' (dense, refused if it would not fit in memory), 'kpm' (kernel polynomial method; small clusters and the 0/-1 motif peaks exact) or 'auto' (exact up to a largest cluster of 4096 nodes)."),
     ecc_budget: Optional[float] = typer.Option(60.0, help="Seconds for the exact (bounding) eccentricity search before the rest is sampled; -1: no limit below 1e5 nodes, sampling above."),
@@ -56,9 +59,9 @@ def sample(
 ):
     """Sample one network of a continuum-percolation model (or ER graph) and print S1, S2, chi, <k>."""
     name = _carc_model(model, theta, criterion)
-    net = api.sample(name, n=n, eta=eta, periodic=periodic, seed=seed)
+    net = api.sample(name, n=n, eta=eta, periodic=periodic, seed=seed, streams=streams)
     c, prov = net.clusters().summary, net.provenance
-    out = {"model": name, "n": n, "eta": eta, "periodic": periodic, "seed": prov["seed"],
+    out = {"model": name, "n": n, "eta": eta, "periodic": periodic, "seed": prov["seed"], "streams": prov["streams"],
            "mean_degree": c.mean_degree, "S1": c.S1, "S2": c.S2, "chi": c.chi, "num_links": c.num_links,
            "num_clusters": c.num_clusters, "seconds": prov["seconds"]}
     if observables:
