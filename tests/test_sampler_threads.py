@@ -154,7 +154,7 @@ def test_streams_are_recorded(tmp_path):
     net = tn.sample("ring", n=2000, eta=ETA, seed=4, streams="blocks")
     assert net.provenance["streams"] == "blocks" and net.provenance["block_size"] == 65536
     assert tn.sample("ring", n=200, eta=ETA, seed=4).provenance["streams"] == "single"
-    net.save(tmp_path / "net")
+    net.write(tmp_path / "net")
     manifest = json.loads((tmp_path / "net" / "manifest.json").read_text())
     assert manifest["params"]["provenance"]["streams"] == "blocks"
 

@@ -396,7 +396,7 @@ def sample(model: str = "ring", *, n: int, eta: float, periodic: bool = False, s
         (default; one generator, the draws of every earlier seeded result) or ``blocks``
         (block-spawned streams drawn in parallel: the same network for any number of threads, and
         faster at large N).  Recorded in ``provenance["streams"]`` (and the block size in
-        ``provenance["block_size"]``), so in the manifest of ``Network.save``.
+        ``provenance["block_size"]``), so in the manifest of ``Network.write``.
 
     Returns
     -------
