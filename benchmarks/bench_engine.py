@@ -8,8 +8,10 @@ clusters (``label``), for both random streams (``streams="single"``, one generat
 * the baseline: numpy draw + scipy cKDTree.query_pairs(D) + vectorised numpy Eq. 5 +
   scipy.sparse.csgraph.connected_components (up to --baseline-max-n);
 * freud (``freud-analysis``, the ``bench`` extra): sphere CP of the same centres and box (pairs at
-  distance < D, freud.locality.LinkCell and AABBQuery, then freud.cluster.Cluster), beside tanglenet's
-  own sphere model on the same centres' density (eta_sphere = 4 eta: the same candidate pairs).
+  distance < D, freud.locality.AABBQuery, then freud.cluster.Cluster - ``run_freud(..., "linkcell")``
+  times LinkCell, which took 37 s against AABBQuery's 0.36 s at N = 2x10^4 here; freud queries
+  only periodic boxes, so the walled cube sits in a periodic one D wider: the same pairs), beside
+  tanglenet's own sphere model on the same centres' density (eta_sphere = 4 eta: the same candidate pairs).
 
 Peak memory is measured per case in a fresh subprocess (VmHWM minus the interpreter's after warm-up),
 reported in bytes per ring; --memory-n 1e8 adds one block-stream sample at that N in a subprocess,
@@ -117,20 +119,21 @@ def run_baseline(n: int, repeats: int) -> dict:
     return row
 
 
-def run_freud(n: int, repeats: int, query: str = "linkcell") -> dict:
+def run_freud(n: int, repeats: int, query: str = "aabb") -> dict:
     """Sphere CP with freud: centres of the rings' box and density, pairs at distance < D, clusters."""
     import freud
 
     from tanglenet.models import box_for
 
     length = box_for("ring", n, ETA).lengths[0]
-    fbox = freud.box.Box.cube(length)
-    fbox.periodic = (False, False, False)
+    # freud queries only periodic boxes: a periodic cube one diameter wider than the walls' cube has no
+    # pair closer than D across its boundary, so its pairs are exactly those of the walled cube
+    fbox = freud.box.Box.cube(length + 1.0)
     times = []
     load_before = load()
     for r in range(repeats):
         t0 = time.perf_counter()
-        pts = np.random.default_rng(r).random((n, 3)) * length - 0.5 * length
+        pts = np.random.default_rng(r).random((n, 3)) * length - 0.5 * (length + 1.0)
         t1 = time.perf_counter()
         if query == "linkcell":
             nq = freud.locality.LinkCell(fbox, pts, cell_width=1.0)
@@ -249,10 +252,9 @@ def main(argv=None) -> int:
                 row["same_num_links_distribution"] = bool(abs(row["baseline"]["num_links"] - ref["num_links"])
                                                           < 5 * np.sqrt(ref["num_links"]))
         if have_freud and n <= args.freud_max_n:
-            row["freud_linkcell"] = run_freud(n, reps, "linkcell")
             row["freud_aabb"] = run_freud(n, reps, "aabb")
             row["tanglenet_sphere_blocks"] = run_tanglenet(n, reps, "blocks", model="sphere")
-            fastest = min(row["freud_linkcell"]["seconds"], row["freud_aabb"]["seconds"])
+            fastest = row["freud_aabb"]["seconds"]
             row["speedup_vs_freud"] = {st: fastest / row[f"tanglenet_{st}"]["seconds"] for st in streams}
             row["speedup_vs_freud"]["sphere_blocks"] = fastest / row["tanglenet_sphere_blocks"]["seconds"]
         rows.append(row)
