@@ -38,7 +38,8 @@ from .shapes import Shape, get_shape, shape_names
 
 __all__ = ["MODELS", "STREAMS", "model_names", "excluded_volume", "box_for", "Sample", "sample", "draw_configuration",
            "sample_configuration", "links_of", "links_and_clusters", "expected_links", "configuration_memory",
-           "block_stream_key", "BYTES_PER_OBJECT", "BYTES_PER_LINK"]
+           "block_stream_key", "sample_memory", "BYTES_PER_OBJECT", "BYTES_PER_LINK", "SAMPLE_BYTES_PER_OBJECT",
+           "SAMPLE_BYTES_PER_LINK"]
 
 #: The random streams of a configuration draw (``streams=``):
 #:
@@ -56,6 +57,11 @@ STREAMS = ("single", "blocks")
 #: :func:`configuration_memory` refuses before anything is allocated.
 BYTES_PER_OBJECT = 200
 BYTES_PER_LINK = 48
+#: The same for one sample of a ring, sphere or disk model (:func:`sample_memory`): measured peaks of
+#: ``benchmarks/bench_engine.py`` at eta = 2.11 were 120-130 bytes per ring, links included, at N = 10^6
+#: and 10^7; these leave a margin of about 20 % (C-arc shapes carry 7 orientation columns: the general figure).
+SAMPLE_BYTES_PER_OBJECT = 130
+SAMPLE_BYTES_PER_LINK = 24
 
 #: Every model name: the registered shapes (:mod:`tanglenet.shapes`) and ``er``.  Read it through
 #: :func:`model_names` where shapes may be registered later (a tuple taken at import is fixed).
@@ -446,6 +452,34 @@ def configuration_memory(n: int, density: float) -> float:
     return float(n) * BYTES_PER_OBJECT + float(expected_links(n, density)) * BYTES_PER_LINK
 
 
+def sample_memory(model: str, n: int, density: float) -> float:
+    """Bytes one :func:`sample` of ``model`` needs: :data:`SAMPLE_BYTES_PER_OBJECT` and
+    :data:`SAMPLE_BYTES_PER_LINK` for rings, spheres and disks (measured), else :func:`configuration_memory`.
+
+    Parameters
+    ----------
+    model : str
+        A model name.
+    n : int
+        Number of objects N.
+    density : float
+        Reduced density eta (sets the expected links, :func:`expected_links`).
+
+    Returns
+    -------
+    float
+        The estimate that :func:`sample` checks against the available memory before it allocates.
+
+    Examples
+    --------
+    >>> round(sample_memory("ring", 10**8, 2.11) / 2**30, 1)
+    14.5
+    """
+    if model in ("ring", "sphere", "disk"):
+        return float(n) * SAMPLE_BYTES_PER_OBJECT + float(expected_links(n, density)) * SAMPLE_BYTES_PER_LINK
+    return configuration_memory(n, density)
+
+
 def _er_edges(n: int, mean_degree: float, rng: np.random.Generator) -> np.ndarray:
     m = int(round(n * mean_degree / 2.0))
     total = n * (n - 1) // 2
@@ -532,7 +566,7 @@ def sample(model: str, n: int, density: float, *, periodic: bool = False, rng=No
             raise ValueError("streams='blocks' applies to the continuum models; model 'er' draws its edges "
                              "from one generator (use streams='single')")
         block_stream_key(rng)  # refuses a Generator before any work
-    require_memory(configuration_memory(n, density), f"a sample of N = {n} at density {density:g}", "lower --n")
+    require_memory(sample_memory(model, n, density), f"a sample of N = {n} at density {density:g}", "lower --n")
     t0 = time.perf_counter()
     timings = {}
     if model == "er":
