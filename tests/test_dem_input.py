@@ -203,12 +203,15 @@ def test_ship_run_copies_the_compact_tables_only(tmp_path):
     (run / "manifest.json").write_text(json.dumps({"entropy": 5, "params": {"n": 3, "theta": 20.0},
                                                    "git_revision": "abc", "lammps_version": 20250722}))
     (run / "state.json").write_text(json.dumps({"snapshots": [{"t": 0.0}, {"t": 0.5}]}))
-    (run / "observables.csv").write_text("t,S1\n0,0.5\n")
-    pd.DataFrame({"x": [1.0]}).to_parquet(run / "snapshots" / "t0.000000.parquet")
-    pd.DataFrame({"i": [0], "j": [1]}).to_parquet(run / "networks" / "t0.000000.parquet")
+    (run / "observables.csv").write_text("t,S1\n0,0.5\n0.5,0.6\n")
+    for t in ("t0.000000", "t0.500000"):
+        pd.DataFrame({"x": [1.0]}).to_parquet(run / "snapshots" / f"{t}.parquet")
+        pd.DataFrame({"i": [0], "j": [1]}).to_parquet(run / "networks" / f"{t}.parquet")
     (run / "restart" / "settled.restart").write_bytes(b"x" * 1000)
     (run / "lift_t0.000000" / "summary.json").write_text("{}")
     (run / "lift_t0.000000" / "clusters.csv").write_text("size\n3\n")
+    for name in ("members.parquet", "edges.parquet"):
+        pd.DataFrame({"i": [0], "j": [1]}).to_parquet(run / "lift_t0.000000" / name)
     (run / "lift_t0.500000" / "clusters.csv").write_text("size\n1\n")   # unfinished: no summary
     info = ship_run(run, tmp_path / "ship" / "r0", command="tanglenet dem run ...")
     dest = tmp_path / "ship" / "r0"

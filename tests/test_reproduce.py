@@ -171,7 +171,9 @@ def test_missing_inputs_are_reported_not_raised(tmp_path):
     assert set(out) == set(FIGURES)
     # the experiment panels come from the bundled (simulated) example table, not from the stages
     assert out.pop("fig1_experiment_SIMULATED").endswith(".png")
-    assert all(v.startswith("error:") for v in out.values())
+    # and the C-arc figure from the shipped tables (tanglenet/data/carc) and shipped DEM lifts
+    assert out.pop("carc_thresholds").endswith(".png")
+    assert all(v.startswith("error:") for v in out.values()), out
 
 
 def test_a_failing_stage_degrades_gracefully(tiny_run, tmp_path, monkeypatch):
