@@ -89,7 +89,10 @@ def test_periodic_single_pass_headline_is_the_mean_wrapping_density(tmp_path, ca
     assert h["method"] == "wrap_any_mean" and h["eta_c"] == m["wrap_any_mean"]["eta_c"]
     lo, hi = rep["groups"][0]["window"]
     assert (lo + hi) / 2 == pytest.approx(m["wrap_any_mean"]["eta_c"], abs=1e-5)
-    assert 1.9 < h["eta_c"] < 2.3          # N = 2000, 4000 with 4 sweeps each: near 2.11
+    # fixed seed 2, N = 2000, 4000 with 4 sweeps each: 2.043 +- 0.190 (measured); the value must lie
+    # within 2 of its own sigma of the ring's 2.1072 and the error must be a real, finite one
+    assert 0 < h["eta_c_err"] < 0.5 and abs(h["eta_c"] - 2.1072) < 2 * h["eta_c_err"]
+    assert 1.9 < h["eta_c"] < 2.3
     for key in ("wrap_any_pairs_mean", "S2_S1_crossing_poisson", "S2_S1_crossing_fixed_m"):
         assert "eta_c" in m[key]
     assert m["S2_S1_crossing_poisson"]["fit_degree"] == thresholds.RATIO_FIT_DEGREE
