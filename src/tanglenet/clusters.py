@@ -16,6 +16,7 @@ serially, and the labels are numbered by first node in parallel passes: the same
 
 from __future__ import annotations
 
+import time
 import types
 
 import numba
@@ -447,8 +448,6 @@ def label_cell_links(n: int, links, *, seconds: dict | None = None) -> tuple[np.
     >>> sorted(map(tuple, e.tolist())), labels.tolist(), sizes.tolist()
     ([(0, 1), (2, 3)], [0, 0, 1, 1], [2, 2])
     """
-    import time
-
     edges, order, bounds, offsets = links.edges, links.order, links.bounds, links.offsets
     n = int(n)
     if order.shape[0] != n or bounds[-1] != n or offsets[-1] != edges.shape[0]:

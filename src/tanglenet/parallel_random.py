@@ -22,6 +22,7 @@ import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
+import numba
 import numpy as np
 
 from .random import resolve_entropy
@@ -89,9 +90,7 @@ def block_unit_vectors(n: int, *, entropy: int | None, spawn_key: tuple[int, ...
 
 
 def _threads(threads, nblocks):
-    if threads is None:
-        import numba  # the numba thread count drives both pools: numba.set_num_threads(1) is serial
-
+    if threads is None:  # the numba thread count drives both pools: numba.set_num_threads(1) is serial
         threads = numba.get_num_threads()
     if isinstance(threads, bool) or int(threads) != threads or int(threads) < 1:
         raise ValueError(f"threads must be a positive integer, got {threads!r}")
