@@ -231,3 +231,20 @@ def test_density_fits_degrade_per_size():
     fits, failed = _density_fits(lin)
     assert not failed and fits[500]["ill_determined"]  # p2 -> 0 leaves p3 free (or p3 -> 1, p1 ~ -p2)
     assert "ill-determined" in _fit_notes({"ring_fss": {"fits": fits, "fits_failed": {}}})[0]
+
+
+def test_critical_quantities_are_measured_at_the_more_precise_threshold(tmp_path):
+    """tau and the periodic beta/gamma slopes are measured at the run's own periodic eta_c only when it
+    is more precise than the stored large-run value; otherwise at that value (a quick run's +-0.04
+    eta_c biased tau by -4 sigma, session 8)."""
+    from tanglenet.reference import RING_ETA_C_MEASURED
+    from tanglenet.study.reproduce import SCALES, Context, _measuring_threshold
+
+    res = {"nz_periodic": {"ring": {"mean": {"eta_c": 2.079, "eta_c_err": 0.038}}}}
+    ctx = Context(out=tmp_path, scale=SCALES["tiny"], root=5, workers=1, progress=False, results=res)
+    e, de, src = _measuring_threshold(ctx)
+    assert (e, de) == (RING_ETA_C_MEASURED.value, RING_ETA_C_MEASURED.error) and "reference" in src
+    res["nz_periodic"]["ring"]["mean"] = {"eta_c": 2.1071, "eta_c_err": RING_ETA_C_MEASURED.error / 2}
+    assert _measuring_threshold(ctx)[:2] == (2.1071, RING_ETA_C_MEASURED.error / 2)
+    res["nz_periodic"] = {}
+    assert _measuring_threshold(ctx)[0] == RING_ETA_C_MEASURED.value

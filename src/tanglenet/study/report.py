@@ -197,7 +197,8 @@ def report_rows(out, results: dict) -> list[dict]:
                      limitation="one box size: the finite-size cut-off and the correction term leave few decades",
                      method=f"ML fit of n_s ~ s^-tau (1 + b s^-Omega), b free (b = {_num(tf.get('b'), 3)}), Omega = "
                             f"{_num(tf.get('omega'), 3)} (Lorenz & Ziff 1998), on {tf.get('s_min')} <= s <= "
-                            f"{tf.get('s_max')}, ring, periodic N = {cs.get('n')}, eta = {_f(cs.get('eta')):.4f}, "
+                            f"{tf.get('s_max')}, ring, periodic N = {cs.get('n')}, eta = {_f(cs.get('eta')):.4f} ("
+                            f"{r.get('cluster_sizes', {}).get('eta_tau_source', 'this run')}), "
                             f"{cs.get('samples')} samples; error: inverse observed Fisher information"))
     tp = r.get("cluster_sizes", {}).get("tau_fit_plain", {})
     if tp:
@@ -237,8 +238,9 @@ def report_rows(out, results: dict) -> list[dict]:
             p, lit, src = PAPER[name]
             rows.append(_row(f"{name} (periodic, at eta_c)", pf.get(name), pf.get(f"{name}_err"), paper=p,
                              literature=lit, source=src,
-                             limitation="4 periodic sizes with 30 sweeps each; the slope at eta_c is sensitive to eta_c",
-                             method=f"slope of log {'S1' if name == 'beta' else 'chi'}(eta_c) against log N, periodic "
+                             limitation="4 periodic sizes with 30 sweeps each: the slope of four noisy points",
+                             method=f"slope of log {'S1' if name == 'beta' else 'chi'}(eta_c) against log N at eta_c = "
+                                    f"{_f(pf.get('eta_c')):.4f} ({pf.get('eta_c_source', 'this run')}), periodic "
                                     f"single-pass sweeps N = {', '.join(map(str, pf.get('sizes', [])))}, times "
                                     f"nu_bar = {pf.get('nu_bar'):.3f}; error: fit and the eta_c error, in quadrature"))
     for q in ("S1", "S2", "chi"):

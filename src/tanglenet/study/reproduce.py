@@ -54,7 +54,7 @@ from ..progress import progress_bar
 from ..observables import adjacency_eigenvalues, fit_cluster_exponent, spectral_density
 from ..random import resolve_entropy
 from ..thresholds import RATIO_HALF_WIDTH, fitted_crossing
-from ..reference import EXPONENTS_3D, PAPER_ETA_C_RING, PAPER_EXPONENTS, report_references, value
+from ..reference import EXPONENTS_3D, PAPER_ETA_C_RING, PAPER_EXPONENTS, RING_ETA_C_MEASURED, report_references, value
 from ..stats import interpolate, mean_sem, ratio_with_error, weighted_least_squares
 from ..dem.engine import lammps_info
 from . import dem as dem_stage
@@ -207,6 +207,19 @@ def stage_excluded_volume(ctx: Context) -> dict:
         rng = np.random.SeedSequence(ctx.entropy, spawn_key=(i,))
         out[model] = excluded_volume_mc(model, samples=m, rng=rng)
     return out
+
+
+def _measuring_threshold(ctx: Context) -> tuple[float, float, str]:
+    """Where to measure critical-point quantities (tau, the periodic beta/gamma slopes): the more
+    precise of this run's periodic wrapping threshold and the stored large-run value
+    :data:`~tanglenet.reference.RING_ETA_C_MEASURED` (2.1072(10), periodic N <= 1e7).  A quick run's
+    own eta_c (+-0.04) biases tau and the slopes far more than their statistical errors (session 8:
+    eta_c 2.079 gave tau 2.115 +- 0.017, -4.4 sigma), so they are measured at the known threshold
+    unless this run determined it better (the choice is recorded as ``eta_tau_source``)."""
+    own = _periodic_ring_threshold(ctx)
+    ref = (float(RING_ETA_C_MEASURED.value), float(RING_ETA_C_MEASURED.error),
+           "tanglenet periodic N <= 1e7 (reference value)")
+    return own if np.isfinite(own[0]) and own[1] < ref[1] else ref
 
 
 def _periodic_ring_threshold(ctx: Context) -> tuple[float, float, str]:
@@ -403,10 +416,9 @@ def stage_cluster_sizes(ctx: Context) -> dict:
     s = ctx.scale
     broad = pd.read_csv(ctx.out / "data" / "ring_broad_summary.csv").sort_values("mean_degree")
     eta_fig = interpolate(2.1, broad["mean_degree"], broad["eta"])
-    eta_c = _periodic_ring_threshold(ctx)[0]
-    if not np.isfinite(eta_c):
-        eta_c = ctx.results.get("nz_ring", {}).get("threshold", {}).get("eta_c", PAPER_ETA_C_RING)
-    out = {"eta_fig3g": eta_fig, "eta_tau": float(eta_c)}
+    eta_c, eta_c_err, eta_c_source = _measuring_threshold(ctx)
+    out = {"eta_fig3g": eta_fig, "eta_tau": float(eta_c), "eta_tau_err": float(eta_c_err),
+           "eta_tau_source": eta_c_source}
     jobs = [("fig3g", s.ns_n, eta_fig, False, s.ns_samples), ("tau", s.tau_n, float(eta_c), True, s.tau_samples)]
     for j, (name, n, eta, periodic, reps) in enumerate(jobs):
         path = ctx.path("data", f"cluster_sizes_{name}.npz")
@@ -596,7 +608,8 @@ def stage_collapse(ctx: Context) -> dict:
         # the collapse quality with the fitted exponent next to the paper's
         out[f"quality_fitted_{q}_{name}"] = {"quality": f.get("quality"), "terms": f.get("terms"),
                                              name: f[name]}
-    out["periodic_fss"] = _periodic_fss(ctx.out / "data" / "nz_periodic_ring.csv", eta_c, eta_c_err)
+    me, mde, msrc = _measuring_threshold(ctx)
+    out["periodic_fss"] = {**_periodic_fss(ctx.out / "data" / "nz_periodic_ring.csv", me, mde), "eta_c_source": msrc}
     return out
 
 
