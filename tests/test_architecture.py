@@ -26,7 +26,7 @@ FROZEN_LOCAL_IMPORTS = {"dem/run.py": 11, "dem/worker.py": 5, "dem/lift.py": 1,
                         "observables.py": 4}
 
 CORE = ("geometry", "neighbors", "clusters", "shapes", "models", "observables", "sweep", "spanning", "ensembles",
-        "fss", "experiment", "io", "random", "reference", "stats")
+        "fss", "experiment", "io", "random", "reference", "stats", "compiled")
 EXTRAS = ("matplotlib", "mpl_toolkits", "dask", "distributed", "lammps", "networkx", "plotly", "igraph")
 
 #: Modules whose name is also a function of the public API, bound over the module attribute

@@ -17,10 +17,11 @@ serially, and the labels are numbered by first node in parallel passes: the same
 from __future__ import annotations
 
 import time
-import types
 
 import numba
 import numpy as np
+
+from .compiled import builds
 
 __all__ = ["find_root", "union", "label_clusters", "cluster_sizes", "validate_edges", "find_sized", "find_offset",
            "find_record", "pack_offset", "unpack_offset", "fits_packed", "csr_by_later", "label_cell_links",
@@ -383,24 +384,10 @@ def _sizes(labels, nc):
     return sizes
 
 
-def _variant(func, suffix: str):
-    """A copy of ``func`` under another qualified name (numba names its cache files after it: the serial
-    and the parallel build need different names; as :func:`tanglenet.neighbors._variant`)."""
-    g = types.FunctionType(func.__code__, func.__globals__, func.__name__ + suffix, func.__defaults__,
-                           func.__closure__)
-    g.__qualname__ = func.__qualname__ + suffix
-    g.__doc__ = func.__doc__
-    return g
-
-
-def _builds(func):
-    return numba.njit(parallel=True, cache=True)(_variant(func, "_par")), numba.njit(cache=True)(_variant(func, "_ser"))
-
-
-_chunk_unions_par, _chunk_unions_ser = _builds(_chunk_unions_py)
-_split_par, _split_ser = _builds(_split_py)
-_first_nodes_par, _first_nodes_ser = _builds(_first_nodes_py)
-_number_par, _number_ser = _builds(_number_py)
+_chunk_unions_par, _chunk_unions_ser = builds(_chunk_unions_py)
+_split_par, _split_ser = builds(_split_py)
+_first_nodes_par, _first_nodes_ser = builds(_first_nodes_py)
+_number_par, _number_ser = builds(_number_py)
 
 
 def label_cell_links(n: int, links, *, seconds: dict | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

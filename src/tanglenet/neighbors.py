@@ -15,12 +15,12 @@ Cost: O(N) time; memory about 60 bytes per particle beyond the configuration its
 
 from __future__ import annotations
 
-import types
 from typing import NamedTuple
 
 import numba
 import numpy as np
 
+from .compiled import builds
 from .geometry import (Box, are_arcs_linked, are_disks_intersecting, are_rings_linked, arc_link, disks_intersect,
                        hopf_chords, hopf_eq5, is_hopf_linked, project_openings, validate_configuration)
 
@@ -354,33 +354,17 @@ def _link_rows_py(spos, snrm, srad, start, m, lengths, periodic, kind, radius, c
 
 
 
-# Each kernel compiled twice: threaded for large inputs, serial for small ones (thread start-up
-# costs more than the work below a few tens of thousands of particles).  Same results either way.
+# Each kernel compiled twice (tanglenet.compiled.builds): threaded for large inputs, serial for small
+# ones (thread start-up costs more than the work below a few tens of thousands of particles).  Same
+# results either way.
 PARALLEL_MIN_N = 50_000
 
 
-def _variant(func, suffix: str):
-    """A copy of ``func`` under another qualified name.  numba names its cache files after the
-    qualified name, so the serial and the parallel build of one kernel need different names,
-    or each would load the other's machine code from the cache."""
-    g = types.FunctionType(func.__code__, func.__globals__, func.__name__ + suffix, func.__defaults__,
-                           func.__closure__)
-    g.__qualname__ = func.__qualname__ + suffix
-    g.__doc__ = func.__doc__
-    return g
-
-
-def _builds(func):
-    par = numba.njit(parallel=True, cache=True)(_variant(func, "_par"))
-    ser = numba.njit(cache=True)(_variant(func, "_ser"))
-    return par, ser
-
-
-_cell_keys_par, _cell_keys_ser = _builds(_cell_keys_py)
-_gather_par, _gather_ser = _builds(_gather_py)
-_gather_positions_par, _gather_positions_ser = _builds(_gather_positions_py)
-_gather1_par, _gather1_ser = _builds(_gather1_py)
-_link_rows_par, _link_rows_ser = _builds(_link_rows_py)
+_cell_keys_par, _cell_keys_ser = builds(_cell_keys_py)
+_gather_par, _gather_ser = builds(_gather_py)
+_gather_positions_par, _gather_positions_ser = builds(_gather_positions_py)
+_gather1_par, _gather1_ser = builds(_gather1_py)
+_link_rows_par, _link_rows_ser = builds(_link_rows_py)
 
 
 def _pick(par, ser, n):
