@@ -282,3 +282,20 @@ def test_reproduce_dem_figures_join_the_report(runs, tmp_path, monkeypatch):
     md = (root / "report.md").read_text()
     assert "### DEM figures not drawn" in md and f"- dem_fss: {skipped['dem_fss']}" in md
     assert "![dem_lifted_3d](dem/figures/dem_lifted_3d.png)" in md
+
+
+def test_packing_panel_draws_the_replica_means_of_eta_against_k():
+    """Extended Data Fig. 8e: each point is (mean <k>, mean eta_alpha) over the replicas at one t."""
+    from tanglenet.plotting.dem import packing_panel
+
+    times = [0.0, 0.5, 1.0]
+    tabs = []
+    for r in range(3):
+        tabs.append(pd.DataFrame({"t": times, "mean_degree": [2.0 + 0.1 * r + t for t in times],
+                                  "eta_alpha": [7.0 + 0.2 * r - t for t in times],
+                                  "packing_fraction": [0.14] * 3}))
+    fig = packing_panel({"theta 20, N 500": tabs})
+    line = fig.axes[2].lines[0]
+    np.testing.assert_allclose(line.get_xdata(), [2.1 + t for t in times])
+    np.testing.assert_allclose(line.get_ydata(), [7.2 - t for t in times])
+    np.testing.assert_allclose(fig.axes[0].lines[0].get_ydata(), [7.2 - t for t in times])

@@ -12,7 +12,7 @@ import pandas as pd
 from .style import LABELS, band, color, new_axes, new_figure, panel_letter, save_figure
 
 __all__ = ["observable_vs_time", "s1_vs_time", "chi_vs_time", "mean_degree_vs_time", "dem_panel",
-           "lifted_vs_in_container", "lifted_vs_time_panel"]
+           "lifted_vs_in_container", "lifted_vs_time_panel", "packing_panel"]
 
 
 def _table(run) -> pd.DataFrame:
@@ -102,6 +102,45 @@ def lifted_vs_time_panel(runs: dict, lifts: dict, path=None):
                         color=color(i), label=f"{label}, lifted")
         ax.set_title(f"{LABELS.get(col, col)}: in-container (filled) and lifted (open)", fontsize="medium")
         ax.legend(frameon=False, fontsize="small")
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def packing_panel(runs: dict, path=None):
+    r"""Extended Data Fig. 8b-e: the alpha-shape reduced density :math:`\eta = n\pi D^3/3` and packing
+    fraction :math:`\phi = n v_p` against t, and :math:`\eta` against the in-container <k> (mean and
+    standard error over replicas at each t, one colour per label) with the line :math:`\eta = \langle k
+    \rangle` that the CP model approaches for large N (Fig. 4a).  Saved (png + pdf) if ``path`` is
+    given. Returns the Figure."""
+    fig, axes = new_figure(11.0, 3.2, ncols=3)
+    for ax, col, label, letter in zip(axes[:2], ("eta_alpha", "packing_fraction"),
+                                      (r"$\eta = n\pi D^3/3$", r"$\phi = n v_p$"), ("ED8b,c", "ED8d")):
+        observable_vs_time(runs, col, ax)
+        panel_letter(ax, letter)
+        ax.set_ylabel(label)
+        ax.set_title(f"alpha-shape (radius D) {label}", fontsize="medium")
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()  # one legend, in panel e
+    ax = axes[2]
+    lo, hi = np.inf, -np.inf
+    for i, (label, rr) in enumerate(runs.items()):
+        t, k, ke = _stats(rr, "mean_degree")
+        t2, eta, ee = _stats(rr, "eta_alpha")
+        if len(t) != len(t2) or not np.allclose(t, t2):
+            continue
+        ax.errorbar(k, eta, xerr=np.nan_to_num(ke), yerr=np.nan_to_num(ee), ls="-", marker="o", ms=3,
+                    color=color(i), label=str(label))
+        ok = np.isfinite(k) & np.isfinite(eta)
+        if ok.any():
+            lo, hi = min(lo, float(np.min(k[ok]))), max(hi, float(np.max(eta[ok])))
+    if np.isfinite(lo):
+        ax.plot([lo, hi], [lo, hi], color="0.5", lw=0.8, ls="--", label=r"$\eta = \langle k \rangle$ (CP, large N)")
+    ax.set_xlabel(r"in-container $\langle k \rangle$")
+    ax.set_ylabel(r"$\eta$ (alpha shape)")
+    ax.set_title(r"$\eta$ against $\langle k \rangle$", fontsize="medium")
+    ax.legend(frameon=False, fontsize="small")
+    panel_letter(ax, "ED8e")
     if path is not None:
         save_figure(fig, path)
     return fig

@@ -54,7 +54,7 @@ from ..io import jsonable, read_json
 from ..models import sample
 from ..observables import adjacency_eigenvalues, spectral_density
 from ..stats import mean_sem
-from ..plotting.dem import dem_panel, lifted_vs_time_panel, observable_vs_time
+from ..plotting.dem import dem_panel, lifted_vs_time_panel, packing_panel
 from ..plotting.spectra import spectra_comparison
 from ..plotting.style import new_figure, panel_letter, save_figure
 from ..reference import PAPER_ETA_C_RING
@@ -193,14 +193,7 @@ def _figures(out: Path, tables: dict, lifts: dict, *, folders: dict | None = Non
     figs = {}
     dem_panel(tables, fig_dir / "dem_time")
     figs["dem_time"] = "figures/dem_time.png"
-    fig, axes = new_figure(7.6, 3.2, ncols=2)
-    for ax, col, label, letter in zip(axes, ("eta_alpha", "packing_fraction"), (r"$\eta = n\pi D^3/3$", r"$\phi = n v_p$"),
-                                      ("ED8b", "ED8d")):
-        observable_vs_time(tables, col, ax)
-        panel_letter(ax, letter)
-        ax.set_ylabel(label)
-        ax.set_title(f"alpha-shape (radius D) {label}", fontsize="medium")
-    save_figure(fig, fig_dir / "dem_packing")
+    packing_panel(tables, fig_dir / "dem_packing")
     figs["dem_packing"] = "figures/dem_packing.png"
     if not any(lifts.values()):
         return figs
@@ -365,6 +358,7 @@ def shipped_stage(out_dir, *, root=None, seed: int | None = None) -> dict:
 
     draw("dem_shipped_percolation", percolation)
     draw("dem_shipped_degree_time", lambda p: pl.mean_degree_evolution(groups, path=p))
+    draw("dem_shipped_packing", lambda p: packing_panel(observables_tables(groups), p))
     if any(read_json(r / "shipped.json")["lifts"] for fs in groups.values() for r in fs):
         draw("dem_shipped_degree_distribution", lambda p: pl.degree_distribution_panel(groups, path=p))
         draw("dem_shipped_vertical_length", lambda p: pl.vertical_length_panel(groups, ring=ring["eccentricity"], path=p))

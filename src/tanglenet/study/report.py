@@ -418,6 +418,10 @@ DEM_FIGURE_TEXT = {
                                "only where the data determine it (several seeds at three times, or four or more "
                                "times, and no parameter with a relative error >= 1); the others say \"not "
                                "determined\" and why, below the panel (Fig. 2d).",
+    "dem_shipped_packing": "DEM, shipped runs — (b,c) reduced density eta = n pi D^3/3 and (d) packing fraction "
+                           "phi = n v_p from the alpha-shape volume (alpha radius D) of the ring centres against t, "
+                           "(e) eta against the in-container <k> with the CP line eta = <k>; mean ± s.e. over the "
+                           "seeds of each (theta, N) (Extended Data Fig. 8b-e).",
     "dem_shipped_spectra": "DEM, shipped runs — adjacency spectrum of the lifted network (blue area; one lift per "
                            "angle, smallest angles first) against the ring CP model (periodic cube, eta = <k>) and "
                            "ER graphs of the same N and <k> (20 networks each, outlines) (Fig. 3f; Extended Data "
@@ -435,7 +439,8 @@ DEM_FIGURE_TEXT = {
     "dem_time": "DEM (LAMMPS) — in-container S1, chi and <k> of the shaken packings against the shaking time t "
                 "(Figs. 1f,g,i and 2d style).",
     "dem_packing": "DEM (LAMMPS) — reduced density eta = n pi D^3/3 and packing fraction phi = n v_p from the "
-                   "alpha-shape volume (alpha radius D) of the ring centres against t (Extended Data Fig. 8 style).",
+                   "alpha-shape volume (alpha radius D) of the ring centres against t, and eta against <k> "
+                   "(Extended Data Fig. 8b-e style; live run, small N).",
     "dem_lifted": "DEM (LAMMPS) — S1 and <k> in the container (filled markers) and of the clusters lifted out one "
                   "by one (open squares) at the lift times (Fig. 3a-d, lifted vs in-container).",
     "dem_lifted_time": "DEM (LAMMPS) — S1 and chi of the clusters lifted out one by one against the shaking time t, "
@@ -559,9 +564,12 @@ FIGURE_INDEX = [
     ("ED Fig. 7e,f", "DEM lifted S1, S2, chi against eta_eff", [("dem_fss", "ED7e, ED7f"), ("dem_shipped_fss", "ED7e, ED7f")],
      "needs DEM runs inside the range of the eta(<k>; N) fits"),
     ("ED Fig. 8a", "alpha shape of a packing (3D rendering)", [], "a 3D rendering of the alpha shape is not drawn"),
-    ("ED Fig. 8b,c", "eta(t) from the alpha-shape volume", [("dem_packing", "ED8b")], "needs the dem stage"),
-    ("ED Fig. 8d", "packing fraction phi(t)", [("dem_packing", "ED8d")], "needs the dem stage"),
-    ("ED Fig. 8e", "eta against <k> in the container", [], "not drawn yet (eta_alpha and <k> are in the DEM table)"),
+    ("ED Fig. 8b,c", "eta(t) from the alpha-shape volume", [("dem_shipped_packing", "b,c (N = 500-4000, shipped)"),
+                                                            ("dem_packing", "ED8b,c (live run)")], "needs the dem stage"),
+    ("ED Fig. 8d", "packing fraction phi(t)", [("dem_shipped_packing", "d (shipped)"), ("dem_packing", "ED8d (live run)")],
+     "needs the dem stage"),
+    ("ED Fig. 8e", "eta against <k> in the container", [("dem_shipped_packing", "e (shipped)"),
+                                                        ("dem_packing", "ED8e (live run)")], "needs the dem stage"),
     ("ED Fig. 9a-c", "DEM lifted spectra at <k> 0.70, 0.33, 5.7", [("dem_shipped_spectra", "f', f'' (other angles)")],
      "the shipped lifts have <k> 2.1-3.3 (t = 1 s), not the paper's 0.70, 0.33, 5.7: drawn at their own <k>"),
     ("ED Fig. 9d-l", "ring CP, sphere CP, ER spectra (all clusters, largest)", [("ed_fig9_spectra", "d-l")], ""),
