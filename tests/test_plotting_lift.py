@@ -299,3 +299,17 @@ def test_packing_panel_draws_the_replica_means_of_eta_against_k():
     np.testing.assert_allclose(line.get_xdata(), [2.1 + t for t in times])
     np.testing.assert_allclose(line.get_ydata(), [7.2 - t for t in times])
     np.testing.assert_allclose(fig.axes[0].lines[0].get_ydata(), [7.2 - t for t in times])
+
+
+def test_alpha_shape_3d_colours_the_surface_centres():
+    """Extended Data Fig. 8a: a 4 x 4 x 4 grid (spacing 1, alpha 2) has its 56 outer points on the
+    surface (cyan) and the 8 inner ones inside (grey); the title gives the shape's volume, 27."""
+    from tanglenet.plotting.dem import alpha_shape_3d
+
+    g = np.arange(4.0)
+    pts = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T
+    pts = pts + 1e-6 * np.random.default_rng(0).standard_normal(pts.shape)  # no degenerate Delaunay ties
+    ax = alpha_shape_3d(pts, diameter=2.0)
+    inside, surface = ax.collections[-2], ax.collections[-1]
+    assert len(inside.get_offsets()) == 8 and len(surface.get_offsets()) == 56
+    assert "V = 27 d" in ax.get_title(loc="right") and "56 on the surface" in ax.get_title(loc="right")

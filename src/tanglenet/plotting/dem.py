@@ -9,10 +9,11 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..experiment.volume import alpha_shape
 from .style import LABELS, band, color, new_axes, new_figure, panel_letter, save_figure
 
 __all__ = ["observable_vs_time", "s1_vs_time", "chi_vs_time", "mean_degree_vs_time", "dem_panel",
-           "lifted_vs_in_container", "lifted_vs_time_panel", "packing_panel"]
+           "lifted_vs_in_container", "lifted_vs_time_panel", "packing_panel", "alpha_shape_3d"]
 
 
 def _table(run) -> pd.DataFrame:
@@ -144,3 +145,41 @@ def packing_panel(runs: dict, path=None):
     if path is not None:
         save_figure(fig, path)
     return fig
+
+
+def alpha_shape_3d(centres, *, diameter: float, ax=None, title: str | None = None, path=None):
+    """Extended Data Fig. 8a: the alpha shape (alpha radius ``diameter``) of a packing's ring centres,
+    its boundary triangles as a translucent yellow surface, the centres on the boundary cyan and the
+    others grey (:func:`tanglenet.experiment.volume.alpha_shape`).  The title gives N, the number on
+    the surface and the volume.  Saved (png + pdf) if ``path`` is given.  Returns the Axes (3D)."""
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    p = np.asarray(centres, dtype=np.float64)
+    shape = alpha_shape(p, float(diameter))
+    if ax is None:
+        fig = plt.figure(figsize=(4.6, 4.6), layout="constrained")
+        ax = fig.add_subplot(projection="3d")
+    if len(shape.boundary_faces):
+        poly = Poly3DCollection(p[shape.boundary_faces], facecolor="#f2d64b", edgecolor="none", alpha=0.25)
+        ax.add_collection3d(poly)
+    inner = ~shape.surface
+    ax.scatter(*p[inner].T, s=1.5, color="0.55", depthshade=False, label="inside")
+    ax.scatter(*p[shape.surface].T, s=2.5, color="#1fb5c9", depthshade=False, label="on the alpha shape")
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    mid, half = (lo + hi) / 2, float(np.max(hi - lo)) / 2
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_zlim(lo[2], lo[2] + 2 * half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("x (d)")
+    ax.set_ylabel("y (d)")
+    ax.set_zlabel("z (d)")
+    head = f"{title}: " if title else ""
+    ax.set_title(f"{head}N = {len(p)},\n{shape.num_surface} on the surface, V = {shape.volume:.3g} d$^3$",
+                 fontsize="small", loc="right")
+    ax.legend(frameon=False, fontsize="x-small", loc="lower left")
+    ax.text2D(0.0, 1.0, "ED8a", transform=ax.transAxes, fontweight="bold", va="top")
+    if path is not None:
+        save_figure(ax.figure, path)
+    return ax

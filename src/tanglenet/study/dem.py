@@ -54,7 +54,7 @@ from ..io import jsonable, read_json
 from ..models import sample
 from ..observables import adjacency_eigenvalues, spectral_density
 from ..stats import mean_sem
-from ..plotting.dem import dem_panel, lifted_vs_time_panel, packing_panel
+from ..plotting.dem import alpha_shape_3d, dem_panel, lifted_vs_time_panel, packing_panel
 from ..plotting.spectra import spectra_comparison
 from ..plotting.style import new_figure, panel_letter, save_figure
 from ..reference import PAPER_ETA_C_RING
@@ -359,6 +359,7 @@ def shipped_stage(out_dir, *, root=None, seed: int | None = None) -> dict:
     draw("dem_shipped_percolation", percolation)
     draw("dem_shipped_degree_time", lambda p: pl.mean_degree_evolution(groups, path=p))
     draw("dem_shipped_packing", lambda p: packing_panel(observables_tables(groups), p))
+    draw("dem_shipped_alpha_shape", lambda p: _alpha_shape_figure(groups, p))
     if any(read_json(r / "shipped.json")["lifts"] for fs in groups.values() for r in fs):
         draw("dem_shipped_degree_distribution", lambda p: pl.degree_distribution_panel(groups, path=p))
         draw("dem_shipped_vertical_length", lambda p: pl.vertical_length_panel(groups, ring=ring["eccentricity"], path=p))
@@ -383,6 +384,17 @@ def shipped_stage(out_dir, *, root=None, seed: int | None = None) -> dict:
             "lifts": jsonable(lifts.to_dict("records"), finite_only=True),
             "bonds": jsonable(bonds.to_dict("records"), finite_only=True),
             "figures": figs, "figures_skipped": skipped, "unusable": problems}
+
+
+def _alpha_shape_figure(groups: dict, path) -> None:
+    """Extended Data Fig. 8a for the shipped run with the most particles, at its last snapshot."""
+    runs = [r for fs in groups.values() for r in fs]
+    run = max(runs, key=lambda r: (int(read_json(r / "manifest.json")["params"]["n"]), len(read_json(r / "shipped.json")["times"])))
+    params = read_json(run / "manifest.json")["params"]
+    t = max(float(x) for x in read_json(run / "shipped.json")["times"])
+    snap = pd.read_parquet(run / "snapshots" / f"{snapshot_name(t)}.parquet")
+    alpha_shape_3d(snap[["x", "y", "z"]].to_numpy(), diameter=float(params["ring_diameter"]),
+                   title=f"theta = {float(params['theta']):g} deg, t = {t:g} s", path=path)
 
 
 #: spawn key of the model networks drawn beside the lifted DEM spectra (shipped stage); with the

@@ -422,6 +422,9 @@ DEM_FIGURE_TEXT = {
                            "phi = n v_p from the alpha-shape volume (alpha radius D) of the ring centres against t, "
                            "(e) eta against the in-container <k> with the CP line eta = <k>; mean ± s.e. over the "
                            "seeds of each (theta, N) (Extended Data Fig. 8b-e).",
+    "dem_shipped_alpha_shape": "DEM, shipped runs — the alpha shape (alpha radius D, yellow) of the ring centres of "
+                               "the largest shipped packing at its last snapshot; cyan: centres on its surface, grey: "
+                               "inside (Extended Data Fig. 8a).",
     "dem_shipped_spectra": "DEM, shipped runs — adjacency spectrum of the lifted network (blue area; one lift per "
                            "angle, smallest angles first) against the ring CP model (periodic cube, eta = <k>) and "
                            "ER graphs of the same N and <k> (20 networks each, outlines) (Fig. 3f; Extended Data "
@@ -563,7 +566,8 @@ FIGURE_INDEX = [
     ("ED Fig. 7d", "chi against abs(eta - eta_c^eff): two parallel branches", [("ed_fig7_finite_size", "d")], ""),
     ("ED Fig. 7e,f", "DEM lifted S1, S2, chi against eta_eff", [("dem_fss", "ED7e, ED7f"), ("dem_shipped_fss", "ED7e, ED7f")],
      "needs DEM runs inside the range of the eta(<k>; N) fits"),
-    ("ED Fig. 8a", "alpha shape of a packing (3D rendering)", [], "a 3D rendering of the alpha shape is not drawn"),
+    ("ED Fig. 8a", "alpha shape of a packing (3D rendering)", [("dem_shipped_alpha_shape", "a (N = 4000, shipped)")],
+     "needs a shipped run"),
     ("ED Fig. 8b,c", "eta(t) from the alpha-shape volume", [("dem_shipped_packing", "b,c (N = 500-4000, shipped)"),
                                                             ("dem_packing", "ED8b,c (live run)")], "needs the dem stage"),
     ("ED Fig. 8d", "packing fraction phi(t)", [("dem_shipped_packing", "d (shipped)"), ("dem_packing", "ED8d (live run)")],
