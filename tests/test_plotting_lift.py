@@ -313,3 +313,20 @@ def test_alpha_shape_3d_colours_the_surface_centres():
     inside, surface = ax.collections[-2], ax.collections[-1]
     assert len(inside.get_offsets()) == 8 and len(surface.get_offsets()) == 56
     assert "V = 27 d" in ax.get_title(loc="right") and "56 on the surface" in ax.get_title(loc="right")
+
+
+def test_lifted_theta_panel_points_are_the_lift_means(runs, tmp_path):
+    """Extended Data Fig. 1f,g: at t = 0.4 both angles are lifted (theta 20: two replicas), each with
+    the largest lifted cluster of 5 of 12 particles (S1 = 5/12) against 8/12 in the container; no
+    lifted S1 reaches 1/2, so no angle has a bracketed k_1/2 to rescale by (panels e, f, b say so)."""
+    fig = pl.lifted_theta_panel(runs[1], path=tmp_path / "theta")
+    assert _written(tmp_path / "theta")
+    ax = fig.axes[0]
+    lifted = [ln for ln in ax.lines if ln.get_linestyle() == "-"]
+    dotted = [ln for ln in ax.lines if ln.get_linestyle() == ":"]
+    assert len(lifted) == 3 and len(dotted) == 3  # t = 0, 0.2 (theta 20 only) and 0.4
+    np.testing.assert_allclose(lifted[-1].get_xdata(), [20.0, 112.0])
+    np.testing.assert_allclose(lifted[-1].get_ydata(), [5 / 12, 5 / 12])
+    np.testing.assert_allclose(dotted[-1].get_ydata(), [8 / 12, 8 / 12])
+    for ax in fig.axes[1:]:
+        assert any("no angle with a bracketed" in t.get_text() for t in ax.texts)

@@ -363,6 +363,7 @@ def shipped_stage(out_dir, *, root=None, seed: int | None = None) -> dict:
     if any(read_json(r / "shipped.json")["lifts"] for fs in groups.values() for r in fs):
         draw("dem_shipped_degree_distribution", lambda p: pl.degree_distribution_panel(groups, path=p))
         draw("dem_shipped_vertical_length", lambda p: pl.vertical_length_panel(groups, ring=ring["eccentricity"], path=p))
+        draw("dem_shipped_lifted_theta", lambda p: pl.lifted_theta_panel(groups, path=p))
     else:
         skipped["dem_shipped_lifts"] = "no shipped run holds a lift yet (P(k) after lifting, L_z/D: Figs. 2b,c, 3c,d)"
     if seed is not None and any(load_lifts(r) for fs in groups.values() for r in fs):

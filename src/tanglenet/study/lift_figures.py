@@ -25,8 +25,9 @@ import numpy as np
 import pandas as pd
 
 from ..dem.results import (Lift, cluster_table, clustering_table, degree_distributions, effective_density_points,
-                           lift_table, lifted_cluster_sizes, load_lift, mean_degree_fits, run_groups, run_observables,
-                           time_series)
+                           lift_table, lifted_cluster_sizes, lifted_k_half, load_lift, mean_degree_fits, run_groups,
+                           run_observables, time_series)
+from ..io import read_json
 from ..plotting import percolation
 from ..plotting.style import LABELS, MARKERS, MODEL_COLORS, band, color, new_axes, new_figure, panel_letter, save_figure
 from ..reference import PAPER_ETA_C_RING, PAPER_EXPONENTS
@@ -36,6 +37,7 @@ __all__ = ["lifted_vs_time", "lifted_time_panel",
            "mean_degree_evolution", "degree_distribution_panel", "percolation_vs_degree", "percolation_panel",
            "vertical_length_vs_eccentricity", "largest_vertical_length", "vertical_length_panel",
            "effective_density_collapse", "lifted_clusters_3d", "clustering_vs_degree", "network_comparison_panel",
+           "lifted_theta_panel",
            "PAPER_FSS"]
 
 #: eta_c and exponents of the paper's collapses (Fig. 4c-f; :mod:`tanglenet.reference`).
@@ -625,3 +627,63 @@ def lifted_clusters_3d(lift, ax=None, *, clusters: int | list = 6, arrange: str 
                  f"{len(all_sizes)} clusters in lift order ({shown})", fontsize="small")
     _save(ax, path)
     return ax
+
+
+# ----------------------------------------------------------------------------------------------
+# Lifted S1 against theta, and the lifted observables against (<k> - k_1/2) / k_1/2
+# (Extended Data Figs. 1f,g, 4e,f and 5b)
+# ----------------------------------------------------------------------------------------------
+
+def lifted_theta_panel(runs, *, path=None):
+    r"""(a) lifted S1 against theta at each lift time t (empty markers; mean and standard error
+    over the seeds with a lift at that (theta, t)), with the in-container S1 of the same snapshots
+    (filled) - Extended Data Fig. 1f,g; (b) lifted S1, (c) lifted chi and (d) the width W/D of the
+    largest lifted cluster against :math:`(\langle k\rangle - k_{1/2}) / k_{1/2}`, for the angles
+    whose lifted :math:`k_{1/2}` is bracketed (:func:`tanglenet.dem.results.lifted_k_half`, kind
+    "interpolated") - Extended Data Figs. 4e,f and 5b.  Returns the Figure."""
+    tab = lift_table(runs)
+    if tab.empty:
+        raise ValueError("no lifts in these runs")
+    tab = tab.assign(D=[float(read_json(Path(r) / "manifest.json")["params"]["ring_diameter"]) for r in tab["run"]])
+    fig, axes = new_figure(14.0, 3.4, ncols=4)
+    ax = axes[0]
+    for i, (t, g) in enumerate(tab.groupby("t", sort=True)):
+        rows = []
+        for theta, h in g.groupby("theta", sort=True):
+            s1, ic = h["S1"].to_numpy(float), h["ic_S1"].to_numpy(float)
+            e = s1.std(ddof=1) / np.sqrt(len(s1)) if len(s1) > 1 else np.nan
+            rows.append((theta, s1.mean(), e, ic.mean(), len(h)))
+        th, m, e, mi, k = (np.array(c) for c in zip(*rows))
+        ax.errorbar(th, m, yerr=np.nan_to_num(e), ls="-", marker="o", mfc="none", color=color(i), capsize=2,
+                    label=f"t = {t:g} s, lifted")
+        ax.plot(th, mi, ls=":", marker="o", ms=3, color=color(i))
+    ax.set_xlabel(r"$\theta$ (deg)")
+    ax.set_ylabel(LABELS.get("S1", "S1"))
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title("lifted (open); in-container (dotted)", fontsize="small", loc="right")
+    ax.legend(frameon=False, fontsize="x-small")
+    panel_letter(ax, "ED1f,g")
+    kh = lifted_k_half(tab)
+    kh = kh[kh["kind"] == "interpolated"].set_index("theta")["k_half"]
+    for ax, col, letter, ylab in ((axes[1], "S1", "ED4e", LABELS.get("S1", "S1")),
+                                  (axes[2], "chi", "ED4f", LABELS.get("chi", "chi")),
+                                  (axes[3], "W_over_D", "ED5b", r"$W/D$ of the largest lifted cluster")):
+        for j, (theta, g) in enumerate(tab.groupby("theta", sort=True)):
+            if theta not in kh.index:
+                continue
+            x = (g["mean_degree"].to_numpy(float) - kh[theta]) / kh[theta]
+            y = (g["largest_W"] / g["D"]).to_numpy(float) if col == "W_over_D" else g[col].to_numpy(float)
+            o = np.argsort(x)
+            ax.plot(x[o], y[o], ls="-", marker="o", mfc="none", color=color(j),
+                    label=f"theta = {theta:g} deg, k_1/2 = {kh[theta]:.2f}")
+        ax.axvline(0.0, color="0.6", lw=0.8, ls="--")
+        ax.set_xlabel(r"$(\langle k\rangle - k_{1/2}) / k_{1/2}$ (lifted)")
+        ax.set_ylabel(ylab)
+        if not len(kh):
+            ax.text(0.5, 0.5, "no angle with a bracketed k_1/2", transform=ax.transAxes, ha="center", fontsize="small")
+        else:
+            ax.legend(frameon=False, fontsize="x-small")
+        panel_letter(ax, letter)
+    axes[1].set_title("lifted, rescaled by k_1/2", fontsize="small", loc="right")
+    _save(fig, path)
+    return fig

@@ -425,6 +425,10 @@ DEM_FIGURE_TEXT = {
     "dem_shipped_alpha_shape": "DEM, shipped runs — the alpha shape (alpha radius D, yellow) of the ring centres of "
                                "the largest shipped packing at its last snapshot; cyan: centres on its surface, grey: "
                                "inside (Extended Data Fig. 8a).",
+    "dem_shipped_lifted_theta": "DEM, shipped lifts — (ED1f,g) lifted S1 (open; mean ± s.e. over the seeds lifted at "
+                                "that theta and t) and in-container S1 (dotted) against theta, one colour per shaking "
+                                "time; (ED4e,f) lifted S1 and chi, (ED5b) W/D of the largest lifted cluster against "
+                                "(<k> - k_1/2)/k_1/2 for the angles whose lifted k_1/2 is bracketed (N = 500).",
     "dem_shipped_spectra": "DEM, shipped runs — adjacency spectrum of the lifted network (blue area; one lift per "
                            "angle, smallest angles first) against the ring CP model (periodic cube, eta = <k>) and "
                            "ER graphs of the same N and <k> (20 networks each, outlines) (Fig. 3f; Extended Data "
@@ -539,8 +543,8 @@ FIGURE_INDEX = [
      "no experiment table"),
     ("ED Fig. 1d,e", "DEM: S1(t) of every trial (1688 trials)", [],
      "needs many DEM lifts per (theta, t); the quick DEM run lifts once per angle"),
-    ("ED Fig. 1f,g", "S1(theta) at fixed t, experiment and DEM", [],
-     "needs S1 at several angles at one t (the example table has two angles, the quick DEM run one lift each)"),
+    ("ED Fig. 1f,g", "S1(theta) at fixed t, experiment and DEM", [("dem_shipped_lifted_theta", "f,g (DEM lifts, N = 500, t <= 2 s)")],
+     "the experiment part needs S1 at several angles (the example table has two)"),
     ("ED Fig. 2a-h", "DEM P(k) before / after lifting at theta 20, 72, 98, 112", [("dem_degree_distribution", "b, c"),
                                                                                ("dem_shipped_degree_distribution", "b, c")],
      "needs DEM lifts"),
@@ -552,11 +556,11 @@ FIGURE_INDEX = [
     ("ED Fig. 4a-d", "S1, chi vs <k> per DEM trial (in-container, lifted)", [("dem_percolation", "a, b (dots: trials)"),
                                                                            ("dem_shipped_percolation", "a, b (dots: seeds)")],
      "needs DEM runs"),
-    ("ED Fig. 4e,f", "S1, chi against (<k> - k_1/2)/k_1/2", [],
-     "needs lifted curves at several angles to rescale"),
+    ("ED Fig. 4e,f", "S1, chi against (<k> - k_1/2)/k_1/2",
+     [("dem_shipped_lifted_theta", "e,f (the angles with a bracketed k_1/2)")], "needs lifts that bracket S1 = 1/2"),
     ("ED Fig. 5a", "experiment: L_z(t)", [], "no measured L_z in the example table"),
-    ("ED Fig. 5b", "width W of the largest lifted cluster vs (<k> - k_1/2)/k_1/2", [],
-     "largest_W is in the DEM lift table, but no figure draws it yet"),
+    ("ED Fig. 5b", "width W of the largest lifted cluster vs (<k> - k_1/2)/k_1/2",
+     [("dem_shipped_lifted_theta", "b (the angles with a bracketed k_1/2)")], "needs lifts that bracket S1 = 1/2"),
     ("ED Fig. 6a-d", "in-container n_s against the ring CP curves; giant clusters isolated (red line)",
      [("ed_fig6_cluster_sizes", "a-d (ring CP only)")], "the DEM stage computes no n_s"),
     ("ED Fig. 6e-h", "lifted n_s against the ring CP curves", [], "the DEM stage computes no n_s of lifted clusters"),
