@@ -330,3 +330,18 @@ def test_lifted_theta_panel_points_are_the_lift_means(runs, tmp_path):
     np.testing.assert_allclose(dotted[-1].get_ydata(), [8 / 12, 8 / 12])
     for ax in fig.axes[1:]:
         assert any("no angle with a bracketed" in t.get_text() for t in ax.texts)
+
+
+def test_lifted_cluster_size_panel_draws_each_lifts_n_s_and_cluster_number(runs, tmp_path):
+    """Extended Data Fig. 6e-h, j: each lifted network's n_s is its components' sizes over N.  The
+    lowest-<k> lift of the fixture lost one link of the chain on the way up: components 4, 3 and
+    five singletons of 12 (n_1 = 5/12, n_3 = n_4 = 1/12); panel j has N_c/N of every lift's network
+    (7/12 with the broken chain, 6/12 without; the lift table counts 6 lifted clusters in both)."""
+    fig = pl.lifted_cluster_size_panel(runs[1], log_bins=False, path=tmp_path / "ns")
+    assert _written(tmp_path / "ns")
+    first = fig.axes[0].lines[0]
+    np.testing.assert_allclose(first.get_xdata(), [1, 3, 4])
+    np.testing.assert_allclose(first.get_ydata(), [5 / 12, 1 / 12, 1 / 12])
+    ys = np.sort(np.concatenate([ln.get_ydata() for ln in fig.axes[-1].lines]))
+    tab = dr.lift_table(runs[1])
+    assert len(ys) == len(tab) and set(tab["num_clusters"]) == {6} and set(np.round(ys * 12)) == {6, 7}

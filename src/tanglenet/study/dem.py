@@ -155,7 +155,8 @@ def _ring_results(out: Path) -> dict:
     ring_broad sweep (:func:`tanglenet.study.run_data.pooled_cluster_sizes`); each None when that
     stage has not run."""
     root = out.parent
-    res = {"ring": None, "eccentricity": None, "fits": None, "eta_c": None, "sphere": None, "ring_sizes": None}
+    res = {"ring": None, "eccentricity": None, "fits": None, "eta_c": None, "sphere": None, "ring_sizes": None,
+           "ring_sizes_all": None}
     try:
         if read_json(root / "manifest.json").get("kind") != "tanglenet.reproduce":
             return res
@@ -170,6 +171,7 @@ def _ring_results(out: Path) -> dict:
     try:
         near = pooled_cluster_sizes(root, targets=(2.1,))
         res["ring_sizes"] = next(iter(near.values()), None)
+        res["ring_sizes_all"] = pooled_cluster_sizes(root, targets=(1.8, 2.1, 2.4, 2.7, 3.0, 3.5, 4.0))
     except (OSError, ValueError, KeyError):
         pass
     for key, stage, field_ in (("fits", "ring_fss", "fits"), ("eta_c", "collapse", "eta_c_used")):
@@ -364,6 +366,8 @@ def shipped_stage(out_dir, *, root=None, seed: int | None = None) -> dict:
         draw("dem_shipped_degree_distribution", lambda p: pl.degree_distribution_panel(groups, path=p))
         draw("dem_shipped_vertical_length", lambda p: pl.vertical_length_panel(groups, ring=ring["eccentricity"], path=p))
         draw("dem_shipped_lifted_theta", lambda p: pl.lifted_theta_panel(groups, path=p))
+        draw("dem_shipped_cluster_sizes", lambda p: pl.lifted_cluster_size_panel(groups, ring_sizes=ring["ring_sizes_all"],
+                                                                                 ring=ring["ring"], path=p))
     else:
         skipped["dem_shipped_lifts"] = "no shipped run holds a lift yet (P(k) after lifting, L_z/D: Figs. 2b,c, 3c,d)"
     if seed is not None and any(load_lifts(r) for fs in groups.values() for r in fs):

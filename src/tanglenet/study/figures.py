@@ -174,8 +174,8 @@ def extended_data_6(out, results) -> "Figure":
     percolation.total_cluster_number(er, ax[4], label="ER", color_index=2)
     _tag(ax[4], "i")
     ax[5].set_axis_off()
-    ax[5].text(0.0, 0.9, "not drawn: e-h, j (lifted DEM clusters) and the\nDEM markers of a-d, i: the DEM stage "
-               "computes\nno n_s (see the figure index of the report)", transform=ax[5].transAxes,
+    ax[5].text(0.0, 0.9, "e-h, j (lifted DEM clusters): the figure\ndem_shipped_cluster_sizes of the DEM section;\n"
+               "not drawn: the in-container DEM markers of a-d, i\n(see the figure index of the report)", transform=ax[5].transAxes,
                fontsize="small", va="top")
     return fig
 

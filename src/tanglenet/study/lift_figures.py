@@ -24,8 +24,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..observables import cluster_size_distribution
 from ..dem.results import (Lift, cluster_table, clustering_table, degree_distributions, effective_density_points,
-                           lift_table, lifted_cluster_sizes, lifted_k_half, load_lift, mean_degree_fits, run_groups,
+                           lift_table, lifted_cluster_sizes, lifted_k_half, load_lift, load_lifts, mean_degree_fits, run_groups,
                            run_observables, time_series)
 from ..io import read_json
 from ..plotting import percolation
@@ -37,7 +38,7 @@ __all__ = ["lifted_vs_time", "lifted_time_panel",
            "mean_degree_evolution", "degree_distribution_panel", "percolation_vs_degree", "percolation_panel",
            "vertical_length_vs_eccentricity", "largest_vertical_length", "vertical_length_panel",
            "effective_density_collapse", "lifted_clusters_3d", "clustering_vs_degree", "network_comparison_panel",
-           "lifted_theta_panel",
+           "lifted_theta_panel", "lifted_cluster_size_panel",
            "PAPER_FSS"]
 
 #: eta_c and exponents of the paper's collapses (Fig. 4c-f; :mod:`tanglenet.reference`).
@@ -685,5 +686,58 @@ def lifted_theta_panel(runs, *, path=None):
             ax.legend(frameon=False, fontsize="x-small")
         panel_letter(ax, letter)
     axes[1].set_title("lifted, rescaled by k_1/2", fontsize="small", loc="right")
+    _save(fig, path)
+    return fig
+
+
+def lifted_cluster_size_panel(runs, *, ring_sizes: dict | None = None, ring=None, panels: int = 4, log_bins: bool = True,
+                              path=None):
+    r"""Extended Data Fig. 6e-h, j for the lifted networks.  (e-h) :math:`n_s` of ``panels`` lifted
+    networks spread over the lifted :math:`\langle k\rangle` range (empty markers), each with the ring
+    CP :math:`n_s` of ``ring_sizes`` (label -> ``{"s", "n_s", "mean_degree", ...}``, e.g.
+    :func:`tanglenet.study.run_data.pooled_cluster_sizes`) at the closest :math:`\langle k\rangle`
+    (black); (j) the total cluster number :math:`\sum_s n_s = N_c/N` (connected components of each
+    lifted network) of every lift against its
+    :math:`\langle k\rangle`, one colour per label, with the ring CP curve of ``ring`` (a curve table
+    with mean_degree, num_clusters, n).  ``log_bins``: n_s averaged in logarithmic bins (as
+    :func:`tanglenet.plotting.percolation.cluster_size_distribution`).  Returns the Figure."""
+    groups = run_groups(runs)
+    lifts = [(label, lf) for label, folders in groups.items() for run in folders for lf in load_lifts(run)]
+    if not lifts:
+        raise ValueError("no lifts in these runs")
+    lifts.sort(key=lambda x: 2.0 * len(x[1].edges) / x[1].n)
+    pick = sorted({int(round(i)) for i in np.linspace(0, len(lifts) - 1, min(panels, len(lifts)))})
+    fig, axes = new_figure(4.0 * (len(pick) + 1), 3.4, ncols=len(pick) + 1)
+    for ax, i, letter in zip(axes, pick, "efgh"):
+        label, lf = lifts[i]
+        k = 2.0 * len(lf.edges) / lf.n
+        s, n_s = cluster_size_distribution(lf.n, lf.edges)
+        curves = {f"lifted, {label}, t = {lf.t:g} s, <k> = {k:.2f}": {"s": s, "n_s": n_s}}
+        cols = [color(0)]
+        if ring_sizes:
+            rk, rd = min(ring_sizes.items(), key=lambda kv: abs(kv[1]["mean_degree"] - k))
+            curves[f"ring CP, N = {rd.get('n')}, <k> = {rd['mean_degree']:.2f}"] = {
+                **rd, "giant": min(rd.get("giant", np.inf), 0.5 * rd.get("n", np.inf))}
+            cols.append(_BLACK)
+        percolation.cluster_size_distribution(curves, ax, tau=None, colors=cols, log_bins=log_bins)
+        for ln in ax.lines[:1]:
+            ln.set_markerfacecolor("none")
+        ax.legend(frameon=False, fontsize="x-small", loc="lower left")
+        panel_letter(ax, letter)
+    ax = axes[-1]
+    # N_c of the lifted network: its connected components (as in panels e-h; a lifted cluster that
+    # lost links on the way up counts as its pieces)
+    for j, label in enumerate(groups):
+        pts = [(2.0 * len(lf.edges) / lf.n, float(np.sum(cluster_size_distribution(lf.n, lf.edges)[1])))
+               for lb, lf in lifts if lb == label]
+        if pts:
+            ax.plot(*zip(*pts), ls="none", marker="o", mfc="none", color=color(j), label=f"lifted, {label}")
+    if ring is not None:
+        percolation.total_cluster_number(ring, ax, label="ring CP")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\langle k\rangle$")
+    ax.set_ylabel(r"$\sum_s n_s = N_c/N$")
+    ax.legend(frameon=False, fontsize="x-small")
+    panel_letter(ax, "j")
     _save(fig, path)
     return fig

@@ -429,6 +429,10 @@ DEM_FIGURE_TEXT = {
                                 "that theta and t) and in-container S1 (dotted) against theta, one colour per shaking "
                                 "time; (ED4e,f) lifted S1 and chi, (ED5b) W/D of the largest lifted cluster against "
                                 "(<k> - k_1/2)/k_1/2 for the angles whose lifted k_1/2 is bracketed (N = 500).",
+    "dem_shipped_cluster_sizes": "DEM, shipped lifts — (e-h) n_s of four lifted networks spread over the lifted <k> "
+                                 "(open) with the ring CP n_s (N = 4000, walls) at the closest <k> (black); (j) total "
+                                 "cluster number N_c/N of every lift against <k>, with the ring CP curve (Extended Data "
+                                 "Fig. 6e-h, j).",
     "dem_shipped_spectra": "DEM, shipped runs — adjacency spectrum of the lifted network (blue area; one lift per "
                            "angle, smallest angles first) against the ring CP model (periodic cube, eta = <k>) and "
                            "ER graphs of the same N and <k> (20 networks each, outlines) (Fig. 3f; Extended Data "
@@ -563,9 +567,11 @@ FIGURE_INDEX = [
      [("dem_shipped_lifted_theta", "b (the angles with a bracketed k_1/2)")], "needs lifts that bracket S1 = 1/2"),
     ("ED Fig. 6a-d", "in-container n_s against the ring CP curves; giant clusters isolated (red line)",
      [("ed_fig6_cluster_sizes", "a-d (ring CP only)")], "the DEM stage computes no n_s"),
-    ("ED Fig. 6e-h", "lifted n_s against the ring CP curves", [], "the DEM stage computes no n_s of lifted clusters"),
+    ("ED Fig. 6e-h", "lifted n_s against the ring CP curves", [("dem_shipped_cluster_sizes", "e-h (shipped lifts)")],
+     "needs the shipped lifts"),
     ("ED Fig. 6i", "sum n_s against <k>, in-container", [("ed_fig6_cluster_sizes", "i (models only)")], ""),
-    ("ED Fig. 6j", "sum n_s against <k>, lifted", [], "the DEM stage computes no n_s of lifted clusters"),
+    ("ED Fig. 6j", "sum n_s against <k>, lifted", [("dem_shipped_cluster_sizes", "j (shipped lifts, ring CP curve)")],
+     "needs the shipped lifts"),
     ("ED Fig. 7a-c", "S1, S2, chi against eta per N (red line: eta_c)", [("ed_fig7_finite_size", "a-c")], ""),
     ("ED Fig. 7d", "chi against abs(eta - eta_c^eff): two parallel branches", [("ed_fig7_finite_size", "d")], ""),
     ("ED Fig. 7e,f", "DEM lifted S1, S2, chi against eta_eff", [("dem_fss", "ED7e, ED7f"), ("dem_shipped_fss", "ED7e, ED7f")],
