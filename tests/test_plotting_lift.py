@@ -138,7 +138,7 @@ def test_lifted_time_panel_draws_the_replica_means(runs, tmp_path):
     ax = fig.axes[1]  # chi
     tab = dr.lift_table(groups)
     want = tab[tab["label"] == "θ = 20°"].groupby("t")["chi"].mean()
-    line = next(ln for ln in ax.lines if ln.get_label() == "θ = 20°")
+    line = next(ln for ln in ax.lines if ln.get_label() == "θ = 20°, lifted: 2 seeds")  # the label counts the lifted seeds
     assert np.allclose(line.get_xdata(), want.index) and np.allclose(line.get_ydata(), want.to_numpy())
 
 

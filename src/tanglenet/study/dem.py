@@ -365,6 +365,7 @@ def shipped_stage(out_dir, *, root=None, seed: int | None = None) -> dict:
     if any(read_json(r / "shipped.json")["lifts"] for fs in groups.values() for r in fs):
         draw("dem_shipped_degree_distribution", lambda p: pl.degree_distribution_panel(groups, path=p))
         draw("dem_shipped_vertical_length", lambda p: pl.vertical_length_panel(groups, ring=ring["eccentricity"], path=p))
+        draw("dem_shipped_lifted_time", lambda p: pl.lifted_time_panel(groups, path=p))
         draw("dem_shipped_lifted_theta", lambda p: pl.lifted_theta_panel(groups, path=p))
         draw("dem_shipped_cluster_sizes", lambda p: pl.lifted_cluster_size_panel(groups, ring_sizes=ring["ring_sizes_all"],
                                                                                  ring=ring["ring"], path=p))

@@ -84,8 +84,10 @@ def lifted_vs_time(runs, column: str = "S1", ax=None, *, in_container: bool = Fa
             t, y, e, _ = series["in-container"]
             band(ax, t, y, e, color=color(i), label=f"{label}, in-container", markersize=2.5, alpha=0.12)
         if "lifted" in series:
-            t, y, e, _ = series["lifted"]
-            band(ax, t, y, e, color=color(i), label=f"{label}, lifted" if in_container else label, filled=False,
+            t, y, e, df = series["lifted"]
+            k = df["run"].nunique()
+            lifted = f"lifted: {k} seed{'s' if k > 1 else ''}"  # the label counts the seeds of the group
+            band(ax, t, y, e, color=color(i), label=f"{label}, {lifted}", filled=False,
                  marker=MARKERS[i % len(MARKERS)], markersize=5)
     ax.set_xlabel(r"$t$ (s)")
     ax.xaxis.set_major_locator(_locator(5, steps=[1, 2, 2.5, 5, 10]))

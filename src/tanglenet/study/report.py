@@ -433,6 +433,8 @@ DEM_FIGURE_TEXT = {
                                  "(open) with the ring CP n_s (N = 4000, walls) at the closest <k> (black); (j) total "
                                  "cluster number N_c/N of every lift against <k>, with the ring CP curve (Extended Data "
                                  "Fig. 6e-h, j).",
+    "dem_shipped_lifted_time": "DEM, shipped lifts — S1 and chi of the clusters lifted out one by one against the "
+                               "shaking time t, mean ± s.e. over the seeds lifted at that t (Figs. 1f,g,i; N = 500).",
     "dem_shipped_spectra": "DEM, shipped runs — adjacency spectrum of the lifted network (blue area; one lift per "
                            "angle, smallest angles first) against the ring CP model (periodic cube, eta = <k>) and "
                            "ER graphs of the same N and <k> (20 networks each, outlines) (Fig. 3f; Extended Data "
@@ -493,12 +495,13 @@ FIGURE_INDEX = [
      "needs a DEM lift (the dem stage)"),
     ("Fig. 1e", "experiment: S1(t) of the largest lifted cluster", [("fig1_experiment_SIMULATED", "1e")],
      "no experiment table"),
-    ("Fig. 1f,g", "DEM: lifted S1(t)", [("dem_lifted_time", "f,g"), ("dem_time", "1f,g (in-container)"),
+    ("Fig. 1f,g", "DEM: lifted S1(t)", [("dem_shipped_lifted_time", "f,g (shipped lifts, N = 500, t <= 2 s)"),
+                                        ("dem_lifted_time", "f,g"), ("dem_time", "1f,g (in-container)"),
                                         ("dem_shipped_time", "1f,g (in-container)")],
      "lifted S1(t) needs DEM lifts at two or more times; in-container S1(t) stands in"),
     ("Fig. 1h", "experiment: chi(t)", [("fig1_experiment_SIMULATED", "1h")], "no experiment table"),
-    ("Fig. 1i", "DEM: lifted chi(t)", [("dem_lifted_time", "i"), ("dem_time", "1i (in-container)"),
-                                      ("dem_shipped_time", "1i (in-container)")],
+    ("Fig. 1i", "DEM: lifted chi(t)", [("dem_shipped_lifted_time", "i (shipped lifts)"), ("dem_lifted_time", "i"),
+                                      ("dem_time", "1i (in-container)"), ("dem_shipped_time", "1i (in-container)")],
      "lifted chi(t) needs DEM lifts at two or more times; in-container chi(t) stands in"),
     ("Fig. 1j", "heat map of lifted S1 over theta and t", [("fig1_experiment_SIMULATED", "1j")],
      "no experiment table"),
