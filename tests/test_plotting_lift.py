@@ -328,8 +328,13 @@ def test_lifted_theta_panel_points_are_the_lift_means(runs, tmp_path):
     np.testing.assert_allclose(lifted[-1].get_xdata(), [20.0, 112.0])
     np.testing.assert_allclose(lifted[-1].get_ydata(), [5 / 12, 5 / 12])
     np.testing.assert_allclose(dotted[-1].get_ydata(), [8 / 12, 8 / 12])
-    for ax in fig.axes[1:]:
+    for ax in fig.axes[1:4]:
         assert any("no angle with a bracketed" in t.get_text() for t in ax.texts)
+    # Fig. 3b inset: the largest lifted chi of each angle's lifts
+    tab = dr.lift_table(runs[1])
+    peak = fig.axes[4].lines[0]
+    np.testing.assert_allclose(peak.get_xdata(), [20.0, 112.0])
+    np.testing.assert_allclose(peak.get_ydata(), tab.groupby("theta")["chi"].max().to_numpy())
 
 
 def test_lifted_cluster_size_panel_draws_each_lifts_n_s_and_cluster_number(runs, tmp_path):

@@ -643,12 +643,25 @@ def lifted_theta_panel(runs, *, path=None):
     (filled) - Extended Data Fig. 1f,g; (b) lifted S1, (c) lifted chi and (d) the width W/D of the
     largest lifted cluster against :math:`(\langle k\rangle - k_{1/2}) / k_{1/2}`, for the angles
     whose lifted :math:`k_{1/2}` is bracketed (:func:`tanglenet.dem.results.lifted_k_half`, kind
-    "interpolated") - Extended Data Figs. 4e,f and 5b.  Returns the Figure."""
+    "interpolated") - Extended Data Figs. 4e,f and 5b; (Fig. 3b inset) the largest lifted chi
+    over the lifts of each angle, a lower bound of the peak height of the lifted chi(<k>) (the paper:
+    it rises with theta up to 72 deg).  Returns the Figure."""
     tab = lift_table(runs)
     if tab.empty:
         raise ValueError("no lifts in these runs")
     tab = tab.assign(D=[float(read_json(Path(r) / "manifest.json")["params"]["ring_diameter"]) for r in tab["run"]])
-    fig, axes = new_figure(14.0, 3.4, ncols=4)
+    fig, axes = new_figure(17.5, 3.4, ncols=5)
+    ax = axes[4]
+    peak = tab.groupby("theta", sort=True).agg(chi_max=("chi", "max"), lifts=("chi", "size")).reset_index()
+    ax.plot(peak["theta"], peak["chi_max"], ls="-", marker="s", mfc="none", color=color(0),
+            label="largest lifted chi over the lifts\n(a lower bound of the peak height)")
+    for th, c, k in peak[["theta", "chi_max", "lifts"]].itertuples(index=False):
+        ax.annotate(f"{k}", (th, c), textcoords="offset points", xytext=(0, 5), ha="center", fontsize="x-small")
+    ax.set_xlabel(r"$\theta$ (deg)")
+    ax.set_ylabel(r"max lifted $\chi$")
+    ax.set_title("numbers: lifts per angle", fontsize="small", loc="right")
+    ax.legend(frameon=False, fontsize="x-small", loc="lower left")
+    panel_letter(ax, "3b inset")
     ax = axes[0]
     for i, (t, g) in enumerate(tab.groupby("t", sort=True)):
         rows = []

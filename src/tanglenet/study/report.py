@@ -428,7 +428,8 @@ DEM_FIGURE_TEXT = {
     "dem_shipped_lifted_theta": "DEM, shipped lifts — (ED1f,g) lifted S1 (open; mean ± s.e. over the seeds lifted at "
                                 "that theta and t) and in-container S1 (dotted) against theta, one colour per shaking "
                                 "time; (ED4e,f) lifted S1 and chi, (ED5b) W/D of the largest lifted cluster against "
-                                "(<k> - k_1/2)/k_1/2 for the angles whose lifted k_1/2 is bracketed (N = 500).",
+                                "(<k> - k_1/2)/k_1/2 for the angles whose lifted k_1/2 is bracketed; (Fig. 3b inset) the largest "
+                                "lifted chi over each angle's lifts, a lower bound of the peak height (N = 500).",
     "dem_shipped_cluster_sizes": "DEM, shipped lifts — (e-h) n_s of four lifted networks spread over the lifted <k> "
                                  "(open) with the ring CP n_s (N = 4000, walls) at the closest <k> (black); (j) total "
                                  "cluster number N_c/N of every lift against <k>, with the ring CP curve (Extended Data "
@@ -523,7 +524,8 @@ FIGURE_INDEX = [
      "one seed, not the paper's N = 4000 ensemble"),
     ("Fig. 3b", "chi(<k>), DEM and ring CP", [("fig3_cp_comparison", "b"), ("dem_percolation", "b"),
                                              ("dem_shipped_percolation", "b")], ""),
-    ("Fig. 3b inset", "chi peak height of the lifted networks against theta", [],
+    ("Fig. 3b inset", "chi peak height of the lifted networks against theta",
+     [("dem_shipped_lifted_theta", "3b inset (largest lifted chi over the lifts: a lower bound of the peak)")],
      "needs lifted chi(<k>) curves at several angles"),
     ("Fig. 3c", "L_z/D of the largest lifted cluster vs its eccentricity", [("dem_vertical_length", "c"),
                                                                           ("dem_shipped_vertical_length", "c")],
