@@ -55,6 +55,7 @@ from ..models import sample
 from ..observables import adjacency_eigenvalues, spectral_density
 from ..stats import mean_sem
 from ..plotting.dem import alpha_shape_3d, dem_panel, lifted_vs_time_panel, packing_panel
+from ..plotting.networks import network_drawing
 from ..plotting.spectra import spectra_comparison
 from ..plotting.style import new_figure, panel_letter, save_figure
 from ..reference import PAPER_ETA_C_RING
@@ -365,6 +366,7 @@ def shipped_stage(out_dir, *, root=None, seed: int | None = None) -> dict:
     if any(read_json(r / "shipped.json")["lifts"] for fs in groups.values() for r in fs):
         draw("dem_shipped_degree_distribution", lambda p: pl.degree_distribution_panel(groups, path=p))
         draw("dem_shipped_vertical_length", lambda p: pl.vertical_length_panel(groups, ring=ring["eccentricity"], path=p))
+        draw("dem_shipped_network", lambda p: _lifted_network_figure(groups, p))
         draw("dem_shipped_lifted_time", lambda p: pl.lifted_time_panel(groups, path=p))
         draw("dem_shipped_lifted_theta", lambda p: pl.lifted_theta_panel(groups, path=p))
         draw("dem_shipped_cluster_sizes", lambda p: pl.lifted_cluster_size_panel(groups, ring_sizes=ring["ring_sizes_all"],
@@ -390,6 +392,26 @@ def shipped_stage(out_dir, *, root=None, seed: int | None = None) -> dict:
             "lifts": jsonable(lifts.to_dict("records"), finite_only=True),
             "bonds": jsonable(bonds.to_dict("records"), finite_only=True),
             "figures": figs, "figures_skipped": skipped, "unusable": problems}
+
+
+def _lifted_network_figure(groups: dict, path, *, seed: int = 0) -> None:
+    """Fig. 2a for the shipped lifts: the lifted network of the smallest and of the largest angle,
+    each at its latest lift, drawn with a force-directed layout (components packed from the largest;
+    :func:`tanglenet.plotting.networks.network_drawing`, seeded)."""
+    lifts = [(float(read_json(r / "manifest.json")["params"]["theta"]), lf) for fs in groups.values() for r in fs
+             for lf in load_lifts(r)]
+    if not lifts:
+        raise ValueError("no shipped lifts")
+    thetas = sorted({th for th, _ in lifts})
+    picks = [max((x for x in lifts if x[0] == th), key=lambda x: (x[1].t, x[1].run.name)) for th in
+             dict.fromkeys((thetas[0], thetas[-1]))]
+    fig, axes = new_figure(4.8 * len(picks), 4.8, ncols=len(picks))
+    for ax, (th, lf), letter in zip(np.atleast_1d(axes), picks, ("a", "a'")):
+        network_drawing((lf.n, lf.edges), ax, seed=seed)
+        ax.set_title(rf"lifted, $\theta$ = {th:g}°, N = {lf.n}, t = {lf.t:g} s ({lf.run.name}), "
+                     rf"$\langle k\rangle$ = {2.0 * len(lf.edges) / lf.n:.2f}", fontsize="small", loc="right")
+        panel_letter(ax, letter)
+    save_figure(fig, path)
 
 
 def _alpha_shape_figure(groups: dict, path) -> None:

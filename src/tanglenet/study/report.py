@@ -436,6 +436,9 @@ DEM_FIGURE_TEXT = {
                                  "Fig. 6e-h, j).",
     "dem_shipped_lifted_time": "DEM, shipped lifts — S1 and chi of the clusters lifted out one by one against the "
                                "shaking time t, mean ± s.e. over the seeds lifted at that t (Figs. 1f,g,i; N = 500).",
+    "dem_shipped_network": "DEM, shipped lifts — the lifted network of the smallest and the largest shipped angle at "
+                           "its latest lift, force-directed layout per component (node size and colour: degree k; "
+                           "Fig. 2a).",
     "dem_shipped_spectra": "DEM, shipped runs — adjacency spectrum of the lifted network (blue area; one lift per "
                            "angle, smallest angles first) against the ring CP model (periodic cube, eta = <k>) and "
                            "ER graphs of the same N and <k> (20 networks each, outlines) (Fig. 3f; Extended Data "
@@ -506,8 +509,10 @@ FIGURE_INDEX = [
      "lifted chi(t) needs DEM lifts at two or more times; in-container chi(t) stands in"),
     ("Fig. 1j", "heat map of lifted S1 over theta and t", [("fig1_experiment_SIMULATED", "1j")],
      "no experiment table"),
-    ("Fig. 2a", "network drawing of the lifted DEM clusters", [("fig2_network_degree", "a (ring CP stand-in)")],
-     "the DEM stage draws no network: a ring CP network stands in"),
+    ("Fig. 2a", "network drawing of the lifted DEM clusters", [("dem_shipped_network", "a, a' (shipped lifts, N = 500, "
+                                                                                      "t = 2 s)"),
+                                                              ("fig2_network_degree", "a (ring CP stand-in)")],
+     "needs the shipped lifts (the paper's is theta 20 deg at t = 82 s, N = 4000)"),
     ("Fig. 2b,c", "DEM P(k) before / after lifting vs Poisson", [("dem_degree_distribution", "b, c"),
                                                                 ("dem_shipped_degree_distribution", "b, c"),
                                                                 ("fig2_network_degree", "b,c (ring CP stand-in)")],
