@@ -350,3 +350,14 @@ def test_lifted_cluster_size_panel_draws_each_lifts_n_s_and_cluster_number(runs,
     ys = np.sort(np.concatenate([ln.get_ydata() for ln in fig.axes[-1].lines]))
     tab = dr.lift_table(runs[1])
     assert len(ys) == len(tab) and set(tab["num_clusters"]) == {6} and set(np.round(ys * 12)) == {6, 7}
+
+
+def test_in_container_cluster_size_panel_draws_the_snapshot_networks(runs, tmp_path):
+    """Extended Data Fig. 6a-d: the in-container network of the fixture (IN_CONTAINER: particles 0-10
+    joined, 11 alone) at each drawn snapshot: n_1 = n_11 = 1/12."""
+    run = runs[1]["θ = 20°"][0]
+    fig = pl.in_container_cluster_size_panel(run, log_bins=False, path=tmp_path / "ic")
+    assert _written(tmp_path / "ic") and len(fig.axes) == 4
+    for ax in fig.axes:
+        np.testing.assert_allclose(ax.lines[0].get_xdata(), [1, 11])
+        np.testing.assert_allclose(ax.lines[0].get_ydata(), [1 / 12] * 2)

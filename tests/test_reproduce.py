@@ -55,7 +55,7 @@ def test_every_figure_and_the_report_exist(tiny_run):
     assert shipped["available"] and "## DEM at the paper's sizes (shipped runs)" in md
     assert {"dem_shipped_time", "dem_shipped_percolation", "dem_shipped_degree_time", "dem_shipped_packing",
             "dem_shipped_alpha_shape", "dem_shipped_lifted_theta", "dem_shipped_cluster_sizes",
-            "dem_shipped_lifted_time", "dem_shipped_network"} <= set(shipped["figures"])
+            "dem_shipped_lifted_time", "dem_shipped_network", "dem_shipped_incontainer_sizes"} <= set(shipped["figures"])
     for stem, ref in shipped["figures"].items():
         assert (out / ref).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and f"![{stem}]({ref})" in md
     for row in shipped["table"]:

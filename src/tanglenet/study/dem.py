@@ -363,6 +363,8 @@ def shipped_stage(out_dir, *, root=None, seed: int | None = None) -> dict:
     draw("dem_shipped_degree_time", lambda p: pl.mean_degree_evolution(groups, path=p))
     draw("dem_shipped_packing", lambda p: packing_panel(observables_tables(groups), p))
     draw("dem_shipped_alpha_shape", lambda p: _alpha_shape_figure(groups, p))
+    draw("dem_shipped_incontainer_sizes", lambda p: pl.in_container_cluster_size_panel(
+        _largest_run(groups), ring_sizes=ring["ring_sizes_all"], path=p))
     if any(read_json(r / "shipped.json")["lifts"] for fs in groups.values() for r in fs):
         draw("dem_shipped_degree_distribution", lambda p: pl.degree_distribution_panel(groups, path=p))
         draw("dem_shipped_vertical_length", lambda p: pl.vertical_length_panel(groups, ring=ring["eccentricity"], path=p))
@@ -414,10 +416,16 @@ def _lifted_network_figure(groups: dict, path, *, seed: int = 0) -> None:
     save_figure(fig, path)
 
 
+def _largest_run(groups: dict) -> Path:
+    """The shipped run with the most particles (ties: the most snapshots)."""
+    runs = [r for fs in groups.values() for r in fs]
+    return max(runs, key=lambda r: (int(read_json(r / "manifest.json")["params"]["n"]),
+                                    len(read_json(r / "shipped.json")["times"])))
+
+
 def _alpha_shape_figure(groups: dict, path) -> None:
     """Extended Data Fig. 8a for the shipped run with the most particles, at its last snapshot."""
-    runs = [r for fs in groups.values() for r in fs]
-    run = max(runs, key=lambda r: (int(read_json(r / "manifest.json")["params"]["n"]), len(read_json(r / "shipped.json")["times"])))
+    run = _largest_run(groups)
     params = read_json(run / "manifest.json")["params"]
     t = max(float(x) for x in read_json(run / "shipped.json")["times"])
     snap = pd.read_parquet(run / "snapshots" / f"{snapshot_name(t)}.parquet")

@@ -174,8 +174,9 @@ def extended_data_6(out, results) -> "Figure":
     percolation.total_cluster_number(er, ax[4], label="ER", color_index=2)
     _tag(ax[4], "i")
     ax[5].set_axis_off()
-    ax[5].text(0.0, 0.9, "e-h, j (lifted DEM clusters): the figure\ndem_shipped_cluster_sizes of the DEM section;\n"
-               "not drawn: the in-container DEM markers of a-d, i\n(see the figure index of the report)", transform=ax[5].transAxes,
+    ax[5].text(0.0, 0.9, "DEM networks (the DEM section of the report):\nin-container n_s (a-d):"
+               " dem_shipped_incontainer_sizes;\nlifted n_s and cluster number (e-h, j):\ndem_shipped_cluster_sizes;"
+               " not drawn: the\nin-container DEM cluster number of i", transform=ax[5].transAxes,
                fontsize="small", va="top")
     return fig
 

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..dem.run import snapshot_name as snapshot_name_of
 from ..observables import cluster_size_distribution
 from ..dem.results import (Lift, cluster_table, clustering_table, degree_distributions, effective_density_points,
                            lift_table, lifted_cluster_sizes, lifted_k_half, load_lift, load_lifts, mean_degree_fits, run_groups,
@@ -38,7 +39,7 @@ __all__ = ["lifted_vs_time", "lifted_time_panel",
            "mean_degree_evolution", "degree_distribution_panel", "percolation_vs_degree", "percolation_panel",
            "vertical_length_vs_eccentricity", "largest_vertical_length", "vertical_length_panel",
            "effective_density_collapse", "lifted_clusters_3d", "clustering_vs_degree", "network_comparison_panel",
-           "lifted_theta_panel", "lifted_cluster_size_panel",
+           "lifted_theta_panel", "lifted_cluster_size_panel", "in_container_cluster_size_panel",
            "PAPER_FSS"]
 
 #: eta_c and exponents of the paper's collapses (Fig. 4c-f; :mod:`tanglenet.reference`).
@@ -754,5 +755,38 @@ def lifted_cluster_size_panel(runs, *, ring_sizes: dict | None = None, ring=None
     ax.set_ylabel(r"$\sum_s n_s = N_c/N$")
     ax.legend(frameon=False, fontsize="x-small")
     panel_letter(ax, "j")
+    _save(fig, path)
+    return fig
+
+
+def in_container_cluster_size_panel(run, *, ring_sizes: dict | None = None, panels: int = 4, log_bins: bool = True,
+                                    path=None):
+    r"""Extended Data Fig. 6a-d for one DEM run: :math:`n_s` of the in-container networks at (up to
+    ``panels``) snapshots (blue), each with the ring CP :math:`n_s` of ``ring_sizes`` at
+    the closest :math:`\langle k\rangle` (black; as :func:`lifted_cluster_size_panel`).  The giant
+    cluster is the lone marker at the right.  Returns the Figure."""
+    run = Path(run)
+    params = read_json(run / "manifest.json")["params"]
+    obs = run_observables(run)
+    times = [float(t) for t in obs["t"]]
+    pick = [times[int(round(i))] for i in np.linspace(0, len(times) - 1, min(panels, len(times)))]
+    pick = list(dict.fromkeys(pick))
+    fig, axes = new_figure(4.0 * len(pick), 3.4, ncols=len(pick))
+    for ax, t, letter in zip(np.atleast_1d(axes), pick, "abcd"):
+        e = pd.read_parquet(run / "networks" / f"{snapshot_name_of(t)}.parquet")[["i", "j"]].to_numpy(np.int64)
+        n = int(params["n"])
+        k = 2.0 * len(e) / n
+        s, n_s = cluster_size_distribution(n, e)
+        curves = {rf"in-container, $\theta$ = {float(params['theta']):g}°, N = {n}, t = {t:g} s, <k> = {k:.2f}":
+                  {"s": s, "n_s": n_s}}
+        cols = [color(0)]
+        if ring_sizes:
+            _, rd = min(ring_sizes.items(), key=lambda kv: abs(kv[1]["mean_degree"] - k))
+            curves[f"ring CP, N = {rd.get('n')}, <k> = {rd['mean_degree']:.2f}"] = {
+                **rd, "giant": min(rd.get("giant", np.inf), 0.5 * rd.get("n", np.inf))}
+            cols.append(_BLACK)
+        percolation.cluster_size_distribution(curves, ax, tau=None, colors=cols, log_bins=log_bins)
+        ax.legend(frameon=False, fontsize="x-small", loc="lower left")
+        panel_letter(ax, letter)
     _save(fig, path)
     return fig

@@ -439,6 +439,9 @@ DEM_FIGURE_TEXT = {
     "dem_shipped_network": "DEM, shipped lifts — the lifted network of the smallest and the largest shipped angle at "
                            "its latest lift, force-directed layout per component (node size and colour: degree k; "
                            "Fig. 2a).",
+    "dem_shipped_incontainer_sizes": "DEM, shipped runs — n_s of the in-container networks of the largest shipped "
+                                     "run at four snapshots (blue; the giant cluster: the lone marker) with the ring CP "
+                                     "n_s (N = 4000, walls) at the closest <k> (black) (Extended Data Fig. 6a-d).",
     "dem_shipped_spectra": "DEM, shipped runs — adjacency spectrum of the lifted network (blue area; one lift per "
                            "angle, smallest angles first) against the ring CP model (periodic cube, eta = <k>) and "
                            "ER graphs of the same N and <k> (20 networks each, outlines) (Fig. 3f; Extended Data "
@@ -576,7 +579,8 @@ FIGURE_INDEX = [
     ("ED Fig. 5b", "width W of the largest lifted cluster vs (<k> - k_1/2)/k_1/2",
      [("dem_shipped_lifted_theta", "b (the angles with a bracketed k_1/2)")], "needs lifts that bracket S1 = 1/2"),
     ("ED Fig. 6a-d", "in-container n_s against the ring CP curves; giant clusters isolated (red line)",
-     [("ed_fig6_cluster_sizes", "a-d (ring CP only)")], "the DEM stage computes no n_s"),
+     [("dem_shipped_incontainer_sizes", "a-d (the largest shipped run, N = 4000)"),
+      ("ed_fig6_cluster_sizes", "a-d (ring CP only)")], "needs the shipped runs"),
     ("ED Fig. 6e-h", "lifted n_s against the ring CP curves", [("dem_shipped_cluster_sizes", "e-h (shipped lifts)")],
      "needs the shipped lifts"),
     ("ED Fig. 6i", "sum n_s against <k>, in-container", [("ed_fig6_cluster_sizes", "i (models only)")], ""),
