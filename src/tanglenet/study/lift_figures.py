@@ -706,6 +706,22 @@ def lifted_theta_panel(runs, *, path=None):
     return fig
 
 
+def _sizes_beside_ring(ax, n: int, edges, label: str, ring_sizes: dict | None, log_bins: bool, letter: str) -> None:
+    """n_s of one network (blue) and, from ``ring_sizes``, the ring CP n_s at the closest <k> (black)."""
+    k = 2.0 * len(edges) / n
+    s, n_s = cluster_size_distribution(n, edges)
+    curves = {label: {"s": s, "n_s": n_s}}
+    cols = [color(0)]
+    if ring_sizes:
+        _, rd = min(ring_sizes.items(), key=lambda kv: abs(kv[1]["mean_degree"] - k))
+        curves[f"ring CP, N = {rd.get('n')}, <k> = {rd['mean_degree']:.2f}"] = {
+            **rd, "giant": min(rd.get("giant", np.inf), 0.5 * rd.get("n", np.inf))}
+        cols.append(_BLACK)
+    percolation.cluster_size_distribution(curves, ax, tau=None, colors=cols, log_bins=log_bins)
+    ax.legend(frameon=False, fontsize="x-small", loc="lower left")
+    panel_letter(ax, letter)
+
+
 def lifted_cluster_size_panel(runs, *, ring_sizes: dict | None = None, ring=None, panels: int = 4, log_bins: bool = True,
                               path=None):
     r"""Extended Data Fig. 6e-h, j for the lifted networks.  (e-h) :math:`n_s` of ``panels`` lifted
@@ -727,19 +743,10 @@ def lifted_cluster_size_panel(runs, *, ring_sizes: dict | None = None, ring=None
     for ax, i, letter in zip(axes, pick, "efgh"):
         label, lf = lifts[i]
         k = 2.0 * len(lf.edges) / lf.n
-        s, n_s = cluster_size_distribution(lf.n, lf.edges)
-        curves = {f"lifted, {label}, t = {lf.t:g} s, <k> = {k:.2f}": {"s": s, "n_s": n_s}}
-        cols = [color(0)]
-        if ring_sizes:
-            rk, rd = min(ring_sizes.items(), key=lambda kv: abs(kv[1]["mean_degree"] - k))
-            curves[f"ring CP, N = {rd.get('n')}, <k> = {rd['mean_degree']:.2f}"] = {
-                **rd, "giant": min(rd.get("giant", np.inf), 0.5 * rd.get("n", np.inf))}
-            cols.append(_BLACK)
-        percolation.cluster_size_distribution(curves, ax, tau=None, colors=cols, log_bins=log_bins)
+        _sizes_beside_ring(ax, lf.n, lf.edges, f"lifted, {label}, t = {lf.t:g} s, <k> = {k:.2f}", ring_sizes,
+                           log_bins, letter)
         for ln in ax.lines[:1]:
             ln.set_markerfacecolor("none")
-        ax.legend(frameon=False, fontsize="x-small", loc="lower left")
-        panel_letter(ax, letter)
     ax = axes[-1]
     # N_c of the lifted network: its connected components (as in panels e-h; a lifted cluster that
     # lost links on the way up counts as its pieces)
@@ -775,18 +782,7 @@ def in_container_cluster_size_panel(run, *, ring_sizes: dict | None = None, pane
     for ax, t, letter in zip(np.atleast_1d(axes), pick, "abcd"):
         e = pd.read_parquet(run / "networks" / f"{snapshot_name_of(t)}.parquet")[["i", "j"]].to_numpy(np.int64)
         n = int(params["n"])
-        k = 2.0 * len(e) / n
-        s, n_s = cluster_size_distribution(n, e)
-        curves = {rf"in-container, $\theta$ = {float(params['theta']):g}°, N = {n}, t = {t:g} s, <k> = {k:.2f}":
-                  {"s": s, "n_s": n_s}}
-        cols = [color(0)]
-        if ring_sizes:
-            _, rd = min(ring_sizes.items(), key=lambda kv: abs(kv[1]["mean_degree"] - k))
-            curves[f"ring CP, N = {rd.get('n')}, <k> = {rd['mean_degree']:.2f}"] = {
-                **rd, "giant": min(rd.get("giant", np.inf), 0.5 * rd.get("n", np.inf))}
-            cols.append(_BLACK)
-        percolation.cluster_size_distribution(curves, ax, tau=None, colors=cols, log_bins=log_bins)
-        ax.legend(frameon=False, fontsize="x-small", loc="lower left")
-        panel_letter(ax, letter)
+        _sizes_beside_ring(ax, n, e, rf"in-container, $\theta$ = {float(params['theta']):g}°, N = {n}, t = {t:g} s, "
+                           f"<k> = {2.0 * len(e) / n:.2f}", ring_sizes, log_bins, letter)
     _save(fig, path)
     return fig
