@@ -172,7 +172,7 @@ def _ring_results(out: Path) -> dict:
     try:
         near = pooled_cluster_sizes(root, targets=(2.1,))
         res["ring_sizes"] = next(iter(near.values()), None)
-        res["ring_sizes_all"] = pooled_cluster_sizes(root, targets=(1.8, 2.1, 2.4, 2.7, 3.0, 3.5, 4.0))
+        res["ring_sizes_all"] = pooled_cluster_sizes(root, targets=tuple(np.round(np.arange(1.75, 4.1, 0.3), 2)))
     except (OSError, ValueError, KeyError):
         pass
     for key, stage, field_ in (("fits", "ring_fss", "fits"), ("eta_c", "collapse", "eta_c_used")):
