@@ -449,7 +449,12 @@ def configuration_memory(n: int, density: float) -> float:
     float
         N x BYTES_PER_OBJECT + expected links x BYTES_PER_LINK.
     """
-    return float(n) * BYTES_PER_OBJECT + float(expected_links(n, density)) * BYTES_PER_LINK
+    return _bytes(n, density, BYTES_PER_OBJECT, BYTES_PER_LINK)
+
+
+def _bytes(n: int, density: float, per_object: float, per_link: float) -> float:
+    """N x per_object + expected links x per_link."""
+    return float(n) * per_object + float(expected_links(n, density)) * per_link
 
 
 def sample_memory(model: str, n: int, density: float) -> float:
@@ -476,7 +481,7 @@ def sample_memory(model: str, n: int, density: float) -> float:
     14.5
     """
     if model in ("ring", "sphere", "disk"):
-        return float(n) * SAMPLE_BYTES_PER_OBJECT + float(expected_links(n, density)) * SAMPLE_BYTES_PER_LINK
+        return _bytes(n, density, SAMPLE_BYTES_PER_OBJECT, SAMPLE_BYTES_PER_LINK)
     return configuration_memory(n, density)
 
 

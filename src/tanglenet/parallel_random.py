@@ -173,14 +173,18 @@ def block_configuration(n: int, lengths, orientations: Callable[..., np.ndarray 
             raise ValueError(f"the orientation draw gave {len(o)} rows for a block of {hi - lo}")
         return o
 
-    first = draw(0)
-    if first is None:  # a shape without orientation (spheres): positions only
+    def rest(fn):
+        """``fn`` on blocks 1 .. nblocks - 1, serially or on ``threads`` threads."""
         if threads == 1:
             for b in range(1, nblocks):
-                draw(b)
+                fn(b)
         else:
             with ThreadPoolExecutor(max_workers=threads) as pool:
-                list(pool.map(draw, range(1, nblocks)))
+                list(pool.map(fn, range(1, nblocks)))
+
+    first = draw(0)
+    if first is None:  # a shape without orientation (spheres): positions only
+        rest(draw)
         return positions, None
     out = np.empty((n,) + first.shape[1:], dtype=first.dtype)
     out[:len(first)] = first
@@ -189,10 +193,5 @@ def block_configuration(n: int, lengths, orientations: Callable[..., np.ndarray 
         o = draw(b)
         out[b * bs:b * bs + len(o)] = o
 
-    if threads == 1:
-        for b in range(1, nblocks):
-            draw_into(b)
-    else:
-        with ThreadPoolExecutor(max_workers=threads) as pool:
-            list(pool.map(draw_into, range(1, nblocks)))
+    rest(draw_into)
     return positions, out

@@ -169,12 +169,13 @@ def _ring_results(out: Path) -> dict:
     if (root / "data" / "sphere_broad_summary.csv").exists():
         sph = pd.read_csv(root / "data" / "sphere_broad_summary.csv")
         res["sphere"] = sph[~sph["periodic"].astype(bool)] if "periodic" in sph else sph
-    try:
-        near = pooled_cluster_sizes(root, targets=(2.1,))
-        res["ring_sizes"] = next(iter(near.values()), None)
-        res["ring_sizes_all"] = pooled_cluster_sizes(root, targets=tuple(np.round(np.arange(1.75, 4.1, 0.3), 2)))
+    try:  # one read of the sweep store: <k> = 2.1 (Fig. 3g) and a grid of <k> (Extended Data Fig. 6)
+        pooled = pooled_cluster_sizes(root, targets=(2.1,) + tuple(np.round(np.arange(1.75, 4.1, 0.3), 2)))
     except (OSError, ValueError, KeyError):
-        pass
+        pooled = {}  # no ring_broad sweep in this run: the ring n_s stay None
+    if pooled:
+        res["ring_sizes"] = min(pooled.values(), key=lambda d: abs(d["mean_degree"] - 2.1))
+        res["ring_sizes_all"] = pooled
     for key, stage, field_ in (("fits", "ring_fss", "fits"), ("eta_c", "collapse", "eta_c_used")):
         p = root / "stages" / f"{stage}.json"
         if p.exists():
