@@ -2,8 +2,9 @@
 
 Samples the ring CP model at eta = 2.11 (non-periodic cube) for N = 1e4 ... 1e7 and times the whole
 sample and its parts: drawing the configuration (``rng``), finding the links (``links``), labelling
-clusters (``label``), for both random streams (``streams="single"``, one generator, the default;
-``streams="blocks"``, block-spawned streams drawn in parallel).  In the same run:
+clusters (``label``), for each random stream (``streams="single"``, one generator, the default;
+``streams="blocks"``, block-spawned streams drawn in parallel; ``streams="cells"``, drawn in parallel
+directly in the link pass's cell order).  In the same run:
 
 * the baseline: numpy draw + scipy cKDTree.query_pairs(D) + vectorised numpy Eq. 5 +
   scipy.sparse.csgraph.connected_components (up to --baseline-max-n);
@@ -216,9 +217,10 @@ def main(argv=None) -> int:
     ap.add_argument("--baseline-max-n", type=float, default=1e7)
     ap.add_argument("--freud-max-n", type=float, default=1e7)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--streams", default="single,blocks", help="comma list of tanglenet streams to time")
+    ap.add_argument("--streams", default="single,blocks,cells",
+                    help="comma list of tanglenet streams to time (the last one: the sphere row and --memory-n)")
     ap.add_argument("--no-memory", action="store_true", help="skip the per-case peak-memory subprocesses")
-    ap.add_argument("--memory-n", type=float, default=0, help="one block-stream sample at this N for peak memory")
+    ap.add_argument("--memory-n", type=float, default=0, help="one sample (last of --streams) at this N for peak memory")
     ap.add_argument("--memory-limit-gib", type=float, default=18.0)
     ap.add_argument("--out", type=Path, default=HERE / "results" / "engine.json")
     args = ap.parse_args(argv)
@@ -253,23 +255,25 @@ def main(argv=None) -> int:
                                                           < 5 * np.sqrt(ref["num_links"]))
         if have_freud and n <= args.freud_max_n:
             row["freud_aabb"] = run_freud(n, reps, "aabb")
-            row["tanglenet_sphere_blocks"] = run_tanglenet(n, reps, "blocks", model="sphere")
+            last = streams[-1]
+            row[f"tanglenet_sphere_{last}"] = run_tanglenet(n, reps, last, model="sphere")
             fastest = row["freud_aabb"]["seconds"]
             row["speedup_vs_freud"] = {st: fastest / row[f"tanglenet_{st}"]["seconds"] for st in streams}
-            row["speedup_vs_freud"]["sphere_blocks"] = fastest / row["tanglenet_sphere_blocks"]["seconds"]
+            row["speedup_vs_freud"][f"sphere_{last}"] = fastest / row[f"tanglenet_sphere_{last}"]["seconds"]
         rows.append(row)
         print(to_json(row, indent=None, strict=True), flush=True)
     memory = None
     if args.memory_n:
         m = int(args.memory_n)
-        per = bytes_per_ring.get("blocks")
+        last = streams[-1]
+        per = bytes_per_ring.get(last)
         estimate = None if per is None else per * m
         memory = {"n": m, "estimate_bytes": estimate,
-                  "estimate_from": None if per is None else f"peak bytes per ring at N = {sizes[-1]}, blocks"}
+                  "estimate_from": None if per is None else f"peak bytes per ring at N = {sizes[-1]}, {last}"}
         if estimate is not None and estimate > args.memory_limit_gib * 2**30:
             memory["skipped"] = f"estimate {estimate / 2**30:.1f} GiB > {args.memory_limit_gib} GiB"
         else:
-            memory.update(peak_sample(m, "blocks"))
+            memory.update(peak_sample(m, last))
         print(to_json(memory, indent=None, strict=True), flush=True)
     result = {
         "benchmark": "ring CP sample (configuration + links + clusters), non-periodic cube, eta = 2.11; "

@@ -47,7 +47,7 @@ from .io import (atomic_write_text, read_configuration, read_edges, read_manifes
 from .models import sample as sample_model
 from .neighbors import arc_orientations, find_arc_links, find_links, sort_edges
 from .observables import ClusterSummary, _parse_names, build_graph, cluster_summary, compute_observables
-from .parallel_random import BLOCK_SIZE
+from .parallel_random import BLOCK_SIZE, CELL_GROUP
 from .random import resolve_entropy, seed_sequence
 from .resources import require_memory
 from .view import rings_figure
@@ -391,12 +391,14 @@ def sample(model: str = "ring", *, n: int, eta: float, periodic: bool = False, s
         Root ``SeedSequence`` entropy; fresh (and recorded in ``provenance["seed"]``) if omitted.
     diameter : float
         Object diameter D (the unit of length).
-    streams : {"single", "blocks"}
+    streams : {"single", "blocks", "cells"}
         The random streams of the configuration (:data:`tanglenet.models.STREAMS`): ``single``
-        (default; one generator, the draws of every earlier seeded result) or ``blocks``
+        (default; one generator, the draws of every earlier seeded result), ``blocks``
         (block-spawned streams drawn in parallel: the same network for any number of threads, and
-        faster at large N).  Recorded in ``provenance["streams"]`` (and the block size in
-        ``provenance["block_size"]``), so in the manifest of ``Network.write``.
+        faster at large N) or ``cells`` (the same, drawn directly in cell order: the fastest at large
+        N; nodes numbered by cell).  Recorded in ``provenance["streams"]`` (and the block size or the
+        cells per group in ``provenance["block_size"]`` / ``["group_cells"]``), so in the manifest of
+        ``Network.write``.
 
     Returns
     -------
@@ -419,6 +421,8 @@ def sample(model: str = "ring", *, n: int, eta: float, periodic: bool = False, s
             "seconds": float(s.seconds), "tanglenet_version": __version__}
     if s.streams == "blocks":
         prov["block_size"] = BLOCK_SIZE
+    elif s.streams == "cells":
+        prov["group_cells"] = CELL_GROUP
     return Network(n=int(n), edges=sort_edges(s.edges).astype(np.int64), positions=s.positions, normals=s.normals,
                    box=s.box, provenance=prov)
 

@@ -123,9 +123,10 @@ class ArcShape(Shape):
         return super().half_extents(np.asarray(normals)[:, :3], n, diameter)
 
     def links(self, positions, normals, *, box: Box, diameter: float = 1.0,
-              expected_links: int | None = None, cell_order: bool = False):
+              expected_links: int | None = None, cell_order: bool = False, cell_start=None):
         """Edges ``(M, 2)``, i < j, by the fused cell-list pass with the arc kernel (a
-        :class:`tanglenet.neighbors.CellLinks` with ``cell_order``)."""
+        :class:`tanglenet.neighbors.CellLinks` with ``cell_order``; ``cell_start`` is not used: the
+        pass sorts the arc rows it builds here)."""
         ori = np.asarray(normals, dtype=np.float64)
         if ori.ndim != 2 or ori.shape[1] != 6:
             raise ValueError(f"a C-arc configuration needs (N, 6) orientations (normal, opening), got {ori.shape}")

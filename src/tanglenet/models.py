@@ -29,9 +29,9 @@ import numpy as np
 from . import carc  # noqa: F401  (registers the carc-* family of shapes: C-arc models by name)
 from .clusters import label_cell_links, label_clusters
 from .geometry import Box
-from .neighbors import CellLinks
+from .neighbors import CellLinks, cell_layout
 from .observables import ClusterSummary, cluster_summary
-from .parallel_random import BLOCK_SIZE, CONFIGURATION_KEY, block_configuration
+from .parallel_random import BLOCK_SIZE, CELL_GROUP, CONFIGURATION_KEY, block_configuration, cell_configuration
 from .random import make_rng, resolve_entropy
 from .resources import require_memory
 from .shapes import Shape, get_shape, shape_names
@@ -50,7 +50,13 @@ __all__ = ["MODELS", "STREAMS", "model_names", "excluded_volume", "box_for", "Sa
 #:     blocks of :data:`tanglenet.parallel_random.BLOCK_SIZE` objects, block ``b`` from
 #:     ``SeedSequence(entropy, spawn_key=key + (2, b))`` (its positions, then its orientations),
 #:     drawn by a thread pool: the same configuration for any number of threads, and faster.
-STREAMS = ("single", "blocks")
+#: ``cells``
+#:     the objects drawn directly in the cell order of the link pass, by groups of
+#:     :data:`tanglenet.parallel_random.CELL_GROUP` cells (:func:`tanglenet.parallel_random.cell_configuration`:
+#:     key ``key + (2,)``, generator 0 the groups' counts, generator ``g + 1`` group g): the same
+#:     distribution, the same configuration for any number of threads, and the fastest at large N
+#:     (no scattered gather of the sorted copies); the objects are numbered in cell order.
+STREAMS = ("single", "blocks", "cells")
 
 #: Memory of a sample, per object (centres, normals, their cell-sorted copies, cell keys, labels) and
 #: per link (the link buffer with its slack, the sorted edge list, the cluster pass): the estimate
@@ -227,8 +233,18 @@ def block_stream_key(rng) -> tuple[int, tuple[int, ...]]:
                      f"got {type(rng).__name__}")
 
 
+def _cells_draw(shape: Shape, n: int, box: Box, rng, diameter: float):
+    """``streams="cells"``: positions, orientations and the cell starts of the link pass's grid."""
+    entropy, key = block_stream_key(rng)
+    if np.any(np.asarray(box.origin, dtype=np.float64) != 0.0):
+        raise ValueError(f"streams='cells' draws in a box with its origin at 0, got origin {box.origin}")
+    cells = cell_layout(box, shape.cutoff(diameter), n)
+    return cell_configuration(n, box.lengths, cells, shape.sample_orientations, entropy=entropy, spawn_key=key,
+                              group_cells=CELL_GROUP)
+
+
 def draw_configuration(model: str | Shape, n: int, box: Box, *, rng, streams: str = "single",
-                       block_size: int | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+                       block_size: int | None = None, diameter: float = 1.0) -> tuple[np.ndarray, np.ndarray | None]:
     """``n`` centres uniform in ``box``, then (oriented shapes) ``n`` normals uniform on the sphere.
 
     The one random draw of a configuration: samples, single-pass sweeps, spanning sweeps and the
@@ -241,13 +257,17 @@ def draw_configuration(model: str | Shape, n: int, box: Box, *, rng, streams: st
     box : Box
     rng : Generator, SeedSequence or int
         Keyword-only; an integer is a root entropy (:func:`tanglenet.random.make_rng`).
-    streams : {"single", "blocks"}
+    streams : {"single", "blocks", "cells"}
         :data:`STREAMS`: one generator (default), or block-spawned streams drawn in parallel
-        (:func:`tanglenet.parallel_random.block_configuration`; ``rng`` must then be an integer
-        entropy or a SeedSequence, :func:`block_stream_key`).
+        (:func:`tanglenet.parallel_random.block_configuration`), or drawn in parallel directly in
+        cell order (:func:`tanglenet.parallel_random.cell_configuration`); for both ``rng`` must
+        be an integer entropy or a SeedSequence, :func:`block_stream_key`.
     block_size : int, optional
         Objects per block of ``streams="blocks"`` (part of what the draw depends on); default
         :data:`tanglenet.parallel_random.BLOCK_SIZE`, the one ``sample`` records.
+    diameter : float
+        The objects' diameter: ``streams="cells"`` draws in the cell grid of this link range
+        (:func:`tanglenet.neighbors.cell_layout`; part of what that draw depends on).
 
     Returns
     -------
@@ -263,7 +283,10 @@ def draw_configuration(model: str | Shape, n: int, box: Box, *, rng, streams: st
     ((4, 3), True, True)
     """
     shape = get_shape(model)
-    if _check_streams(streams) == "blocks":
+    if _check_streams(streams) == "cells":
+        positions, normals, _ = _cells_draw(shape, int(n), box, rng, diameter)
+        return positions, normals
+    if streams == "blocks":
         entropy, key = block_stream_key(rng)
         return block_configuration(int(n), box.lengths, shape.sample_orientations, entropy=entropy,
                                    spawn_key=key, block_size=BLOCK_SIZE if block_size is None else block_size)
@@ -310,7 +333,7 @@ def sample_configuration(model: str, n: int, density: float, *, periodic: bool =
     periodic : bool
     rng : Generator, SeedSequence or int
     diameter : float
-    streams : {"single", "blocks"}
+    streams : {"single", "blocks", "cells"}
         The random streams (:func:`draw_configuration`).
 
     Returns
@@ -367,7 +390,7 @@ def links_of(model: str | Shape, positions, normals, *, box: Box, diameter: floa
 
 
 def links_and_clusters(model: str | Shape, positions, normals, *, box: Box, diameter: float = 1.0,
-                       seconds: dict | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                       seconds: dict | None = None, cell_start=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Edges and clusters of a configuration: the cell pass, then the parallel labelling in its
     numbering (:func:`tanglenet.clusters.label_cell_links`) - shapes without a compiled kernel get
     :func:`links_of` and :func:`tanglenet.clusters.label_clusters`.
@@ -380,6 +403,9 @@ def links_and_clusters(model: str | Shape, positions, normals, *, box: Box, diam
     diameter : float
     seconds : dict, optional
         Filled with the seconds of the link pass (``links``) and of the labelling (``label``).
+    cell_start : array, optional
+        The objects are in the cell order of the link pass (``streams="cells"``): the pass skips its
+        sort (:func:`tanglenet.neighbors.find_links`).
 
     Returns
     -------
@@ -403,7 +429,7 @@ def links_and_clusters(model: str | Shape, positions, normals, *, box: Box, diam
     density = n * shape.excluded_volume(diameter) / box.volume
     t0 = time.perf_counter()
     res = shape.links(positions, normals, box=box, diameter=diameter, expected_links=expected_links(n, density) + 16,
-                      cell_order=True)
+                      cell_order=True, cell_start=cell_start)
     t1 = time.perf_counter()
     if isinstance(res, CellLinks):
         edges, labels, sizes = label_cell_links(n, res)
@@ -533,12 +559,13 @@ def sample(model: str, n: int, density: float, *, periodic: bool = False, rng=No
         Periodic cube; the paper's samples have walls.
     rng : Generator, SeedSequence or int
     diameter : float
-    streams : {"single", "blocks"}
+    streams : {"single", "blocks", "cells"}
         The random streams of the configuration (:data:`STREAMS`).  ``single`` (default): one
         generator, the draws of every earlier seeded result.  ``blocks``: block-spawned streams
         drawn by a thread pool - the same configuration, edges and labels for any number of threads
-        (numba's and the pool's), and the fast choice at large N (docs/engine.md); ``rng`` must then
-        be an integer entropy or a SeedSequence (:func:`block_stream_key`).  Continuum models only.
+        (numba's and the pool's); ``cells``: the same, drawn directly in the link pass's cell order
+        (objects numbered by cell), the fastest at large N (docs/engine.md).  For both ``rng``
+        must be an integer entropy or a SeedSequence (:func:`block_stream_key`).  Continuum models only.
 
     Returns
     -------
@@ -566,9 +593,9 @@ def sample(model: str, n: int, density: float, *, periodic: bool = False, rng=No
     1500
     """
     _check(model, n, density)
-    if _check_streams(streams) == "blocks":
+    if _check_streams(streams) in ("blocks", "cells"):
         if model == "er":
-            raise ValueError("streams='blocks' applies to the continuum models; model 'er' draws its edges "
+            raise ValueError(f"streams={streams!r} applies to the continuum models; model 'er' draws its edges "
                              "from one generator (use streams='single')")
         block_stream_key(rng)  # refuses a Generator before any work
     require_memory(sample_memory(model, n, density), f"a sample of N = {n} at density {density:g}", "lower --n")
@@ -583,12 +610,17 @@ def sample(model: str, n: int, density: float, *, periodic: bool = False, rng=No
     elif density == 0:
         raise ValueError("a continuum model needs eta > 0")
     else:
-        box, positions, normals = sample_configuration(model, n, density, periodic=periodic,
-                                                       rng=rng if streams == "blocks" else make_rng(rng),
-                                                       diameter=diameter, streams=streams)
+        start = None
+        if streams == "cells":
+            box = box_for(model, n, density, periodic=periodic, diameter=diameter)
+            positions, normals, start = _cells_draw(get_shape(model), int(n), box, rng, diameter)
+        else:
+            box, positions, normals = sample_configuration(model, n, density, periodic=periodic,
+                                                           rng=rng if streams == "blocks" else make_rng(rng),
+                                                           diameter=diameter, streams=streams)
         timings["rng"] = time.perf_counter() - t0
         edges, labels, sizes = links_and_clusters(model, positions, normals, box=box, diameter=diameter,
-                                                  seconds=timings)
+                                                  seconds=timings, cell_start=start)
     summary = cluster_summary(sizes, n, len(edges))
     return Sample(model=model, n=n, density=float(density), box=box, positions=positions, normals=normals,
                   edges=edges, labels=labels, sizes=sizes, summary=summary,

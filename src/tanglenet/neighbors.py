@@ -26,7 +26,7 @@ from .geometry import (Box, are_arcs_linked, are_disks_intersecting, are_rings_l
 
 __all__ = ["CellLinks", "KIND_RING", "KIND_RING_RADII", "KIND_DISK", "KIND_SPHERE", "KIND_ARC", "find_links",
            "find_links_brute_force", "find_arc_links", "find_arc_links_brute_force", "arc_orientations",
-           "candidate_pairs", "cutoff_for", "sort_edges"]
+           "candidate_pairs", "cell_layout", "cutoff_for", "sort_edges"]
 
 KIND_RING = 0        # Eq. 5, common radius
 KIND_RING_RADII = 1  # chord-interleaving test, per-particle radii
@@ -453,9 +453,39 @@ def _grid(box: Box, cutoff: float, n: int) -> np.ndarray:
     return m.astype(np.int64)
 
 
+def cell_layout(box: Box, cutoff: float, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The cell grid :func:`find_links` uses for ``n`` objects of link range ``cutoff`` in ``box``: cells per
+    axis ``m`` and the ``(y, z)`` of each row of cells in storage order (cell ``c`` is the x-cell
+    ``c % m[0]`` of row ``c // m[0]``).  Objects drawn in this order
+    (:func:`tanglenet.parallel_random.cell_configuration`) are read in order by the cell pass.
+
+    Examples
+    --------
+    >>> m, ry, rz = cell_layout(Box.cube(3.0), 1.0, 100)
+    >>> m.tolist(), len(ry)
+    ([3, 3, 3], 9)
+    """
+    m = _grid(box, float(cutoff), int(n))
+    _, row_y, row_z = _row_order(int(m[1]), int(m[2]))
+    return m, row_y, row_z
+
+
+def _presorted_start(cell_start, ncell: int, n: int, origin, validate: bool) -> np.ndarray:
+    """``cell_start`` of :func:`find_links`, checked against the grid (and, with ``validate``, ordered)."""
+    start = np.ascontiguousarray(cell_start, dtype=np.int64)
+    if start.shape != (ncell + 1,) or start[0] != 0 or start[-1] != n:
+        raise ValueError(f"cell_start must have {ncell + 1} entries from 0 to n = {n} (the cell grid of this box "
+                         f"and cutoff), got shape {start.shape}" + (f" from {start[0]} to {start[-1]}" if start.size else ""))
+    if np.any(np.asarray(origin) != 0.0):
+        raise ValueError(f"cell_start needs a box with its origin at 0, got origin {np.asarray(origin).tolist()}")
+    if validate and np.any(np.diff(start) < 0):
+        raise ValueError("cell_start must not decrease")
+    return start
+
+
 def find_links(positions, normals=None, *, box: Box, kind: str | int = "ring", radius: float = 0.5,
                radii=None, validate: bool = True, expected_links: int | None = None,
-               cell_order: bool = False) -> np.ndarray | CellLinks:
+               cell_order: bool = False, cell_start=None) -> np.ndarray | CellLinks:
     """All linked pairs of a configuration, by one O(N) cell-list pass.
 
     Parameters
@@ -480,6 +510,11 @@ def find_links(positions, normals=None, *, box: Box, kind: str | int = "ring", r
     cell_order : bool
         Return a :class:`CellLinks` (links in the cell-sorted numbering, by chunk) for the
         parallel cluster pass :func:`tanglenet.clusters.label_cell_links` instead of the edges.
+    cell_start : (ncell + 1,) int array, optional
+        The objects are already in this pass's cell order (:func:`cell_layout` of ``box``, the
+        cutoff and n; e.g. drawn by :func:`tanglenet.parallel_random.cell_configuration`), in a box
+        with its origin at 0, and ``cell_start[c]`` is the row of cell ``c``'s first object: the
+        cell keys, the sort and the sorted copies are skipped (less memory, no scattered reads).
 
     Returns
     -------
@@ -509,15 +544,22 @@ def find_links(positions, normals=None, *, box: Box, kind: str | int = "ring", r
     index_dtype = np.int32 if n < 2**31 - 1 else np.int64
     tol = 1e-9 * np.maximum(1.0, lengths)
     rows = _row_order(int(m[1]), int(m[2]))
-    key, bad = _pick(_cell_keys_par, _cell_keys_ser, n)(pos, origin, lengths, m, box.periodic, tol,
-                                                         max(1, numba.get_num_threads()), rows[0])
-    if bad >= 0:
-        raise ValueError(f"particle {bad} at {pos[bad].tolist()} lies outside the non-periodic box {box}")
-    start, order = _counting_sort(key, ncell, np.zeros(1, dtype=index_dtype))
-    del key
-    spos = _pick(_gather_positions_par, _gather_positions_ser, n)(pos, order, origin, lengths, box.periodic)
-    snrm = _pick(_gather_par, _gather_ser, n)(np.ascontiguousarray(normals, dtype=np.float64), order) if normals is not None else np.zeros((1, 3))
-    srad = _pick(_gather1_par, _gather1_ser, n)(np.ascontiguousarray(radii, dtype=np.float64), order) if radii is not None else np.zeros(1)
+    if cell_start is not None:
+        start = _presorted_start(cell_start, ncell, n, origin, validate)
+        order = np.arange(n, dtype=index_dtype)
+        spos = pos
+        snrm = np.ascontiguousarray(normals, dtype=np.float64) if normals is not None else np.zeros((1, 3))
+        srad = np.ascontiguousarray(radii, dtype=np.float64) if radii is not None else np.zeros(1)
+    else:
+        key, bad = _pick(_cell_keys_par, _cell_keys_ser, n)(pos, origin, lengths, m, box.periodic, tol,
+                                                             max(1, numba.get_num_threads()), rows[0])
+        if bad >= 0:
+            raise ValueError(f"particle {bad} at {pos[bad].tolist()} lies outside the non-periodic box {box}")
+        start, order = _counting_sort(key, ncell, np.zeros(1, dtype=index_dtype))
+        del key
+        spos = _pick(_gather_positions_par, _gather_positions_ser, n)(pos, order, origin, lengths, box.periodic)
+        snrm = _pick(_gather_par, _gather_ser, n)(np.ascontiguousarray(normals, dtype=np.float64), order) if normals is not None else np.zeros((1, 3))
+        srad = _pick(_gather1_par, _gather1_ser, n)(np.ascontiguousarray(radii, dtype=np.float64), order) if radii is not None else np.zeros(1)
     stencil, full = _stencil(m, box.periodic)
     cut2 = cutoff * cutoff
     if not full:

@@ -27,7 +27,8 @@ import numpy as np
 
 from .random import resolve_entropy
 
-__all__ = ["BLOCK_SIZE", "CONFIGURATION_KEY", "block_random", "block_unit_vectors", "block_configuration", "block_generator"]
+__all__ = ["BLOCK_SIZE", "CELL_GROUP", "CONFIGURATION_KEY", "block_random", "block_unit_vectors", "block_configuration",
+           "block_generator", "cell_configuration"]
 
 BLOCK_SIZE = 1 << 16
 """Rows per block: 65536 rows of 3 doubles (1.5 MiB) - large enough that a block's fill dwarfs the
@@ -195,3 +196,160 @@ def block_configuration(n: int, lengths, orientations: Callable[..., np.ndarray 
 
     rest(draw_into)
     return positions, out
+
+
+CELL_GROUP = 1 << 14
+"""Cells per group of :func:`cell_configuration`: 16384 cells (about 28 000 rings at the ring
+threshold, ~1.3 MiB of positions and normals: the group's local sort stays in cache; measured at
+N = 10^6 on 2 cores: 0.050 s against 0.058 s for 4096 cells and 0.054 s for 65536)."""
+
+
+@numba.njit(cache=True, nogil=True)
+def _place_group(u, first_cell, group_cells, mx, row_y, row_z, widths, lengths, src, out_pos, out_src, start, lo):
+    """Sort the group's objects into their cells (``u[:, 0]`` picks one of the group's cells, uniformly;
+    ``u[:, 1:4]`` the place inside it) and write them at ``out_pos[lo:]``, cell by cell, with their
+    ``src`` rows (orientations) alongside; ``start[first_cell + j]`` becomes the row of cell j's first."""
+    k = u.shape[0]
+    cnt = np.zeros(group_cells + 1, dtype=np.int64)
+    cell = np.empty(k, dtype=np.int64)
+    for p in range(k):
+        j = np.int64(u[p, 0] * group_cells)
+        if j >= group_cells:
+            j = group_cells - 1
+        cell[p] = j
+        cnt[j + 1] += 1
+    for j in range(group_cells):
+        cnt[j + 1] += cnt[j]
+    for j in range(group_cells):
+        start[first_cell + j] = lo + cnt[j]
+    for p in range(k):
+        j = cell[p]
+        q = lo + cnt[j]
+        cnt[j] += 1
+        c = first_cell + j
+        r = c // mx
+        cc0 = c - r * mx
+        cc1 = row_y[r]
+        cc2 = row_z[r]
+        for d in range(3):
+            ci = cc0 if d == 0 else (cc1 if d == 1 else cc2)
+            x = (ci + u[p, d + 1]) * widths[d]
+            if x >= lengths[d]:  # (m - 1 + u) * w rounded up to L: keep the centre inside the box
+                x = lengths[d] * (1.0 - 2.0 ** -52)
+            out_pos[q, d] = x
+        for d in range(src.shape[1]):
+            out_src[q, d] = src[p, d]
+
+
+def cell_configuration(n: int, lengths, cells: tuple[np.ndarray, np.ndarray, np.ndarray],
+                       orientations: Callable[..., np.ndarray | None], *, entropy: int,
+                       spawn_key: tuple[int, ...] = (), group_cells: int = CELL_GROUP,
+                       threads: int | None = None) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+    r"""``n`` centres uniform in ``[0, L_x) x [0, L_y) x [0, L_z)``, drawn directly in cell order, and
+    their orientations (``streams="cells"`` of :func:`tanglenet.models.sample`).
+
+    The box is cut into the cell grid ``cells = (m, row_y, row_z)`` (cells per axis, and the ``(y, z)``
+    of each row of cells in storage order: :func:`tanglenet.neighbors.cell_layout`); cell ``c`` is
+    the x-cell ``c % m_x`` of row ``c // m_x``.  The cells are taken in groups of ``group_cells``
+    consecutive cells: generator 0 (:func:`block_generator` with ``spawn_key``) draws how many objects
+    each group holds (a multinomial with the groups' volumes), generator ``g + 1`` draws group
+    ``g``'s objects: for each, a cell of the group (uniform), its place inside the cell (uniform),
+    then all its orientations with ``orientations(rows, rng=generator)``.  Each object is thus
+    uniform in the box, independently of the others - the distribution of ``streams="single"`` and
+    ``"blocks"`` - and the objects come out sorted by cell, so that the cell pass of
+    :func:`tanglenet.neighbors.find_links` reads them in order (no scattered gather: issue 21).
+    The result depends on ``(entropy, spawn_key, n, cells, group_cells)`` only, never on
+    ``threads``.
+
+    Parameters
+    ----------
+    n : int
+        Number of objects (>= 0).
+    lengths : (3,) array_like
+        Box edge lengths (the box origin is 0).
+    cells : (m, row_y, row_z)
+        The cell grid and its row order.
+    orientations : callable
+        ``orientations(rows, rng=generator)`` -> ``(rows, k)`` array or None.
+    entropy : int
+        Root ``SeedSequence`` entropy (recorded by the caller).
+    spawn_key : tuple of int
+        The configuration's spawn key.
+    group_cells : int
+        Cells per group (fixed: part of what the draw depends on).
+    threads : int, optional
+        Threads of the pool (default ``numba.get_num_threads()``): the speed, never the values.
+
+    Returns
+    -------
+    positions : (n, 3) float array
+        In cell order.
+    orientations : (n, k) float array or None
+    start : (ncell + 1,) int64 array
+        ``start[c]`` is the row of cell ``c``'s first object (``start[-1] == n``).
+
+    Raises
+    ------
+    ValueError
+        For ``n < 0``, ``group_cells < 1``, ``threads < 1``, a grid that does not match its row order,
+        or an orientation draw of the wrong length.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tanglenet.geometry import random_unit_vectors
+    >>> m = np.array([2, 2, 2]); ry, rz = np.array([0, 1, 0, 1]), np.array([0, 0, 1, 1])
+    >>> pos, nrm, start = cell_configuration(50, [2.0, 2.0, 2.0], (m, ry, rz), random_unit_vectors,
+    ...                                      entropy=3, group_cells=3)
+    >>> pos.shape, nrm.shape, int(start[-1]), bool((np.diff(start) >= 0).all())
+    ((50, 3), (50, 3), 50, True)
+    >>> p1, n1, _ = cell_configuration(50, [2.0, 2.0, 2.0], (m, ry, rz), random_unit_vectors,
+    ...                                entropy=3, group_cells=3, threads=1)
+    >>> bool((p1 == pos).all() and (n1 == nrm).all())
+    True
+    """
+    n = int(n)
+    if n < 0:
+        raise ValueError(f"need n >= 0 objects, got {n}")
+    if isinstance(group_cells, bool) or int(group_cells) < 1:
+        raise ValueError(f"group_cells must be >= 1, got {group_cells}")
+    m, row_y, row_z = (np.asarray(a, dtype=np.int64) for a in cells)
+    m = m.reshape(3)
+    if len(row_y) != m[1] * m[2] or len(row_z) != m[1] * m[2]:
+        raise ValueError(f"the row order has {len(row_y)} rows, the grid {m.tolist()} has {int(m[1] * m[2])}")
+    lengths = np.asarray(lengths, dtype=np.float64).reshape(3)
+    widths = lengths / m
+    entropy = int(entropy)
+    key = tuple(int(k) for k in spawn_key)
+    ncell = int(np.prod(m))
+    gc = int(group_cells)
+    ngroups = -(-ncell // gc)
+    threads = _threads(threads, ngroups)
+    first = np.arange(ngroups, dtype=np.int64) * gc
+    size = np.minimum(first + gc, ncell) - first
+    counts = block_generator(entropy, key, 0).multinomial(n, size / ncell)
+    lo = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    positions = np.empty((n, 3), dtype=np.float64)
+    start = np.empty(ncell + 1, dtype=np.int64)
+    start[-1] = n
+    probe = orientations(0, rng=block_generator(entropy, key, 0))
+    out = None if probe is None else np.empty((n, int(np.prod(np.shape(probe)[1:]))), dtype=np.float64)
+    def work(g):
+        gen = block_generator(entropy, key, g + 1)
+        k = int(counts[g])
+        u = gen.random((k, 4))
+        o = orientations(k, rng=gen)
+        if o is not None and len(o) != k:
+            raise ValueError(f"the orientation draw gave {len(o)} rows for a group of {k}")
+        src = np.zeros((k, 0)) if o is None else np.ascontiguousarray(o, dtype=np.float64).reshape(k, -1)
+        dst = out if out is not None else np.zeros((0, 0))
+        _place_group(u, int(first[g]), int(size[g]), int(m[0]), row_y, row_z, widths, lengths, src,
+                     positions, dst, start, int(lo[g]))
+
+    if threads == 1:
+        for g in range(ngroups):
+            work(g)
+    else:
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            list(pool.map(work, range(ngroups)))
+    return positions, out, start

@@ -162,7 +162,7 @@ class Shape:
         return r * np.sqrt(np.clip(1.0 - nrm * nrm, 0.0, None))
 
     def links(self, positions, normals, *, box: Box, diameter: float = 1.0,
-              expected_links: int | None = None, cell_order: bool = False):
+              expected_links: int | None = None, cell_order: bool = False, cell_start=None):
         """Edges ``(M, 2)``, i < j, of a configuration of this shape (the compiled kernel if it has one).
 
         Parameters
@@ -180,6 +180,9 @@ class Shape:
         cell_order : bool
             A shape with a compiled kernel then returns the cell pass's
             :class:`tanglenet.neighbors.CellLinks` (for the parallel labelling); the others their edges.
+        cell_start : array, optional
+            The objects are in the compiled kernel's cell order (``find_links(..., cell_start=)``);
+            ignored by a shape without a compiled kernel.
 
         Returns
         -------
@@ -197,7 +200,7 @@ class Shape:
         """
         if self.kernel is not None:
             return find_links(positions, normals, box=box, kind=self.kernel, radius=diameter / 2.0, validate=False,
-                              expected_links=expected_links, cell_order=cell_order)
+                              expected_links=expected_links, cell_order=cell_order, cell_start=cell_start)
         pos = np.asarray(positions, dtype=np.float64)
         pairs = candidate_pairs(pos, box=box, cutoff=self.cutoff(diameter))
         if len(pairs) == 0:

@@ -46,8 +46,9 @@ def sample(
     periodic: bool = typer.Option(False, "--periodic/--walls", help="Periodic cube (minimum image) instead of the paper's non-periodic cube."),
     seed: Optional[int] = typer.Option(None, help="Root SeedSequence entropy; fresh entropy (reported) if omitted."),
     streams: str = typer.Option("single", help="Random streams of the configuration: 'single' (one generator, the "
-                                "draws of every earlier seeded result) or 'blocks' (block-spawned streams drawn in "
-                                "parallel: the same network for any thread count, faster at large N). Reported."),
+                                "draws of every earlier seeded result), 'blocks' (block-spawned streams drawn in "
+                                "parallel: the same network for any thread count, faster at large N) or 'cells' (the "
+                                "same, drawn in cell order: fastest at large N, nodes numbered by cell). Reported."),
     observables: Optional[str] = typer.Option(None, help="Comma list of extra network observables, or 'all'."),
     spectrum_method: str = typer.Option("auto", help="Spectrum: 'exact' (dense, refused if it would not fit in memory), 'kpm' (kernel polynomial method; small clusters and the 0/-1 motif peaks exact) or 'auto' (exact up to a largest cluster of 4096 nodes)."),
     ecc_budget: Optional[float] = typer.Option(60.0, help="Seconds for the exact (bounding) eccentricity search before the rest is sampled; -1: no limit below 1e5 nodes, sampling above."),
