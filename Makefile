@@ -8,7 +8,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install demo test test-slow bench docs clean
+.PHONY: install demo test test-slow bench docs gallery clean
 
 install: $(STAMP)
 
@@ -33,6 +33,11 @@ docs: $(STAMP)
 bench: $(STAMP)
 	$(PY) -m pip install --quiet -e ".[bench]"
 	$(PY) benchmarks/bench_engine.py
+
+# the paper's sizes (hours: docs/reproduce.md; resumable - rerun after a stop), then copied into the docs
+gallery: $(STAMP)
+	$(VENV)/bin/tanglenet reproduce --full --out out/full
+	$(PY) -m tanglenet.study.gallery out/full docs/reference-gallery
 
 clean:
 	rm -rf $(VENV) build *.egg-info src/*.egg-info .pytest_cache docs/_build docs/jupyter_execute

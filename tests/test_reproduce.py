@@ -250,3 +250,39 @@ def test_critical_quantities_are_measured_at_the_more_precise_threshold(tmp_path
     assert _measuring_threshold(ctx)[:2] == (2.1071, RING_ETA_C_MEASURED.error / 2)
     res["nz_periodic"] = {}
     assert _measuring_threshold(ctx)[0] == RING_ETA_C_MEASURED.value
+
+
+def test_gallery_copies_a_finished_run_and_refuses_others(tiny_run, tmp_path):
+    from tanglenet.study.gallery import main, write_gallery
+
+    out, res = tiny_run
+    dest = tmp_path / "gallery"
+    info = write_gallery(out, dest)
+    assert info["scale"] == "tiny" and info["entropy"] == "12345"
+    for stem in FIGURES:
+        assert (dest / "figures" / f"{stem}.png").read_bytes() == (out / "figures" / f"{stem}.png").read_bytes()
+    assert (dest / "report.md").read_text() == (out / "report.md").read_text()
+    stages = (dest / "stages.md").read_text()
+    for name, _, _ in STAGES:
+        assert f"| {name} |" in stages
+    assert set(info["stage_seconds"]) == {name for name, _, _ in STAGES}
+    assert not list(dest.rglob("*.pdf"))
+    # the same run again: replaced in place; another run's gallery: refused without --force
+    assert write_gallery(out, dest)["files"] == info["files"]
+    g = json.loads((dest / "gallery.json").read_text())
+    (dest / "gallery.json").write_text(json.dumps({**g, "entropy": "1"}))
+    with pytest.raises(ValueError, match="another run"):
+        write_gallery(out, dest)
+    assert main([str(out), str(dest)]) == 2
+    assert main([str(out), str(dest), "--force"]) == 0
+    # an unfinished run is refused, naming the missing stage
+    (out / "stages" / "report.json").rename(out / "stages" / "report.json.bak")
+    try:
+        with pytest.raises(ValueError, match="stage\\(s\\) report"):
+            write_gallery(out, tmp_path / "g2")
+    finally:
+        (out / "stages" / "report.json.bak").rename(out / "stages" / "report.json")
+    with pytest.raises(ValueError, match="not a gallery"):
+        (tmp_path / "other").mkdir()
+        (tmp_path / "other" / "x.txt").write_text("mine")
+        write_gallery(out, tmp_path / "other")
