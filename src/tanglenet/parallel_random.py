@@ -70,12 +70,7 @@ def block_random(n: int, columns: int = 1, *, entropy: int | None, spawn_key: tu
     out = np.empty((n, int(columns)), dtype=np.float64)
     nblocks = -(-n // int(block_size))
     threads = max(1, min(nblocks, int(threads or os.cpu_count() or 1)))
-    if threads == 1:
-        for b in range(nblocks):
-            _fill(out, entropy, key, b, int(block_size))
-    else:
-        with ThreadPoolExecutor(max_workers=threads) as pool:
-            list(pool.map(lambda b: _fill(out, entropy, key, b, int(block_size)), range(nblocks)))
+    _each(lambda b: _fill(out, entropy, key, b, int(block_size)), range(nblocks), threads)
     return out
 
 
@@ -96,6 +91,16 @@ def _threads(threads, nblocks):
     if isinstance(threads, bool) or int(threads) != threads or int(threads) < 1:
         raise ValueError(f"threads must be a positive integer, got {threads!r}")
     return max(1, min(nblocks, int(threads)))
+
+
+def _each(fn, indices, threads: int) -> None:
+    """``fn(i)`` for every ``i`` of ``indices``: in order on one thread, or on a pool of ``threads``."""
+    if threads == 1:
+        for i in indices:
+            fn(i)
+    else:
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            list(pool.map(fn, indices))
 
 
 def block_configuration(n: int, lengths, orientations: Callable[..., np.ndarray | None], *, entropy: int,
@@ -176,12 +181,7 @@ def block_configuration(n: int, lengths, orientations: Callable[..., np.ndarray 
 
     def rest(fn):
         """``fn`` on blocks 1 .. nblocks - 1, serially or on ``threads`` threads."""
-        if threads == 1:
-            for b in range(1, nblocks):
-                fn(b)
-        else:
-            with ThreadPoolExecutor(max_workers=threads) as pool:
-                list(pool.map(fn, range(1, nblocks)))
+        _each(fn, range(1, nblocks), threads)
 
     first = draw(0)
     if first is None:  # a shape without orientation (spheres): positions only
@@ -346,10 +346,5 @@ def cell_configuration(n: int, lengths, cells: tuple[np.ndarray, np.ndarray, np.
         _place_group(u, int(first[g]), int(size[g]), int(m[0]), row_y, row_z, widths, lengths, src,
                      positions, dst, start, int(lo[g]))
 
-    if threads == 1:
-        for g in range(ngroups):
-            work(g)
-    else:
-        with ThreadPoolExecutor(max_workers=threads) as pool:
-            list(pool.map(work, range(ngroups)))
+    _each(work, range(ngroups), threads)
     return positions, out, start
