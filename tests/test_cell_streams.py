@@ -83,6 +83,10 @@ def test_objects_lie_in_their_cells_in_the_pass_order():
     key = row_of[idx[:, 1], idx[:, 2]] * m[0] + idx[:, 0]
     assert np.array_equal(key, np.repeat(np.arange(int(np.prod(m))), np.diff(start)))
     assert ((pos >= 0) & (pos < 7.3)).all() and np.allclose(np.linalg.norm(nrm, axis=1), 1.0)
+    p0, n0, s0 = cell_configuration(0, box.lengths, cells, random_unit_vectors, entropy=9)
+    assert p0.shape == (0, 3) and n0.shape == (0, 3) and s0[-1] == 0 and not s0.any()
+    p0, n0, _ = cell_configuration(5, box.lengths, cells, lambda k, rng: None, entropy=9)
+    assert p0.shape == (5, 3) and n0 is None
 
 
 def test_every_group_traces_to_the_recorded_entropy():

@@ -2,7 +2,7 @@
 
 The paper (Fig. 3a) finds that the in-container S1(<k>) of N = 4000 C-particles follows the ring
 CP curve.  This compares every shipped snapshot (tanglenet/data/dem) with the ring CP model of the
-same N in a walled cube: 200 configurations (100 for N > 1400) per eta on eta = 1.6 ... 3.2 (step
+same N in a walled cube: 200 configurations (100 for N > 1400) per eta on eta = 1.6 ... 4.0 (step
 0.1), S1 and <k> averaged per eta, S1 interpolated linearly in <k>; a snapshot whose <k> lies
 outside the curve's range gets NaN.  Seeds: SeedSequence(20261221, spawn_key=(N, eta index,
 configuration)).  Writes validation/results/dem_vs_ring_cp.json and prints the table.
@@ -21,7 +21,7 @@ from tanglenet.models import sample
 from tanglenet.observables import build_graph, largest_cluster_fraction
 
 ENTROPY = 20261221
-ETAS = np.round(np.arange(1.6, 3.21, 0.1), 3)
+ETAS = np.round(np.arange(1.6, 4.01, 0.1), 3)  # to 4.0 since session 10 (t = 4, 8 s snapshots)
 
 
 def ring_curve(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

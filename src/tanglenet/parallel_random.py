@@ -341,7 +341,7 @@ def cell_configuration(n: int, lengths, cells: tuple[np.ndarray, np.ndarray, np.
         o = orientations(k, rng=gen)
         if o is not None and len(o) != k:
             raise ValueError(f"the orientation draw gave {len(o)} rows for a group of {k}")
-        src = np.zeros((k, 0)) if o is None else np.ascontiguousarray(o, dtype=np.float64).reshape(k, -1)
+        src = np.zeros((k, 0)) if o is None else np.ascontiguousarray(o, dtype=np.float64).reshape(k, out.shape[1])
         dst = out if out is not None else np.zeros((0, 0))
         _place_group(u, int(first[g]), int(size[g]), int(m[0]), row_y, row_z, widths, lengths, src,
                      positions, dst, start, int(lo[g]))
