@@ -2,7 +2,7 @@
 
 The paper (Fig. 3a) finds that the in-container S1(<k>) of N = 4000 C-particles follows the ring
 CP curve.  This compares every shipped snapshot (tanglenet/data/dem) with the ring CP model of the
-same N in a walled cube: 200 configurations (100 for N > 1400) per eta on eta = 1.6 ... 4.0 (step
+same N in a walled cube: 200 configurations (100 for N > 1400) per eta on eta = 1.6 ... 4.6 (step
 0.1), S1 and <k> averaged per eta, S1 interpolated linearly in <k>; a snapshot whose <k> lies
 outside the curve's range gets NaN.  Seeds: SeedSequence(20261221, spawn_key=(N, eta index,
 configuration)).  Writes validation/results/dem_vs_ring_cp.json and prints the table.
@@ -21,7 +21,7 @@ from tanglenet.models import sample
 from tanglenet.observables import build_graph, largest_cluster_fraction
 
 ENTROPY = 20261221
-ETAS = np.round(np.arange(1.6, 4.01, 0.1), 3)  # to 4.0 since session 10 (t = 4, 8 s snapshots)
+ETAS = np.round(np.arange(1.6, 4.61, 0.1), 3)  # to 4.6 since session 10 (t = 4, 8 s snapshots)
 
 
 def ring_curve(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -54,9 +54,12 @@ def main() -> None:
                          "S1_ring_cp": float(np.interp(r.mean_degree, ks, s1)) if inside else np.nan})
     df = pd.DataFrame(rows)
     df["diff"] = df["S1_dem"] - df["S1_ring_cp"]
+    # the fraction outside the giant cluster: ring CP over DEM (the S1 difference shrinks as both near 1)
+    df["outside_ratio"] = (1.0 - df["S1_ring_cp"]) / (1.0 - df["S1_dem"])
     table = (df.groupby(["n", "theta", "t"])
                .agg(mean_degree=("mean_degree", "mean"), S1_dem=("S1_dem", "mean"), S1_ring_cp=("S1_ring_cp", "mean"),
-                    diff=("diff", "mean"), diff_sem=("diff", "sem"), seeds=("diff", "size")).reset_index())
+                    diff=("diff", "mean"), diff_sem=("diff", "sem"), outside_ratio=("outside_ratio", "mean"),
+                    seeds=("diff", "size")).reset_index())
     print(table.round(3).to_string(index=False))
     write_json(Path(__file__).parent / "results" / "dem_vs_ring_cp.json", jsonable({
         "entropy": ENTROPY, "etas": ETAS.tolist(),
