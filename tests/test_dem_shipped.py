@@ -178,7 +178,8 @@ def test_a_broken_or_foreign_shipped_run_is_left_out_with_its_reason(tmp_path):
 def test_shipped_degree_time_draws_only_determined_fits_and_lays_out_cleanly(tmp_path):
     """Fig. 2d from the shipped runs: no matplotlib warning (the old figure warned "constrained_layout
     not applied"), a curve only for the series whose Eq. 2 fit determines its parameters (N = 500,
-    theta = 20 and 112 deg, four seeds each; N = 4000, one seed at four times since session 9), and
+    theta = 20 and 112 deg, four seeds each; N = 4000, one seed at four times since session 9; N = 500,
+    theta = 98 deg, one seed at five times since session 10), and
     "not determined" with the reason for the others (one seed at three times, N = 1400 with
     t0 = 0.85 +- 1.4 s)."""
     import warnings
@@ -190,7 +191,7 @@ def test_shipped_degree_time_draws_only_determined_fits_and_lays_out_cleanly(tmp
     fits = mean_degree_fits(groups)
     drawn = {(label, state) for label, d in fits.items() for state, f in d.items() if not isinstance(f, str)}
     assert drawn == {("N = 500, θ = 20° (4 seeds)", "in-container"), ("N = 500, θ = 112° (4 seeds)", "in-container"),
-                     ("N = 4000, θ = 20° (1 seed)", "in-container")}
+                     ("N = 4000, θ = 20° (1 seed)", "in-container"), ("N = 500, θ = 98° (1 seed)", "in-container")}
     for label, state in drawn:
         f = fits[label][state]
         assert f.undetermined is None and 0 < f.alpha < 5 and f.t0_relative_error < 1
