@@ -166,3 +166,11 @@ def test_cells_recorded_in_provenance():
     import tanglenet as tn
     net = tn.sample("ring", n=2000, eta=ETA, seed=4, streams="cells")
     assert net.provenance["streams"] == "cells" and net.provenance["group_cells"] == 16384
+
+
+def test_sample_configuration_draws_in_the_grid_of_its_diameter():
+    """sample_configuration passes its diameter on: the cells of a D = 2 sample are the pass's cells."""
+    box, pos, nrm = models.sample_configuration("ring", 5000, ETA, rng=3, streams="cells", diameter=2.0)
+    ref = draw_configuration("ring", 5000, box, rng=3, streams="cells", diameter=2.0)
+    assert np.array_equal(pos, ref[0]) and np.array_equal(nrm, ref[1])
+    assert not np.array_equal(pos, draw_configuration("ring", 5000, box, rng=3, streams="cells")[0])

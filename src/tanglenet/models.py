@@ -356,7 +356,7 @@ def sample_configuration(model: str, n: int, density: float, *, periodic: bool =
     _check(model, n, density)
     _check_streams(streams)
     box = box_for(model, n, density, periodic=periodic, diameter=diameter)
-    positions, normals = draw_configuration(model, n, box, rng=rng, streams=streams)
+    positions, normals = draw_configuration(model, n, box, rng=rng, streams=streams, diameter=diameter)
     return box, positions, normals
 
 
