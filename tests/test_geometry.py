@@ -10,6 +10,7 @@ from scipy.spatial.transform import Rotation
 
 from tanglenet.geometry import (Box, are_disks_intersecting, are_rings_linked, circle_through_points,
                                 fit_circle, is_hopf_linked, random_unit_vectors)
+from tanglenet.parallel_random import unit_vectors_from_uniforms
 
 R = 0.5
 Z = np.array([0.0, 0.0, 1.0])
@@ -236,3 +237,58 @@ def test_box_validation():
         Box.cube(float("nan"))
     b = Box.cube(2.0, periodic=True)
     assert np.allclose(b.minimum_image(np.array([1.5, -1.5, 0.2])), [-0.5, 0.5, 0.2])
+
+
+def test_compiled_unit_vectors_are_the_numpy_formula():
+    """The compiled draw computes cos(theta) = 2u - 1, phi = 2 pi v with the numpy expressions'
+    arithmetic, calling the C library's cos and sin: bit-identical where numpy's cos and sin are the
+    C library's (this machine; tests/test_draws_reproducible.py pins the seeded normals), within
+    1e-15 anywhere; unit length; uniform moments <n> = 0 and <n n> = I/3 within 5 standard errors
+    (fixed seed, 2 x 10^5 draws)."""
+    u = np.random.default_rng(20261218).random((200_000, 2))
+    cos_t = 2.0 * u[:, 0] - 1.0
+    phi = 2.0 * np.pi * u[:, 1]
+    sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t * cos_t))
+    ref = np.column_stack([sin_t * np.cos(phi), sin_t * np.sin(phi), cos_t])
+    got = unit_vectors_from_uniforms(u)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-15)
+    assert np.array_equal(got[:, 2], cos_t)
+    np.testing.assert_allclose(np.linalg.norm(got, axis=1), 1.0, atol=1e-15)
+    se = 1.0 / np.sqrt(3 * len(got))
+    assert np.all(np.abs(got.mean(axis=0)) < 5 * se)
+    second = got.T @ got / len(got)
+    assert np.all(np.abs(second - np.eye(3) / 3) < 5 * np.sqrt(4 / 45 / len(got)))
+    with pytest.raises(ValueError, match=r"\(n, 2\).*\(5, 3\)"):
+        unit_vectors_from_uniforms(np.zeros((5, 3)))
+    assert random_unit_vectors(0, rng=np.random.default_rng(1)).shape == (0, 3)
+
+
+def test_eq5_without_division_equals_the_written_form_and_the_chord_test():
+    """hopf_eq5 computes Eq. 5 multiplied through by |n_i x n_j|^2 (no division): on 4 x 10^5 random
+    pairs of unit rings closer than D (fixed seed) it equals the form with the division, written
+    out here as numpy, and the independent chord-interleaving test with R_i = R_j, except for
+    pairs within 1e-9 of the boundary of either (none expected at this count; at most 2 allowed)."""
+    from tanglenet.geometry import hopf_chords, hopf_eq5
+
+    rng = np.random.default_rng(20261218)
+    n = 400_000
+    r = rng.normal(size=(n, 3))
+    r *= (rng.random(n) ** (1 / 3) / np.linalg.norm(r, axis=1))[:, None]
+    ni = random_unit_vectors(n, rng=rng)
+    nj = random_unit_vectors(n, rng=rng)
+    k = np.cross(ni, nj)
+    k2 = np.einsum("ij,ij->i", k, k)
+    c = np.einsum("ij,ij->i", ni, nj)
+    s_ = np.einsum("ij,ij->i", nj, r) / k2
+    b = s_[:, None] * (c[:, None] * ni - nj)
+    lhs = (0.25 - np.einsum("ij,ij->i", b, b)) * np.einsum("ij,ij->i", k, r) ** 2
+    t = 0.5 * np.einsum("ij,ij->i", r, r) + np.einsum("ij,ij->i", b, r)
+    written = lhs > k2 * t * t
+    margin = np.abs(lhs - k2 * t * t) / np.maximum(np.abs(lhs), 1e-300)
+    now = np.array([hopf_eq5(*r[p], *ni[p], *nj[p], 0.5) for p in range(n)])
+    chords = np.array([hopf_chords(*r[p], *ni[p], *nj[p], 0.5, 0.5) for p in range(n)])
+    assert 0.2 < written.mean() < 0.35  # links among pairs closer than D: ~1/4
+    near = margin < 1e-9
+    assert near.sum() <= 2
+    assert np.array_equal(now[~near], written[~near])
+    assert np.sum(now != chords) <= 2

@@ -44,6 +44,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from .parallel_random import unit_vectors_from_uniforms
+
 __all__ = [
     "Box",
     "random_unit_vectors",
@@ -129,15 +131,7 @@ def random_unit_vectors(n: int, *, rng: np.random.Generator) -> np.ndarray:
     draws, :math:`\cos\theta = 2x-1`, :math:`\phi = 2\pi y`, which is the uniform (isotropic)
     distribution the text intends.
     """
-    u = rng.random((n, 2))
-    cos_t = 2.0 * u[:, 0] - 1.0
-    phi = 2.0 * np.pi * u[:, 1]
-    sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t * cos_t))
-    out = np.empty((n, 3), dtype=np.float64)
-    out[:, 0] = sin_t * np.cos(phi)
-    out[:, 1] = sin_t * np.sin(phi)
-    out[:, 2] = cos_t
-    return out
+    return unit_vectors_from_uniforms(rng.random((n, 2)))
 
 
 # ---------------------------------------------------------------------------------------
@@ -150,7 +144,19 @@ PARALLEL_EPS = 1e-300
 
 @numba.njit(cache=True, inline="always")
 def hopf_eq5(rx, ry, rz, nix, niy, niz, njx, njy, njz, radius):
-    """Eq. 5 of the paper for displacement r = r_j - r_i and unit normals n_i, n_j."""
+    r"""Eq. 5 of the paper for displacement r = r_j - r_i and unit normals n_i, n_j.
+
+    Eq. 5 with :math:`k = n_i \times n_j`, :math:`c = n_i \cdot n_j`, :math:`s = (n_j \cdot r)/k^2`,
+    :math:`b = s (c n_i - n_j)`: linked iff :math:`(R^2 - b^2)(k \cdot r)^2 > k^2 (r^2/2 + b \cdot r)^2`.
+    For unit normals :math:`|c n_i - n_j|^2 = 1 - c^2 = k^2`, so with :math:`d_i = n_i \cdot r`,
+    :math:`d_j = n_j \cdot r`: :math:`b^2 = d_j^2/k^2` and :math:`b \cdot r = d_j (c d_i - d_j)/k^2`;
+    multiplied by :math:`k^2 > 0` the test reads
+
+    .. math:: (R^2 k^2 - d_j^2)(k \cdot r)^2 > \left(\tfrac12 r^2 k^2 + d_j (c d_i - d_j)\right)^2,
+
+    the form computed here: no division (issue 21: -9 % of the ring link pass), the same result
+    but for pairs within rounding of the boundary (``tests/test_geometry.py`` checks it against the
+    form with the division and against the chord-interleaving test :func:`hopf_chords`)."""
     kx = niy * njz - niz * njy
     ky = niz * njx - nix * njz
     kz = nix * njy - niy * njx
@@ -158,17 +164,12 @@ def hopf_eq5(rx, ry, rz, nix, niy, niz, njx, njy, njz, radius):
     if not (k2 > PARALLEL_EPS):
         return False
     c = nix * njx + niy * njy + niz * njz
-    s = (njx * rx + njy * ry + njz * rz) / k2
-    bx = s * (c * nix - njx)
-    by = s * (c * niy - njy)
-    bz = s * (c * niz - njz)
-    b2 = bx * bx + by * by + bz * bz
+    di = nix * rx + niy * ry + niz * rz
+    dj = njx * rx + njy * ry + njz * rz
     kr = kx * rx + ky * ry + kz * rz
     r2 = rx * rx + ry * ry + rz * rz
-    br = bx * rx + by * ry + bz * rz
-    lhs = (radius * radius - b2) * kr * kr
-    t = 0.5 * r2 + br
-    return lhs > k2 * t * t
+    t = 0.5 * r2 * k2 + dj * (c * di - dj)
+    return (radius * radius * k2 - dj * dj) * kr * kr > t * t
 
 
 @numba.njit(cache=True, inline="always")

@@ -289,7 +289,14 @@ def _link_rows_py(spos, snrm, srad, start, m, lengths, periodic, kind, radius, c
     are one contiguous run of particles.  Chunk ``ch`` covers cells ``chunk_cells[ch]..[ch+1]`` and
     writes at most ``cap[ch]`` links at ``buf[base[ch]:]``; it always returns its exact count, so a
     chunk that overflowed can be rerun with the right capacity.  ``only`` lists the chunks to run;
-    ``raw`` writes sorted positions instead of original rows (see ``_test_range``)."""
+    ``raw`` writes sorted positions instead of original rows (see ``_test_range``).
+
+    Each cell's neighbours are at most five runs of particles (the rest of its own cell with the
+    next one; three x-cells in each of the rows (dy, dz) = (1, 0), (-1, 1), (0, 1), (1, 1)), split
+    in two where a periodic x-row wraps, each with the image shift that takes it next to the cell
+    (no minimum image per pair).  A particle first collects the candidates closer than the cutoff
+    without a branch (``cand``), then runs the pair test on those: the distance test, taken by ~15 %
+    of the candidates at the ring threshold, mispredicted as a branch (issue 21: -17 % of the pass)."""
     mx, my, mz = m[0], m[1], m[2]
     nrun = only.shape[0]
     counts = np.zeros(nrun, dtype=np.int64)
@@ -298,6 +305,14 @@ def _link_rows_py(spos, snrm, srad, start, m, lengths, periodic, kind, radius, c
         base = cap[ch, 0]
         capacity = cap[ch, 1]
         cnt = 0
+        size = 256
+        cand = np.empty(size, dtype=np.int64)
+        cand_run = np.empty(size, dtype=np.int64)
+        r0 = np.empty(10, dtype=np.int64)  # the runs [r0, r1) and their image shifts
+        r1 = np.empty(10, dtype=np.int64)
+        sx = np.zeros(10)
+        sy = np.zeros(10)
+        sz = np.zeros(10)
         for c in range(chunk_cells[ch], chunk_cells[ch + 1]):
             a0 = start[c]
             a1 = start[c + 1]
@@ -306,58 +321,116 @@ def _link_rows_py(spos, snrm, srad, start, m, lengths, periodic, kind, radius, c
             cx = c % mx
             cy = row_y[c // mx]
             cz = row_z[c // mx]
-            # row (dy, dz) = (0, 0): rest of the own cell, then the cell at cx + 1
-            nxt = cx + 1
-            has_next = True
-            if nxt >= mx:
-                if periodic:
-                    nxt = 0
-                else:
-                    has_next = False
-            for a in range(a0, a1):
-                if has_next and nxt == cx + 1:
-                    cnt = _test_range(a, a + 1, start[c + 2], spos, snrm, srad, lengths, periodic, kind,
-                                      radius, cut2, order, buf, base, capacity, cnt, raw)
-                else:
-                    cnt = _test_range(a, a + 1, a1, spos, snrm, srad, lengths, periodic, kind,
-                                      radius, cut2, order, buf, base, capacity, cnt, raw)
-                    if has_next:
-                        cn = c - cx + nxt
-                        cnt = _test_range(a, start[cn], start[cn + 1], spos, snrm, srad, lengths, periodic,
-                                          kind, radius, cut2, order, buf, base, capacity, cnt, raw)
-            # rows (dy, dz) with (dz, dy) > (0, 0): (1, 0), (-1, 1), (0, 1), (1, 1)
+            # run 0: the own cell (from a + 1) and, unless the row wraps there, the next x-cell
+            r0[0] = a0
+            r1[0] = a1
+            sx[0] = 0.0
+            sy[0] = 0.0
+            sz[0] = 0.0
+            nr = 1
+            if cx + 1 < mx:
+                r1[0] = start[c + 2]
+            elif periodic and mx > 1:
+                cn = c - cx
+                r0[1] = start[cn]
+                r1[1] = start[cn + 1]
+                sx[1] = lengths[0]
+                sy[1] = 0.0
+                sz[1] = 0.0
+                nr = 2
             lo1, hi1, lo2, hi2 = _xsegments(cx, mx, periodic)
             for r in range(4):
                 dy = 1 if r == 0 else r - 2
                 dz = 0 if r == 0 else 1
                 ny = cy + dy
                 nz = cz + dz
+                shy = 0.0
+                shz = 0.0
                 if periodic:
-                    ny = ny % my
-                    nz = nz % mz
+                    if ny >= my:
+                        ny -= my
+                        shy = lengths[1]
+                    elif ny < 0:
+                        ny += my
+                        shy = -lengths[1]
+                    if nz >= mz:
+                        nz -= mz
+                        shz = lengths[2]
                 elif ny < 0 or ny >= my or nz >= mz:
                     continue
                 rowbase = row_of[ny, nz] * mx
-                b0 = start[rowbase + lo1]
-                b1 = start[rowbase + hi1 + 1]
-                for a in range(a0, a1):
-                    cnt = _test_range(a, b0, b1, spos, snrm, srad, lengths, periodic, kind, radius, cut2,
-                                      order, buf, base, capacity, cnt, raw)
-                if lo2 <= hi2:
-                    b0 = start[rowbase + lo2]
-                    b1 = start[rowbase + hi2 + 1]
-                    for a in range(a0, a1):
-                        cnt = _test_range(a, b0, b1, spos, snrm, srad, lengths, periodic, kind, radius, cut2,
-                                          order, buf, base, capacity, cnt, raw)
+                r0[nr] = start[rowbase + lo1]
+                r1[nr] = start[rowbase + hi1 + 1]
+                sx[nr] = 0.0
+                sy[nr] = shy
+                sz[nr] = shz
+                nr += 1
+                if lo2 <= hi2:  # the wrapped x-cell: mx - 1 seen from cx = 0 (-L), 0 from cx = mx - 1 (+L)
+                    r0[nr] = start[rowbase + lo2]
+                    r1[nr] = start[rowbase + hi2 + 1]
+                    sx[nr] = -lengths[0] if cx == 0 else lengths[0]
+                    sy[nr] = shy
+                    sz[nr] = shz
+                    nr += 1
+            total = 0
+            for k in range(nr):
+                total += r1[k] - r0[k]
+            if total > size:
+                size = 2 * total
+                cand = np.empty(size, dtype=np.int64)
+                cand_run = np.empty(size, dtype=np.int64)
+            for a in range(a0, a1):
+                ax = spos[a, 0]
+                ay = spos[a, 1]
+                az = spos[a, 2]
+                k = 0
+                for kk in range(nr):
+                    bx = ax - sx[kk]
+                    by = ay - sy[kk]
+                    bz = az - sz[kk]
+                    lo = a + 1 if kk == 0 else r0[kk]
+                    for b in range(lo, r1[kk]):
+                        rx = spos[b, 0] - bx
+                        ry = spos[b, 1] - by
+                        rz = spos[b, 2] - bz
+                        cand[k] = b
+                        cand_run[k] = kk
+                        k += rx * rx + ry * ry + rz * rz < cut2
+                for h in range(k):
+                    b = cand[h]
+                    kk = cand_run[h]
+                    rx = spos[b, 0] + sx[kk] - ax
+                    ry = spos[b, 1] + sy[kk] - ay
+                    rz = spos[b, 2] + sz[kk] - az
+                    if kind == KIND_RING_RADII:
+                        lim = srad[a] + srad[b]
+                        if rx * rx + ry * ry + rz * rz >= lim * lim:
+                            continue
+                    ok = _pair(kind, rx, ry, rz, snrm, a, b, srad, radius)
+                    if cnt < capacity:  # written whether linked or not: kept only if linked
+                        if raw:
+                            buf[base + cnt, 0] = a
+                            buf[base + cnt, 1] = b
+                        else:
+                            i = order[a]
+                            j = order[b]
+                            buf[base + cnt, 0] = min(i, j)
+                            buf[base + cnt, 1] = max(i, j)
+                    cnt += ok
         counts[q] = cnt
     return counts
-
 
 
 # Each kernel compiled twice (tanglenet.compiled.builds): threaded for large inputs, serial for small
 # ones (thread start-up costs more than the work below a few tens of thousands of particles).  Same
 # results either way.
 PARALLEL_MIN_N = 50_000
+
+#: Objects per chunk of the x-row pass (at least 16 chunks per thread): the chunks are also the units
+#: of the parallel cluster labelling, whose serial step merges the links between chunks - 15 % of all
+#: links with 4096 objects per chunk at N = 10^6, 3 % with 32768 (label 22.5 -> 19.6 ms there, the
+#: link pass unchanged; issue 21).
+CHUNK_OBJECTS = 1 << 15
 
 
 _cell_keys_par, _cell_keys_ser = builds(_cell_keys_py)
@@ -378,7 +451,7 @@ def _rows_links(spos, snrm, srad, start, m, lengths, periodic, kind_code, radius
     Returns the links (in chunk order), the links per chunk and the chunks' first cells."""
     ncell = int(np.prod(m))
     n = spos.shape[0]
-    nchunk = int(min(ncell, max(1, 16 * numba.get_num_threads(), n // 4096))) if n >= PARALLEL_MIN_N else 1
+    nchunk = int(min(ncell, max(1, 16 * numba.get_num_threads(), n // CHUNK_OBJECTS))) if n >= PARALLEL_MIN_N else 1
     chunk_cells = np.linspace(0, ncell, nchunk + 1).astype(np.int64)
     # capacity per chunk in proportion to its particles
     parts = np.diff(start[chunk_cells]).astype(np.float64)

@@ -28,7 +28,8 @@ import numpy as np
 from .random import resolve_entropy
 
 __all__ = ["BLOCK_SIZE", "CELL_GROUP", "CONFIGURATION_KEY", "block_random", "block_unit_vectors", "block_configuration",
-           "block_generator", "cell_configuration"]
+           "block_generator", "cell_configuration",
+           "unit_vectors_from_uniforms"]
 
 BLOCK_SIZE = 1 << 16
 """Rows per block: 65536 rows of 3 doubles (1.5 MiB) - large enough that a block's fill dwarfs the
@@ -74,15 +75,42 @@ def block_random(n: int, columns: int = 1, *, entropy: int | None, spawn_key: tu
     return out
 
 
+@numba.njit(cache=True, nogil=True)
+def _unit_vectors_kernel(u, out):
+    for p in range(u.shape[0]):
+        cos_t = 2.0 * u[p, 0] - 1.0
+        phi = 2.0 * np.pi * u[p, 1]
+        sin_t = np.sqrt(max(0.0, 1.0 - cos_t * cos_t))
+        out[p, 0] = sin_t * np.cos(phi)
+        out[p, 1] = sin_t * np.sin(phi)
+        out[p, 2] = cos_t
+
+
+def unit_vectors_from_uniforms(u: np.ndarray) -> np.ndarray:
+    r"""Unit vectors ``(n, 3)`` from uniforms ``u`` of shape ``(n, 2)``: :math:`\cos\theta = 2u_0 - 1`,
+    :math:`\phi = 2\pi u_1` (:func:`tanglenet.geometry.random_unit_vectors`).
+
+    One compiled pass without the GIL and without temporary arrays, with the arithmetic of the numpy
+    array expressions it replaces and the C library's cos and sin: bit-identical to them where
+    numpy's cos and sin are the C library's (``tests/test_draws_reproducible.py`` pins the seeded
+    normals).  Measured on 10^6 draws on this project's 2-core machine: 0.028 s against 0.056 s
+    (issue 21).  A quadrant reduction with Taylor polynomials took 0.015 s, with a smaller error
+    (2.4e-16 against 7e-16 from the exact value), but changed the seeded normals in the last bit:
+    not taken."""
+    u = np.ascontiguousarray(u, dtype=np.float64)
+    if u.ndim != 2 or u.shape[1] != 2:
+        raise ValueError(f"need uniforms of shape (n, 2), got {u.shape}")
+    out = np.empty((u.shape[0], 3), dtype=np.float64)
+    _unit_vectors_kernel(u, out)
+    return out
+
+
 def block_unit_vectors(n: int, *, entropy: int | None, spawn_key: tuple[int, ...] = (),
                        block_size: int = BLOCK_SIZE, threads: int | None = None) -> np.ndarray:
     r"""``(n, 3)`` unit vectors uniform on the sphere from :func:`block_random` (``cos theta = 2x - 1``,
     ``phi = 2 pi y``, as :func:`tanglenet.geometry.random_unit_vectors`)."""
-    u = block_random(n, 2, entropy=entropy, spawn_key=spawn_key, block_size=block_size, threads=threads)
-    cos_t = 2.0 * u[:, 0] - 1.0
-    phi = 2.0 * np.pi * u[:, 1]
-    sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t * cos_t))
-    return np.column_stack([sin_t * np.cos(phi), sin_t * np.sin(phi), cos_t])
+    return unit_vectors_from_uniforms(block_random(n, 2, entropy=entropy, spawn_key=spawn_key,
+                                                   block_size=block_size, threads=threads))
 
 
 def _threads(threads, nblocks):
