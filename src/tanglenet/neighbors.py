@@ -283,6 +283,35 @@ def _xsegments(cx, mx, periodic):
     return lo, hi, 1, 0
 
 
+@numba.njit(cache=True, inline="always")
+def _pair_tests(a, ax, ay, az, cand, cand_run, k, spos, sx, sy, sz, snrm, srad, kind, radius, order, buf,
+                base, capacity, cnt, raw):
+    """The pair test of particle a against its ``k`` candidates (``cand``, each in run ``cand_run``
+    with that run's image shift); links go to ``buf`` as in ``_test_range``.  Returns the new count."""
+    for h in range(k):
+        b = cand[h]
+        kk = cand_run[h]
+        rx = spos[b, 0] + sx[kk] - ax
+        ry = spos[b, 1] + sy[kk] - ay
+        rz = spos[b, 2] + sz[kk] - az
+        if kind == KIND_RING_RADII:
+            lim = srad[a] + srad[b]
+            if rx * rx + ry * ry + rz * rz >= lim * lim:
+                continue
+        ok = _pair(kind, rx, ry, rz, snrm, a, b, srad, radius)
+        if cnt < capacity:  # written whether linked or not: kept only if linked
+            if raw:
+                buf[base + cnt, 0] = a
+                buf[base + cnt, 1] = b
+            else:
+                i = order[a]
+                j = order[b]
+                buf[base + cnt, 0] = min(i, j)
+                buf[base + cnt, 1] = max(i, j)
+        cnt += ok
+    return cnt
+
+
 def _link_rows_py(spos, snrm, srad, start, m, lengths, periodic, kind, radius, cut2, chunk_cells, cap,
                   order, buf, only, raw, row_of, row_y, row_z):
     """Half-stencil pass in x-rows: cells sorted with x fastest, so the three x-neighbours of a cell
@@ -296,7 +325,8 @@ def _link_rows_py(spos, snrm, srad, start, m, lengths, periodic, kind, radius, c
     in two where a periodic x-row wraps, each with the image shift that takes it next to the cell
     (no minimum image per pair).  A particle first collects the candidates closer than the cutoff
     without a branch (``cand``), then runs the pair test on those: the distance test, taken by ~15 %
-    of the candidates at the ring threshold, mispredicted as a branch (issue 21: -17 % of the pass)."""
+    of the candidates at the ring threshold, mispredicted as a branch (issue 21: -17 % of the pass).
+    The particles of a cell go two at a time (a and a + 1 read each run once: -6 % more)."""
     mx, my, mz = m[0], m[1], m[2]
     nrun = only.shape[0]
     counts = np.zeros(nrun, dtype=np.int64)
@@ -308,6 +338,8 @@ def _link_rows_py(spos, snrm, srad, start, m, lengths, periodic, kind, radius, c
         size = 256
         cand = np.empty(size, dtype=np.int64)
         cand_run = np.empty(size, dtype=np.int64)
+        cand2 = np.empty(size, dtype=np.int64)
+        cand_run2 = np.empty(size, dtype=np.int64)
         r0 = np.empty(10, dtype=np.int64)  # the runs [r0, r1) and their image shifts
         r1 = np.empty(10, dtype=np.int64)
         sx = np.zeros(10)
@@ -379,44 +411,70 @@ def _link_rows_py(spos, snrm, srad, start, m, lengths, periodic, kind, radius, c
                 size = 2 * total
                 cand = np.empty(size, dtype=np.int64)
                 cand_run = np.empty(size, dtype=np.int64)
-            for a in range(a0, a1):
+                cand2 = np.empty(size, dtype=np.int64)
+                cand_run2 = np.empty(size, dtype=np.int64)
+            a = a0
+            while a < a1:
                 ax = spos[a, 0]
                 ay = spos[a, 1]
                 az = spos[a, 2]
                 k = 0
+                if a + 1 < a1:
+                    # two particles of the cell at once (each run read once for both): a and e = a + 1;
+                    # e is a's first candidate, then both scan the runs from e + 1
+                    e = a + 1
+                    ex = spos[e, 0]
+                    ey = spos[e, 1]
+                    ez = spos[e, 2]
+                    k2 = 0
+                    rx = ex - ax
+                    ry = ey - ay
+                    rz = ez - az
+                    cand[0] = e
+                    cand_run[0] = 0
+                    k += rx * rx + ry * ry + rz * rz < cut2
+                    for kk in range(nr):
+                        ox = sx[kk]
+                        oy = sy[kk]
+                        oz = sz[kk]
+                        lo = e + 1 if kk == 0 else r0[kk]
+                        for b in range(lo, r1[kk]):
+                            px = spos[b, 0] + ox
+                            py = spos[b, 1] + oy
+                            pz = spos[b, 2] + oz
+                            rx = px - ax
+                            ry = py - ay
+                            rz = pz - az
+                            cand[k] = b
+                            cand_run[k] = kk
+                            k += rx * rx + ry * ry + rz * rz < cut2
+                            rx = px - ex
+                            ry = py - ey
+                            rz = pz - ez
+                            cand2[k2] = b
+                            cand_run2[k2] = kk
+                            k2 += rx * rx + ry * ry + rz * rz < cut2
+                    cnt = _pair_tests(a, ax, ay, az, cand, cand_run, k, spos, sx, sy, sz, snrm, srad, kind,
+                                      radius, order, buf, base, capacity, cnt, raw)
+                    cnt = _pair_tests(e, ex, ey, ez, cand2, cand_run2, k2, spos, sx, sy, sz, snrm, srad, kind,
+                                      radius, order, buf, base, capacity, cnt, raw)
+                    a += 2
+                    continue
                 for kk in range(nr):
-                    bx = ax - sx[kk]
-                    by = ay - sy[kk]
-                    bz = az - sz[kk]
+                    ox = sx[kk]
+                    oy = sy[kk]
+                    oz = sz[kk]
                     lo = a + 1 if kk == 0 else r0[kk]
                     for b in range(lo, r1[kk]):
-                        rx = spos[b, 0] - bx
-                        ry = spos[b, 1] - by
-                        rz = spos[b, 2] - bz
+                        rx = spos[b, 0] + ox - ax
+                        ry = spos[b, 1] + oy - ay
+                        rz = spos[b, 2] + oz - az
                         cand[k] = b
                         cand_run[k] = kk
                         k += rx * rx + ry * ry + rz * rz < cut2
-                for h in range(k):
-                    b = cand[h]
-                    kk = cand_run[h]
-                    rx = spos[b, 0] + sx[kk] - ax
-                    ry = spos[b, 1] + sy[kk] - ay
-                    rz = spos[b, 2] + sz[kk] - az
-                    if kind == KIND_RING_RADII:
-                        lim = srad[a] + srad[b]
-                        if rx * rx + ry * ry + rz * rz >= lim * lim:
-                            continue
-                    ok = _pair(kind, rx, ry, rz, snrm, a, b, srad, radius)
-                    if cnt < capacity:  # written whether linked or not: kept only if linked
-                        if raw:
-                            buf[base + cnt, 0] = a
-                            buf[base + cnt, 1] = b
-                        else:
-                            i = order[a]
-                            j = order[b]
-                            buf[base + cnt, 0] = min(i, j)
-                            buf[base + cnt, 1] = max(i, j)
-                    cnt += ok
+                cnt = _pair_tests(a, ax, ay, az, cand, cand_run, k, spos, sx, sy, sz, snrm, srad, kind,
+                                  radius, order, buf, base, capacity, cnt, raw)
+                a += 1
         counts[q] = cnt
     return counts
 
