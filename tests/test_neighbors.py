@@ -13,7 +13,7 @@ def _config(n, length, rng):
 
 @pytest.mark.parametrize("kind", ["ring", "disk", "sphere"])
 @pytest.mark.parametrize("periodic", [False, True])
-@pytest.mark.parametrize("n, length", [(600, 4.3), (300, 2.05), (400, 2.9), (50, 7.0)])
+@pytest.mark.parametrize("n, length", [(600, 4.3), (300, 2.05), (400, 2.9), (50, 7.0), (500, 3.4)])
 def test_cell_list_equals_brute_force(kind, periodic, n, length, rng):
     pos, nrm = _config(n, length, rng)
     box = Box.cube(length, periodic=periodic)
@@ -22,6 +22,24 @@ def test_cell_list_equals_brute_force(kind, periodic, n, length, rng):
     assert fast.shape == slow.shape
     assert np.array_equal(fast, slow)
     assert np.all(fast[:, 0] < fast[:, 1])
+
+
+@pytest.mark.parametrize("kind", ["ring", "disk", "sphere", "ring_radii"])
+def test_periodic_row_pass_with_three_cells_and_wraps_on_every_axis(kind, rng):
+    """Periodic boxes of 3 x 5 x 4 and 3 x 3 x 3 cells: the x-row pass with its image-shifted runs
+    (a wrapped x-cell on both ends of a row, rows wrapped in y and z) equals brute force, on
+    configurations dense enough that many links cross every face."""
+    for lengths in ((3.3, 5.2, 4.1), (3.05, 3.9, 3.5)):
+        n = int(2.5 * np.prod(lengths))
+        pos = rng.random((n, 3)) * np.array(lengths)
+        nrm = random_unit_vectors(n, rng=rng)
+        radii = rng.uniform(0.3, 0.5, n) if kind == "ring_radii" else None
+        box = Box(lengths, periodic=True)
+        fast = sort_edges(find_links(pos, nrm, box=box, kind=kind, radius=0.5, radii=radii))
+        slow = find_links_brute_force(pos, nrm, box=box, kind=kind, radius=0.5, radii=radii)
+        crossing = np.any(np.abs(pos[slow[:, 0]] - pos[slow[:, 1]]) > 1.0, axis=1).sum()
+        assert crossing > 10
+        assert np.array_equal(fast, slow)
 
 
 def test_rectangular_box_with_origin(rng):
