@@ -266,6 +266,11 @@ def test_gallery_copies_a_finished_run_and_refuses_others(tiny_run, tmp_path):
     for name, _, _ in STAGES:
         assert f"| {name} |" in stages
     assert set(info["stage_seconds"]) == {name for name, _, _ in STAGES}
+    # the DEM runs' own wall times, whether or not the dem stage's last call resumed them
+    dem_runs = {p.parent.name for p in (out / "dem").glob("*/timing.json")}
+    assert set(info["dem_run_seconds"]) == dem_runs
+    assert all(v > 0 for v in info["dem_run_seconds"].values())
+    assert ("| DEM run |" in stages) == bool(dem_runs)
     assert not list(dest.rglob("*.pdf"))
     # the same run again: replaced in place; another run's gallery: refused without --force
     assert write_gallery(out, dest)["files"] == info["files"]

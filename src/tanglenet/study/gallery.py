@@ -20,7 +20,7 @@ from pathlib import Path
 from ..io import atomic_write_bytes, atomic_write_text, read_json, write_json
 from .reproduce import STAGES
 
-__all__ = ["GALLERY_KIND", "write_gallery", "stage_table"]
+__all__ = ["GALLERY_KIND", "write_gallery", "stage_table", "dem_time_table"]
 
 GALLERY_KIND = "tanglenet.reference-gallery"
 
@@ -61,6 +61,50 @@ def stage_table(run) -> tuple[str, dict]:
                     f"{'—' if not load else f'{float(load[0]):.1f}'} |")
     total = sum(v for v in secs.values() if v is not None)
     rows.append(f"| **all** | **{_fmt(total)}** | | |")
+    return "\n".join(rows) + "\n", secs
+
+
+def dem_time_table(run) -> tuple[str, dict]:
+    """A markdown table of the DEM runs' own wall times in ``run/dem/*/`` (``timing.json``: pour,
+    settle, shaking and snapshots summed over the run's calls; each ``lift_t*/summary.json``), and
+    ``{run folder: seconds}``; empty when the run has no DEM folders.
+
+    The ``dem`` stage's own time is that of its last call: a stage that resumed finished runs (after a
+    stop, or after the runs were computed beside the other stages) took seconds, while the runs
+    themselves took hours - this table says how long.
+
+    Examples
+    --------
+    >>> import tempfile, json, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp()); (d / "dem" / "theta20_r0" / "lift_t2.000000").mkdir(parents=True)
+    >>> _ = (d / "dem" / "theta20_r0" / "timing.json").write_text(json.dumps(
+    ...     {"calls": [{"pour_wall_s": 10.0, "settle_wall_s": 50.0, "shake_wall_s": 600.0, "snapshot_wall_s": 5.0}]}))
+    >>> _ = (d / "dem" / "theta20_r0" / "lift_t2.000000" / "summary.json").write_text(json.dumps({"t": 2.0, "wall_s": 900.0}))
+    >>> md, secs = dem_time_table(d)
+    >>> secs
+    {'theta20_r0': 1565.0}
+    """
+    rows = ["| DEM run | pour + settle | shaking | snapshots | lifts | all |", "|---|---|---|---|---|---|"]
+    secs = {}
+    for folder in sorted(p for p in Path(run, "dem").glob("*") if (p / "timing.json").exists()):
+        calls = read_json(folder / "timing.json").get("calls", [])
+
+        def total(key):
+            return sum(float(c.get(key) or 0.0) for c in calls)
+
+        settle = total("pour_wall_s") + total("settle_wall_s")
+        shake, snap = total("shake_wall_s"), total("snapshot_wall_s")
+        lifts = []
+        for summ in sorted(folder.glob("lift_t*/summary.json")):
+            d = read_json(summ)
+            lifts.append((float(d.get("t", float("nan"))), float(d.get("wall_s") or 0.0)))
+        lift_s = sum(w for _, w in lifts)
+        secs[folder.name] = settle + shake + snap + lift_s
+        lift_txt = ", ".join(f"t = {t:g} s: {_fmt(w)}" for t, w in lifts) or "—"
+        rows.append(f"| {folder.name} | {_fmt(settle)} | {_fmt(shake)} | {_fmt(snap)} | {lift_txt} | "
+                    f"{_fmt(secs[folder.name])} |")
+    if not secs:
+        return "", secs
     return "\n".join(rows) + "\n", secs
 
 
@@ -127,11 +171,16 @@ def write_gallery(run, dest, *, force: bool = False) -> dict:
             atomic_write_text(dest / name, (run / name).read_text())
             files.append(name)
     table, secs = stage_table(run)
+    dem_table, dem_secs = dem_time_table(run)
+    if dem_table:
+        table += ("\nThe DEM runs' own wall times (their `timing.json` and lift summaries; the `dem` stage's "
+                  "time above is that of its last call, which resumes runs already finished):\n\n" + dem_table)
     atomic_write_text(dest / "stages.md", f"# Stage times of the {scale} run (root entropy {entropy})\n\n" + table)
     files.append("stages.md")
     info = {"kind": GALLERY_KIND, "scale": scale, "entropy": entropy, "run": str(run),
             "tanglenet_version": man.get("tanglenet_version"),
-            "git_revision": man.get("git_revision"), "stage_seconds": secs, "files": files}
+            "git_revision": man.get("git_revision"), "stage_seconds": secs, "dem_run_seconds": dem_secs,
+            "files": files}
     write_json(old, info)
     return info
 
