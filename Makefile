@@ -41,3 +41,4 @@ gallery: $(STAMP)
 
 clean:
 	rm -rf $(VENV) build *.egg-info src/*.egg-info .pytest_cache docs/_build docs/jupyter_execute
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete  # numba's on-disk kernel caches (docs/engine.md)
