@@ -261,7 +261,11 @@ def test_gallery_copies_a_finished_run_and_refuses_others(tiny_run, tmp_path):
     assert info["scale"] == "tiny" and info["entropy"] == "12345"
     for stem in FIGURES:
         assert (dest / "figures" / f"{stem}.png").read_bytes() == (out / "figures" / f"{stem}.png").read_bytes()
-    assert (dest / "report.md").read_text() == (out / "report.md").read_text()
+    from tanglenet.study.gallery import without_pdf_links
+    report = (out / "report.md").read_text()
+    assert "([PDF](" in report  # the run's report links its PDFs; the gallery's does not (no PDFs copied)
+    assert (dest / "report.md").read_text() == without_pdf_links(report)
+    assert ".pdf" not in (dest / "report.md").read_text()
     stages = (dest / "stages.md").read_text()
     for name, _, _ in STAGES:
         assert f"| {name} |" in stages

@@ -9,18 +9,19 @@ the run's provenance (scale, root entropy, tanglenet version, git revision, what
 
 It refuses an unfinished run (a stage without its result, or no report), and a ``dest`` that holds
 another run's gallery (another scale or entropy) unless ``force``: no command overwrites a result
-it did not make.  PDFs are not copied (the PNGs are the same figures); the report's PDF links point
-into the run folder.
+it did not make.  PDFs are not copied (the PNGs are the same figures), and the copied report drops
+its links to them.
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from ..io import atomic_write_bytes, atomic_write_text, read_json, write_json
 from .reproduce import STAGES
 
-__all__ = ["GALLERY_KIND", "write_gallery", "stage_table", "dem_time_table"]
+__all__ = ["GALLERY_KIND", "write_gallery", "stage_table", "dem_time_table", "without_pdf_links"]
 
 GALLERY_KIND = "tanglenet.reference-gallery"
 
@@ -108,6 +109,20 @@ def dem_time_table(run) -> tuple[str, dict]:
     return "\n".join(rows) + "\n", secs
 
 
+_PDF_LINK = re.compile(r"[ \t]*\(\[PDF\]\([^()]*\.pdf\)\)")
+
+
+def without_pdf_links(report: str) -> str:
+    r"""The report's text without its ``([PDF](...pdf))`` links: the gallery copies the PNGs only.
+
+    >>> without_pdf_links("[a.png](figures/a.png) ([PDF](figures/a.pdf)) (b)")
+    '[a.png](figures/a.png) (b)'
+    >>> without_pdf_links("![a](figures/a.png)\n([PDF](figures/a.pdf))\n")
+    '![a](figures/a.png)\n\n'
+    """
+    return _PDF_LINK.sub("", report)
+
+
 def write_gallery(run, dest, *, force: bool = False) -> dict:
     """Copy the finished reproduce run in ``run`` into the gallery folder ``dest``.
 
@@ -168,7 +183,8 @@ def write_gallery(run, dest, *, force: bool = False) -> dict:
         files.append(str(rel))
     for name in ("report.md", "report_table.csv"):
         if (run / name).exists():
-            atomic_write_text(dest / name, (run / name).read_text())
+            text = (run / name).read_text()
+            atomic_write_text(dest / name, without_pdf_links(text) if name == "report.md" else text)
             files.append(name)
     table, secs = stage_table(run)
     dem_table, dem_secs = dem_time_table(run)
