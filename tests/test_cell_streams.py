@@ -174,3 +174,22 @@ def test_sample_configuration_draws_in_the_grid_of_its_diameter():
     ref = draw_configuration("ring", 5000, box, rng=3, streams="cells", diameter=2.0)
     assert np.array_equal(pos, ref[0]) and np.array_equal(nrm, ref[1])
     assert not np.array_equal(pos, draw_configuration("ring", 5000, box, rng=3, streams="cells")[0])
+
+
+@pytest.mark.parametrize("n,group_cells", [(3000, 50), (3000, 1 << 14), (7, 3), (0, 5)])
+def test_normals_made_in_the_placement_pass_are_the_callable_ones(n, group_cells):
+    """``unit_normals=True`` (rings, disks: ``Shape.unit_normal_draw``) gives bit for bit the centres,
+    normals and cell starts of drawing the normals with ``random_unit_vectors`` per group, on one and two
+    threads, empty groups included; shapes that draw their own orientations (C-arcs) keep the callable."""
+    box = models.box_for("ring", max(n, 7), ETA)
+    cells = cell_layout(box, 1.0, max(n, 7))
+    ref = cell_configuration(n, box.lengths, cells, random_unit_vectors, entropy=17, spawn_key=(2,),
+                             group_cells=group_cells)
+    for threads in (1, 2):
+        got = cell_configuration(n, box.lengths, cells, random_unit_vectors, entropy=17, spawn_key=(2,),
+                                 group_cells=group_cells, threads=threads, unit_normals=True)
+        assert all(np.array_equal(a, b) for a, b in zip(ref, got))
+    from tanglenet.shapes import get_shape
+    assert get_shape("ring").unit_normal_draw and get_shape("disk").unit_normal_draw
+    assert not get_shape("sphere").unit_normal_draw
+    assert not models.get_shape("carc-a-72").unit_normal_draw

@@ -4,6 +4,13 @@ tests/data/golden_draws.json holds digests (sha256 of the arrays, or the rows th
 with the code of commit c11fcf5, where models, sweep, spanning and the sweep store each drew the
 objects themselves.  Since then one function draws them (:func:`tanglenet.models.draw_configuration`);
 these must not change by a single bit for the same seed.
+
+One deliberate change since: in session 13 (issue 21) the cos and sin of the normals' azimuth became
+:func:`tanglenet.parallel_random.sincos_2pi` (IEEE arithmetic, the same bits on every platform)
+instead of the C library's, so the seeded normals of rings and disks differ from c11fcf5's in their
+last bits.  Their links and centres are pinned to c11fcf5's digests still (``sample/*/links``: the
+same edges), their normals to session 13's (``sample/*/normals``), and
+:func:`test_normals_are_the_c_library_ones_to_the_last_bits` bounds how far they moved.
 """
 
 import hashlib
@@ -36,8 +43,29 @@ def _digest(*arrays) -> str:
 def test_sample_draws_the_saved_configuration_and_links(model, n, eta, periodic):
     s = sample(model, n, eta, periodic=periodic, rng=np.random.SeedSequence(20261213, spawn_key=(1,)))
     e = s.edges[np.lexsort((s.edges[:, 1], s.edges[:, 0]))]
-    extra = [a for a in (s.positions, s.normals) if a is not None]
-    assert _digest(e, *extra) == GOLDEN[f"sample/{model}"]
+    if s.normals is None:
+        assert _digest(e, *[a for a in (s.positions,) if a is not None]) == GOLDEN[f"sample/{model}"]
+    else:
+        assert _digest(e, s.positions) == GOLDEN[f"sample/{model}/links"]  # c11fcf5's edges and centres
+        assert _digest(s.normals) == GOLDEN[f"sample/{model}/normals"]     # session 13's normals
+
+
+def test_normals_are_the_c_library_ones_to_the_last_bits():
+    """The seeded normals against those of the C library's cos and sin from the same uniforms (the
+    draw before session 13): within 8e-16 per component (the old angle 2 pi u alone was rounded by up to
+    4.4e-16), most of them differing, and all of unit length to 4e-16."""
+    from tanglenet.geometry import random_unit_vectors
+
+    u = np.random.default_rng(20261213).random((200_000, 2))
+    new = random_unit_vectors(len(u), rng=np.random.default_rng(20261213))
+    cos_t = 2.0 * u[:, 0] - 1.0
+    sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t * cos_t))
+    phi = 2.0 * np.pi * u[:, 1]
+    old = np.column_stack([sin_t * np.cos(phi), sin_t * np.sin(phi), cos_t])
+    assert np.array_equal(new[:, 2], old[:, 2])
+    assert np.abs(new - old).max() < 8e-16
+    assert 0.2 < np.mean(new[:, :2] != old[:, :2]) < 0.9
+    assert np.abs(np.linalg.norm(new, axis=1) - 1.0).max() < 4e-16
 
 
 @pytest.mark.parametrize("model,periodic", [("ring", True), ("sphere", False), ("disk", True)])

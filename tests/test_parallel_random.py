@@ -37,3 +37,30 @@ def test_bad_arguments():
         block_random(10, entropy=1, block_size=0)
     with pytest.raises(ValueError, match="n >= 0"):
         block_random(-1, entropy=1)
+
+
+def test_sincos_2pi_against_the_exact_values():
+    """cos and sin of 2 pi v by :func:`sincos_2pi` within 2e-16 of the exact values (long double
+    reference where it has 64 bits: 1e-19), exact at the quarter turns, and the sign pattern of each
+    quarter right next to its ends; the C library's cos(2 pi v) is off by up to 4.4e-16 there (the
+    rounded angle)."""
+    from tanglenet.parallel_random import sincos_2pi
+
+    assert sincos_2pi(0.0) == (1.0, 0.0)
+    assert sincos_2pi(0.25) == (0.0, 1.0)
+    assert sincos_2pi(0.5) == (-1.0, -0.0)
+    assert sincos_2pi(0.75) == (-0.0, -1.0)
+    assert sincos_2pi(1.0) == (1.0, 0.0)
+    eps = 2.0 ** -40
+    for q, (sc, ss) in enumerate([(1, 1), (-1, 1), (-1, -1), (1, -1)]):   # signs inside quarter q
+        for v in (q / 4 + eps, (q + 1) / 4 - eps, q / 4 + 0.125):
+            c, s = sincos_2pi(v)
+            assert np.sign(c) == sc and np.sign(s) == ss, (v, c, s)
+    if np.finfo(np.longdouble).nmant < 60:
+        pytest.skip("long double is not extended precision here: no exact reference")
+    v = np.random.default_rng(4).random(20_000)
+    v[:8] = [1e-300, 0.125, 0.375, 0.625, 0.875, 0.25 - 1e-17, 0.5 + 1e-16, 1 - 2.0 ** -53]
+    got = np.array([sincos_2pi(float(x)) for x in v])
+    angle = 2 * np.longdouble("3.14159265358979323846264338327950288") * v.astype(np.longdouble)
+    assert np.abs(got[:, 0] - np.cos(angle)).max() < 2e-16
+    assert np.abs(got[:, 1] - np.sin(angle)).max() < 2e-16

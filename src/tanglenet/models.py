@@ -240,7 +240,7 @@ def _cells_draw(shape: Shape, n: int, box: Box, rng, diameter: float):
         raise ValueError(f"streams='cells' draws in a box with its origin at 0, got origin {box.origin}")
     cells = cell_layout(box, shape.cutoff(diameter), n)
     return cell_configuration(n, box.lengths, cells, shape.sample_orientations, entropy=entropy, spawn_key=key,
-                              group_cells=CELL_GROUP)
+                              group_cells=CELL_GROUP, unit_normals=shape.unit_normal_draw)
 
 
 def draw_configuration(model: str | Shape, n: int, box: Box, *, rng, streams: str = "single",

@@ -18,6 +18,7 @@ configuration (every seeded result of the package before issue 21 depends on it)
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -29,7 +30,7 @@ from .random import resolve_entropy
 
 __all__ = ["BLOCK_SIZE", "CELL_GROUP", "CONFIGURATION_KEY", "block_random", "block_unit_vectors", "block_configuration",
            "block_generator", "cell_configuration",
-           "unit_vectors_from_uniforms"]
+           "sincos_2pi", "unit_vectors_from_uniforms"]
 
 BLOCK_SIZE = 1 << 16
 """Rows per block: 65536 rows of 3 doubles (1.5 MiB) - large enough that a block's fill dwarfs the
@@ -75,28 +76,78 @@ def block_random(n: int, columns: int = 1, *, entropy: int | None, spawn_key: tu
     return out
 
 
+#: Taylor coefficients of sin r / r and cos r in z = r^2 on |r| <= pi/4 (to r^17 and r^16: the first
+#: term left out is below 1e-18 there, far under half an ulp of the result).
+_SIN = tuple((-1.0) ** k / float(math.factorial(2 * k + 1)) for k in range(1, 9))
+_COS = tuple((-1.0) ** k / float(math.factorial(2 * k)) for k in range(1, 9))
+_S1, _S2, _S3, _S4, _S5, _S6, _S7, _S8 = _SIN
+_C1, _C2, _C3, _C4, _C5, _C6, _C7, _C8 = _COS
+_HALF_PI = 1.5707963267948966
+
+
+@numba.njit(cache=True, inline="always")
+def sincos_2pi(v):
+    r"""``(cos 2 pi v, sin 2 pi v)`` for ``v`` in ``[0, 1]`` by IEEE arithmetic alone (no C library).
+
+    The turn is cut into quarters exactly: ``t = 4 v`` and ``q = round(t)`` are exact, so is
+    ``t - q`` in ``[-1/2, 1/2]``; ``r = (t - q) pi / 2`` (one rounding) lies in ``[-pi/4, pi/4]``,
+    where the Taylor polynomials of sin and cos (to r^17 and r^16) are exact to well under an ulp,
+    and the quarter ``q mod 4`` swaps and signs them.  Error against the exact value: at most a few
+    1e-16 (``tests/test_draws_reproducible.py``), smaller than ``cos(2 * pi * v)`` by the C library,
+    which first rounds the angle 2 pi v (up to 4.4e-16 of error near 2 pi).  Only additions,
+    multiplications and one floor, none fused: the same bits on every platform, which the C
+    library's cos and sin do not promise (issue 21; the draw of 10^6 normals 0.016 s against 0.028 s
+    on one thread).
+
+    Examples
+    --------
+    >>> import math
+    >>> c, s = sincos_2pi(0.125)
+    >>> abs(c - math.sqrt(0.5)) < 1e-16 and abs(s - math.sqrt(0.5)) < 1e-16
+    True
+    >>> sincos_2pi(0.5)
+    (-1.0, -0.0)
+    """
+    t = 4.0 * v
+    q = np.floor(t + 0.5)
+    r = (t - q) * _HALF_PI
+    z = r * r
+    sn = r + r * z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * (_S6 + z * (_S7 + z * _S8)))))))
+    cs = 1.0 + z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * (_C6 + z * (_C7 + z * _C8)))))))
+    quarter = np.int64(q) & 3
+    odd = (quarter & 1) == 1
+    c = sn if odd else cs
+    s = cs if odd else sn
+    c = -c if (quarter == 1 or quarter == 2) else c
+    s = -s if quarter >= 2 else s
+    return c, s
+
+
+@numba.njit(cache=True, inline="always")
+def unit_vector(u0, u1):
+    r"""The unit vector of the uniforms ``(u0, u1)``: :math:`\cos\theta = 2u_0 - 1`, :math:`\phi = 2\pi u_1`."""
+    cos_t = 2.0 * u0 - 1.0
+    sin_t = np.sqrt(max(0.0, 1.0 - cos_t * cos_t))
+    c, s = sincos_2pi(u1)
+    return sin_t * c, sin_t * s, cos_t
+
+
 @numba.njit(cache=True, nogil=True)
 def _unit_vectors_kernel(u, out):
     for p in range(u.shape[0]):
-        cos_t = 2.0 * u[p, 0] - 1.0
-        phi = 2.0 * np.pi * u[p, 1]
-        sin_t = np.sqrt(max(0.0, 1.0 - cos_t * cos_t))
-        out[p, 0] = sin_t * np.cos(phi)
-        out[p, 1] = sin_t * np.sin(phi)
-        out[p, 2] = cos_t
+        out[p, 0], out[p, 1], out[p, 2] = unit_vector(u[p, 0], u[p, 1])
 
 
 def unit_vectors_from_uniforms(u: np.ndarray) -> np.ndarray:
     r"""Unit vectors ``(n, 3)`` from uniforms ``u`` of shape ``(n, 2)``: :math:`\cos\theta = 2u_0 - 1`,
     :math:`\phi = 2\pi u_1` (:func:`tanglenet.geometry.random_unit_vectors`).
 
-    One compiled pass without the GIL and without temporary arrays, with the arithmetic of the numpy
-    array expressions it replaces and the C library's cos and sin: bit-identical to them where
-    numpy's cos and sin are the C library's (``tests/test_draws_reproducible.py`` pins the seeded
-    normals).  Measured on 10^6 draws on this project's 2-core machine: 0.028 s against 0.056 s
-    (issue 21).  A quadrant reduction with Taylor polynomials took 0.015 s, with a smaller error
-    (2.4e-16 against 7e-16 from the exact value), but changed the seeded normals in the last bit:
-    not taken."""
+    One compiled pass without the GIL and without temporary arrays, cos and sin of :math:`\phi` by
+    :func:`sincos_2pi` (IEEE arithmetic only: the same bits on every platform).  Until session 13 the
+    C library's cos and sin of the rounded angle; the normals of a seed differ from those in the last
+    bit or two (``tests/test_draws_reproducible.py`` pins both the new normals and the unchanged links).
+    Measured on 10^6 draws on this project's 2-core machine: 0.016 s, against 0.028 s with the C
+    library and 0.056 s for the numpy expressions (issue 21)."""
     u = np.ascontiguousarray(u, dtype=np.float64)
     if u.ndim != 2 or u.shape[1] != 2:
         raise ValueError(f"need uniforms of shape (n, 2), got {u.shape}")
@@ -269,10 +320,51 @@ def _place_group(u, first_cell, group_cells, mx, row_y, row_z, widths, lengths, 
             out_src[q, d] = src[p, d]
 
 
+@numba.njit(cache=True, nogil=True)
+def _place_group_normals(u, first_cell, group_cells, mx, row_y, row_z, widths, lengths, out_pos, out_nrm, start,
+                         lo):
+    """:func:`_place_group` for unit normals drawn in the same pass: ``u`` holds the group's ``6 k``
+    uniforms, the ``(k, 4)`` of the cells and places first, then the ``(k, 2)`` of the normals
+    (:func:`unit_vector`) - the numbers ``random((k, 4))`` and then ``random((k, 2))`` give, so the
+    result is bit for bit that of ``_place_group`` with ``random_unit_vectors``, without the group's
+    normals as a temporary array."""
+    k = u.shape[0] // 6
+    w = 4 * k
+    cnt = np.zeros(group_cells + 1, dtype=np.int64)
+    cell = np.empty(k, dtype=np.int64)
+    for p in range(k):
+        j = np.int64(u[4 * p] * group_cells)
+        if j >= group_cells:
+            j = group_cells - 1
+        cell[p] = j
+        cnt[j + 1] += 1
+    for j in range(group_cells):
+        cnt[j + 1] += cnt[j]
+    for j in range(group_cells):
+        start[first_cell + j] = lo + cnt[j]
+    for p in range(k):
+        j = cell[p]
+        q = lo + cnt[j]
+        cnt[j] += 1
+        c = first_cell + j
+        r = c // mx
+        cc0 = c - r * mx
+        cc1 = row_y[r]
+        cc2 = row_z[r]
+        for d in range(3):
+            ci = cc0 if d == 0 else (cc1 if d == 1 else cc2)
+            x = (ci + u[4 * p + d + 1]) * widths[d]
+            if x >= lengths[d]:  # (m - 1 + u) * w rounded up to L: keep the centre inside the box
+                x = lengths[d] * (1.0 - 2.0 ** -52)
+            out_pos[q, d] = x
+        out_nrm[q, 0], out_nrm[q, 1], out_nrm[q, 2] = unit_vector(u[w + 2 * p], u[w + 2 * p + 1])
+
+
 def cell_configuration(n: int, lengths, cells: tuple[np.ndarray, np.ndarray, np.ndarray],
                        orientations: Callable[..., np.ndarray | None], *, entropy: int,
                        spawn_key: tuple[int, ...] = (), group_cells: int = CELL_GROUP,
-                       threads: int | None = None) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+                       threads: int | None = None, unit_normals: bool = False,
+                       ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
     r"""``n`` centres uniform in ``[0, L_x) x [0, L_y) x [0, L_z)``, drawn directly in cell order, and
     their orientations (``streams="cells"`` of :func:`tanglenet.models.sample`).
 
@@ -307,6 +399,10 @@ def cell_configuration(n: int, lengths, cells: tuple[np.ndarray, np.ndarray, np.
         Cells per group (fixed: part of what the draw depends on).
     threads : int, optional
         Threads of the pool (default ``numba.get_num_threads()``): the speed, never the values.
+    unit_normals : bool
+        ``orientations`` is :func:`tanglenet.geometry.random_unit_vectors` (a shape's
+        ``Shape.unit_normal_draw``): each group's normals are then made in its placement pass, from the
+        same numbers and with the same bits (``tests/test_parallel_random.py``), without calling it.
 
     Returns
     -------
@@ -360,19 +456,29 @@ def cell_configuration(n: int, lengths, cells: tuple[np.ndarray, np.ndarray, np.
     positions = np.empty((n, 3), dtype=np.float64)
     start = np.empty(ncell + 1, dtype=np.int64)
     start[-1] = n
-    probe = orientations(0, rng=block_generator(entropy, key, 0))
-    out = None if probe is None else np.empty((n, int(np.prod(np.shape(probe)[1:]))), dtype=np.float64)
-    def work(g):
-        gen = block_generator(entropy, key, g + 1)
-        k = int(counts[g])
-        u = gen.random((k, 4))
-        o = orientations(k, rng=gen)
-        if o is not None and len(o) != k:
-            raise ValueError(f"the orientation draw gave {len(o)} rows for a group of {k}")
-        src = np.zeros((k, 0)) if o is None else np.ascontiguousarray(o, dtype=np.float64).reshape(k, out.shape[1])
-        dst = out if out is not None else np.zeros((0, 0))
-        _place_group(u, int(first[g]), int(size[g]), int(m[0]), row_y, row_z, widths, lengths, src,
-                     positions, dst, start, int(lo[g]))
+    if unit_normals:
+        out = np.empty((n, 3), dtype=np.float64)
+
+        def work(g):
+            k = int(counts[g])
+            u = block_generator(entropy, key, g + 1).random(6 * k)
+            _place_group_normals(u, int(first[g]), int(size[g]), int(m[0]), row_y, row_z, widths, lengths,
+                                 positions, out, start, int(lo[g]))
+    else:
+        probe = orientations(0, rng=block_generator(entropy, key, 0))
+        out = None if probe is None else np.empty((n, int(np.prod(np.shape(probe)[1:]))), dtype=np.float64)
+
+        def work(g):
+            gen = block_generator(entropy, key, g + 1)
+            k = int(counts[g])
+            u = gen.random((k, 4))
+            o = orientations(k, rng=gen)
+            if o is not None and len(o) != k:
+                raise ValueError(f"the orientation draw gave {len(o)} rows for a group of {k}")
+            src = np.zeros((k, 0)) if o is None else np.ascontiguousarray(o, dtype=np.float64).reshape(k, out.shape[1])
+            dst = out if out is not None else np.zeros((0, 0))
+            _place_group(u, int(first[g]), int(size[g]), int(m[0]), row_y, row_z, widths, lengths, src,
+                         positions, dst, start, int(lo[g]))
 
     _each(work, range(ngroups), threads)
     return positions, out, start

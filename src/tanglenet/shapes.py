@@ -129,6 +129,19 @@ class Shape:
         """
         return random_unit_vectors(int(n), rng=rng) if self.oriented else None
 
+    @property
+    def unit_normal_draw(self) -> bool:
+        """Whether :meth:`sample_orientations` is :func:`tanglenet.geometry.random_unit_vectors` itself
+        (an oriented shape that does not override it): the cell-ordered draw then makes the normals in
+        its placement pass (``tanglenet.parallel_random.cell_configuration(unit_normals=True)``: the same bits).
+
+        Examples
+        --------
+        >>> get_shape("ring").unit_normal_draw, get_shape("sphere").unit_normal_draw
+        (True, False)
+        """
+        return bool(self.oriented) and type(self).sample_orientations is Shape.sample_orientations
+
     def half_extents(self, normals, n: int, diameter: float = 1.0) -> np.ndarray:
         """``(n, 3)`` half-extents along x, y, z: D/2 for a sphere; :math:`(D/2)\\sqrt{1 - n_a^2}` for a
         thin circle or disk with unit normal n.
