@@ -8,7 +8,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install demo test test-slow bench docs gallery clean
+.PHONY: install demo test test-slow bench docs gallery clean clean-cache
 
 install: $(STAMP)
 
@@ -39,6 +39,10 @@ gallery: $(STAMP)
 	$(VENV)/bin/tanglenet reproduce --full --out out/full
 	$(PY) -m tanglenet.study.gallery out/full docs/reference-gallery
 
-clean:
+# everything built, the virtual environment included (the next make reinstalls it)
+clean: clean-cache
 	rm -rf $(VENV) build *.egg-info src/*.egg-info .pytest_cache docs/_build docs/jupyter_execute
-	find src -name '*.nbi' -delete -o -name '*.nbc' -delete  # numba's on-disk kernel caches (docs/engine.md)
+
+# numba's on-disk kernel caches only (stale after editing a kernel that others inline: docs/engine.md)
+clean-cache:
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete
