@@ -284,51 +284,17 @@ N = 10^6 on 2 cores: 0.050 s against 0.058 s for 4096 cells and 0.054 s for 6553
 
 
 @numba.njit(cache=True, nogil=True)
-def _place_group(u, first_cell, group_cells, mx, row_y, row_z, widths, lengths, src, out_pos, out_src, start, lo):
-    """Sort the group's objects into their cells (``u[:, 0]`` picks one of the group's cells, uniformly;
-    ``u[:, 1:4]`` the place inside it) and write them at ``out_pos[lo:]``, cell by cell, with their
-    ``src`` rows (orientations) alongside; ``start[first_cell + j]`` becomes the row of cell j's first."""
-    k = u.shape[0]
-    cnt = np.zeros(group_cells + 1, dtype=np.int64)
-    cell = np.empty(k, dtype=np.int64)
-    for p in range(k):
-        j = np.int64(u[p, 0] * group_cells)
-        if j >= group_cells:
-            j = group_cells - 1
-        cell[p] = j
-        cnt[j + 1] += 1
-    for j in range(group_cells):
-        cnt[j + 1] += cnt[j]
-    for j in range(group_cells):
-        start[first_cell + j] = lo + cnt[j]
-    for p in range(k):
-        j = cell[p]
-        q = lo + cnt[j]
-        cnt[j] += 1
-        c = first_cell + j
-        r = c // mx
-        cc0 = c - r * mx
-        cc1 = row_y[r]
-        cc2 = row_z[r]
-        for d in range(3):
-            ci = cc0 if d == 0 else (cc1 if d == 1 else cc2)
-            x = (ci + u[p, d + 1]) * widths[d]
-            if x >= lengths[d]:  # (m - 1 + u) * w rounded up to L: keep the centre inside the box
-                x = lengths[d] * (1.0 - 2.0 ** -52)
-            out_pos[q, d] = x
-        for d in range(src.shape[1]):
-            out_src[q, d] = src[p, d]
+def _place_group(u, k, make_normals, first_cell, group_cells, mx, row_y, row_z, widths, lengths, src, out_pos,
+                 out_src, start, lo):
+    """Sort the group's ``k`` objects into their cells and write them at ``out_pos[lo:]``, cell by cell,
+    with their orientations alongside; ``start[first_cell + j]`` becomes the row of cell j's first.
 
-
-@numba.njit(cache=True, nogil=True)
-def _place_group_normals(u, first_cell, group_cells, mx, row_y, row_z, widths, lengths, out_pos, out_nrm, start,
-                         lo):
-    """:func:`_place_group` for unit normals drawn in the same pass: ``u`` holds the group's ``6 k``
-    uniforms, the ``(k, 4)`` of the cells and places first, then the ``(k, 2)`` of the normals
-    (:func:`unit_vector`) - the numbers ``random((k, 4))`` and then ``random((k, 2))`` give, so the
-    result is bit for bit that of ``_place_group`` with ``random_unit_vectors``, without the group's
-    normals as a temporary array."""
-    k = u.shape[0] // 6
+    ``u`` is flat: first the ``(k, 4)`` uniforms of the objects (``u[4p]`` picks one of the group's cells,
+    uniformly, ``u[4p + 1 : 4p + 4]`` the place inside it); with ``make_normals`` then the ``(k, 2)``
+    uniforms of their unit normals (:func:`unit_vector`; ``random(6 k)`` gives the numbers of
+    ``random((k, 4))`` and then ``random((k, 2))``, so the normals are bit for bit those of
+    ``random_unit_vectors`` drawn after the places, without a temporary array); otherwise the rows of
+    ``src`` are copied."""
     w = 4 * k
     cnt = np.zeros(group_cells + 1, dtype=np.int64)
     cell = np.empty(k, dtype=np.int64)
@@ -357,7 +323,11 @@ def _place_group_normals(u, first_cell, group_cells, mx, row_y, row_z, widths, l
             if x >= lengths[d]:  # (m - 1 + u) * w rounded up to L: keep the centre inside the box
                 x = lengths[d] * (1.0 - 2.0 ** -52)
             out_pos[q, d] = x
-        out_nrm[q, 0], out_nrm[q, 1], out_nrm[q, 2] = unit_vector(u[w + 2 * p], u[w + 2 * p + 1])
+        if make_normals:
+            out_src[q, 0], out_src[q, 1], out_src[q, 2] = unit_vector(u[w + 2 * p], u[w + 2 * p + 1])
+        else:
+            for d in range(src.shape[1]):
+                out_src[q, d] = src[p, d]
 
 
 def cell_configuration(n: int, lengths, cells: tuple[np.ndarray, np.ndarray, np.ndarray],
@@ -462,8 +432,8 @@ def cell_configuration(n: int, lengths, cells: tuple[np.ndarray, np.ndarray, np.
         def work(g):
             k = int(counts[g])
             u = block_generator(entropy, key, g + 1).random(6 * k)
-            _place_group_normals(u, int(first[g]), int(size[g]), int(m[0]), row_y, row_z, widths, lengths,
-                                 positions, out, start, int(lo[g]))
+            _place_group(u, k, True, int(first[g]), int(size[g]), int(m[0]), row_y, row_z, widths, lengths,
+                         np.zeros((0, 0)), positions, out, start, int(lo[g]))
     else:
         probe = orientations(0, rng=block_generator(entropy, key, 0))
         out = None if probe is None else np.empty((n, int(np.prod(np.shape(probe)[1:]))), dtype=np.float64)
@@ -471,13 +441,13 @@ def cell_configuration(n: int, lengths, cells: tuple[np.ndarray, np.ndarray, np.
         def work(g):
             gen = block_generator(entropy, key, g + 1)
             k = int(counts[g])
-            u = gen.random((k, 4))
+            u = gen.random(4 * k)
             o = orientations(k, rng=gen)
             if o is not None and len(o) != k:
                 raise ValueError(f"the orientation draw gave {len(o)} rows for a group of {k}")
             src = np.zeros((k, 0)) if o is None else np.ascontiguousarray(o, dtype=np.float64).reshape(k, out.shape[1])
             dst = out if out is not None else np.zeros((0, 0))
-            _place_group(u, int(first[g]), int(size[g]), int(m[0]), row_y, row_z, widths, lengths, src,
+            _place_group(u, k, False, int(first[g]), int(size[g]), int(m[0]), row_y, row_z, widths, lengths, src,
                          positions, dst, start, int(lo[g]))
 
     _each(work, range(ngroups), threads)
