@@ -59,6 +59,8 @@ def test_resume_after_interruption(interrupted_and_resumed):
     assert list(rb.observables["step"]) == list(ra.observables["step"])
     calls = json.loads((rb.out / "timing.json").read_text())["calls"]
     assert len(calls) == 2 and calls[1]["settle_steps"] == 0  # the second call did not pour again
+    run_dem(cfg, rb.out, progress=False)   # a finished run again: no work, no third call recorded
+    assert len(json.loads((rb.out / "timing.json").read_text())["calls"]) == 2
     for t in ("t0.020000", "t0.040000"):
         pa = pd.read_parquet(ra.out / "snapshots" / f"{t}.parquet")
         pb = pd.read_parquet(rb.out / "snapshots" / f"{t}.parquet")

@@ -811,6 +811,8 @@ class DemRun:
         if self.rank != 0 or not self.out.exists():
             return
         t = dict(self.timing)
+        if not (t.get("settle_steps") or t.get("shake_steps") or t.get("pour_wall_s")):
+            return  # a call that found every snapshot done (a rerun of a finished run): nothing to record
         natoms = self.cfg.n * self.layout.template.num_spheres
         for stage in ("settle", "shake"):
             w, s = t[f"{stage}_wall_s"], t[f"{stage}_steps"]
