@@ -93,11 +93,11 @@ def sincos_2pi(v):
     ``t - q`` in ``[-1/2, 1/2]``; ``r = (t - q) pi / 2`` (one rounding) lies in ``[-pi/4, pi/4]``,
     where the Taylor polynomials of sin and cos (to r^17 and r^16) are exact to well under an ulp,
     and the quarter ``q mod 4`` swaps and signs them.  Error against the exact value: at most a few
-    1e-16 (``tests/test_draws_reproducible.py``), smaller than ``cos(2 * pi * v)`` by the C library,
+    1e-16 (``tests/test_parallel_random.py``), smaller than ``cos(2 * pi * v)`` by the C library,
     which first rounds the angle 2 pi v (up to 4.4e-16 of error near 2 pi).  Only additions,
     multiplications and one floor, none fused: the same bits on every platform, which the C
-    library's cos and sin do not promise (issue 21; the draw of 10^6 normals 0.016 s against 0.028 s
-    on one thread).
+    library's cos and sin do not promise (issue 21; :func:`unit_vectors_from_uniforms` on 10^6 rows
+    0.015 s against 0.028 s with the C library, one thread, best of 9).
 
     Examples
     --------
@@ -146,7 +146,7 @@ def unit_vectors_from_uniforms(u: np.ndarray) -> np.ndarray:
     :func:`sincos_2pi` (IEEE arithmetic only: the same bits on every platform).  Until session 13 the
     C library's cos and sin of the rounded angle; the normals of a seed differ from those in the last
     bit or two (``tests/test_draws_reproducible.py`` pins both the new normals and the unchanged links).
-    Measured on 10^6 draws on this project's 2-core machine: 0.016 s, against 0.028 s with the C
+    Measured on 10^6 draws on this project's 2-core machine: 0.015 s, against 0.028 s with the C
     library and 0.056 s for the numpy expressions (issue 21)."""
     u = np.ascontiguousarray(u, dtype=np.float64)
     if u.ndim != 2 or u.shape[1] != 2:
@@ -372,7 +372,7 @@ def cell_configuration(n: int, lengths, cells: tuple[np.ndarray, np.ndarray, np.
     unit_normals : bool
         ``orientations`` is :func:`tanglenet.geometry.random_unit_vectors` (a shape's
         ``Shape.unit_normal_draw``): each group's normals are then made in its placement pass, from the
-        same numbers and with the same bits (``tests/test_parallel_random.py``), without calling it.
+        same numbers and with the same bits (``tests/test_cell_streams.py``), without calling it.
 
     Returns
     -------
