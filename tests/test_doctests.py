@@ -14,7 +14,7 @@ import pytest
 
 MODULES = ["tanglenet.models", "tanglenet.sweep", "tanglenet.fss", "tanglenet.stats", "tanglenet.shapes",
            "tanglenet.observables", "tanglenet.spanning", "tanglenet.ensembles", "tanglenet.experiment.evolution",
-           "tanglenet.api", "tanglenet.view", "tanglenet.experiment.api",
+           "tanglenet.api", "tanglenet.view", "tanglenet.experiment.api", "tanglenet.parallel_random",
            pytest.param("tanglenet.dem.api", marks=pytest.mark.dem)]  # the public API: every entry has an example
 
 DOCUMENTED = ["tanglenet.models", "tanglenet.sweep", "tanglenet.fss", "tanglenet.stats", "tanglenet.observables",

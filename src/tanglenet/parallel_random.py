@@ -103,7 +103,7 @@ def sincos_2pi(v):
     --------
     >>> import math
     >>> c, s = sincos_2pi(0.125)
-    >>> abs(c - math.sqrt(0.5)) < 1e-16 and abs(s - math.sqrt(0.5)) < 1e-16
+    >>> abs(c - math.sqrt(0.5)) < 2e-16 and abs(s - math.sqrt(0.5)) < 2e-16
     True
     >>> sincos_2pi(0.5)
     (-1.0, -0.0)
