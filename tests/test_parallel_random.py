@@ -39,11 +39,33 @@ def test_bad_arguments():
         block_random(-1, entropy=1)
 
 
+def _exact_cos_sin_2pi(v: float) -> tuple[float, float]:
+    """cos and sin of 2 pi v for the double v, from 40-digit decimal arithmetic (Taylor series of the
+    exact angle, pi to 50 digits): a reference independent of the platform's C library."""
+    from decimal import Decimal, localcontext
+
+    with localcontext() as ctx:
+        ctx.prec = 40
+        x = 2 * Decimal("3.14159265358979323846264338327950288419716939937510") * Decimal(v)
+        c = s = Decimal(0)
+        term = Decimal(1)   # x^k / k!
+        for k in range(120):
+            if k % 4 == 0:
+                c += term
+            elif k % 4 == 1:
+                s += term
+            elif k % 4 == 2:
+                c -= term
+            else:
+                s -= term
+            term = term * x / (k + 1)
+        return float(c), float(s)
+
+
 def test_sincos_2pi_against_the_exact_values():
-    """cos and sin of 2 pi v by :func:`sincos_2pi` within 2e-16 of the exact values (long double
-    reference where it has 64 bits: 1e-19), exact at the quarter turns, and the sign pattern of each
-    quarter right next to its ends; the C library's cos(2 pi v) is off by up to 4.4e-16 there (the
-    rounded angle)."""
+    """cos and sin of 2 pi v by :func:`sincos_2pi` within 2e-16 of the exact values (a 40-digit decimal
+    reference), exact at the quarter turns, and the sign pattern of each quarter right next to its
+    ends; the C library's cos(2 pi v) is off by up to 4.4e-16 there (the rounded angle)."""
     from tanglenet.parallel_random import sincos_2pi
 
     assert sincos_2pi(0.0) == (1.0, 0.0)
@@ -56,11 +78,11 @@ def test_sincos_2pi_against_the_exact_values():
         for v in (q / 4 + eps, (q + 1) / 4 - eps, q / 4 + 0.125):
             c, s = sincos_2pi(v)
             assert np.sign(c) == sc and np.sign(s) == ss, (v, c, s)
-    if np.finfo(np.longdouble).nmant < 60:
-        pytest.skip("long double is not extended precision here: no exact reference")
-    v = np.random.default_rng(4).random(20_000)
-    v[:8] = [1e-300, 0.125, 0.375, 0.625, 0.875, 0.25 - 1e-17, 0.5 + 1e-16, 1 - 2.0 ** -53]
+    v = np.random.default_rng(4).random(3000)
+    v[:8] = [1e-300, 0.125, 0.375, 0.625, 0.875, np.nextafter(0.25, 0.0), np.nextafter(0.5, 1.0),
+             np.nextafter(1.0, 0.0)]
     got = np.array([sincos_2pi(float(x)) for x in v])
-    angle = 2 * np.longdouble("3.14159265358979323846264338327950288") * v.astype(np.longdouble)
-    assert np.abs(got[:, 0] - np.cos(angle)).max() < 2e-16
-    assert np.abs(got[:, 1] - np.sin(angle)).max() < 2e-16
+    ref = np.array([_exact_cos_sin_2pi(float(x)) for x in v])
+    assert np.abs(got - ref).max() < 2e-16
+    libm = np.column_stack([np.cos(2 * np.pi * v), np.sin(2 * np.pi * v)])
+    assert np.abs(libm - ref).max() > 2e-16   # the reference tells the two apart

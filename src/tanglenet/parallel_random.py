@@ -78,10 +78,8 @@ def block_random(n: int, columns: int = 1, *, entropy: int | None, spawn_key: tu
 
 #: Taylor coefficients of sin r / r and cos r in z = r^2 on |r| <= pi/4 (to r^17 and r^16: the first
 #: term left out is below 1e-18 there, far under half an ulp of the result).
-_SIN = tuple((-1.0) ** k / float(math.factorial(2 * k + 1)) for k in range(1, 9))
-_COS = tuple((-1.0) ** k / float(math.factorial(2 * k)) for k in range(1, 9))
-_S1, _S2, _S3, _S4, _S5, _S6, _S7, _S8 = _SIN
-_C1, _C2, _C3, _C4, _C5, _C6, _C7, _C8 = _COS
+_S1, _S2, _S3, _S4, _S5, _S6, _S7, _S8 = ((-1.0) ** k / float(math.factorial(2 * k + 1)) for k in range(1, 9))
+_C1, _C2, _C3, _C4, _C5, _C6, _C7, _C8 = ((-1.0) ** k / float(math.factorial(2 * k)) for k in range(1, 9))
 _HALF_PI = 1.5707963267948966
 
 
