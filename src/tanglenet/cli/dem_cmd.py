@@ -204,6 +204,32 @@ def _run_side_by_side(specs, *, jobs: int | None, ranks: int, progress: bool, la
     return results
 
 
+@dem_app.command("restore")
+def restore(
+    shipped: str = typer.Argument(..., help="A shipped run: its name (a folder of tanglenet/data/dem, e.g. "
+                                                "n1400_theta20_r0) or a folder holding shipped.json."),
+    out: Path = typer.Option(..., "--out", help="New (or empty) run folder to make."),
+):
+    """Make a run folder from a shipped run, to shake on (`tanglenet dem run --out DIR --times ...`) or to
+    lift (`tanglenet dem lift DIR --time T`): each snapshot's particles from the shipped tables, at rest,
+    without contact histories (tanglenet.dem.portable; docs/dem.md, Portable states)."""
+    from ..dem.portable import restore_shipped
+    from ..dem.shipped import shipped_root
+
+    src = Path(shipped)
+    if not src.is_dir():
+        src = shipped_root() / shipped
+    if not (src / "shipped.json").is_file():
+        names = sorted(p.parent.name for p in shipped_root().glob("*/shipped.json"))
+        fail(f"no shipped run {shipped!r}: give a folder holding shipped.json or one of {', '.join(names)}")
+    try:
+        state = restore_shipped(src, out)
+    except ValueError as exc:
+        fail(str(exc))
+    times = ", ".join(f"{s['t']:g}" for s in state["snapshots"])
+    typer.echo(f"restored {src.name} into {out}: snapshots at t = {times} s (bodies tables, zero velocities)")
+
+
 @dem_app.command("lift")
 def lift(
     run_dir: Path = typer.Argument(..., help="Folder of a shaken run (`tanglenet dem run --out DIR`)."),

@@ -200,9 +200,9 @@ def _comm_cutoff(cfg: DemConfig, layout: Layout) -> float:
     return max(1.4 * cfg.ring_diameter, 2 * layout.com_radius + 1.0 + 2 * cfg.skin)
 
 
-def setup_commands(cfg: DemConfig, layout: Layout, molecule_path: Path, *, ranks: int = 1) -> list[str]:
-    """Box, atom style and the molecule template (a new run)."""
-    lo, hi = layout.box_lo, layout.box_hi
+def setup_commands(cfg: DemConfig, layout: Layout, molecule_path: Path, *, ranks: int = 1, box=None) -> list[str]:
+    """Box (the layout's, or ``box`` = (lo, hi)), atom style and the molecule template (a new run)."""
+    lo, hi = (layout.box_lo, layout.box_hi) if box is None else box
     cmds = [*accelerator_commands(cfg), "units lj", "dimension 3", "boundary f f f", "atom_style sphere",
             "atom_modify map array"]
     if ranks > 1:

@@ -462,13 +462,8 @@ class DemRun:
         if state is None or state.get("restart") is None:
             raise DemError(f"{self.out} has no completed stage to start from (no restart in state.json)")
         rel = restart or state["restart"]
-        path = self.out / rel
-        if not path.exists():
-            raise DemError(f"restart file {path} is missing")
         self._start_lammps()
-        self.cmds(self._walled(resume_commands(self.cfg, self.layout, path, shake_start=state["shake_start"],
-                                               ranks=self.ranks)))
-        self._pre = True
+        self.open_restart(self.out / rel, shake_start=state["shake_start"])
         return state
 
     def close(self) -> None:
@@ -493,7 +488,103 @@ class DemRun:
         self.cmd(f"write_restart {lammps_path(tmp)}")
         if self.rank == 0:
             os.replace(tmp, path)
+        self._write_bodies(path)
         return rel
+
+    def _write_bodies(self, restart: Path) -> None:
+        """The portable state beside ``restart`` (:mod:`tanglenet.dem.portable`): per particle its
+        centre of mass, orientation, velocity and angular velocity, for a resume without the
+        restart file (another machine, another LAMMPS build)."""
+        from .portable import bodies_path, body_states, write_bodies
+
+        m = self.layout.template.num_spheres
+        if int(self.lmp.get_natoms()) == 0:   # (a finished lift)
+            mols, sph, vel = np.zeros(0, np.int64), np.zeros((0, m, 3)), np.zeros((0, m, 3))
+        else:
+            mols, sph, vel = self.sphere_array("v")   # (collective: every rank)
+        if self.rank == 0:
+            lo, hi = self.lmp.extract_box()[:2]
+            write_bodies(bodies_path(restart), mols, body_states(self.layout.template, sph, vel), step=self.step,
+                         box=(lo, hi), num_spheres=m,
+                         source=f"tanglenet.dem.run.DemRun at step {self.step}")
+
+    def open_restart(self, restart: Path, *, shake_start: int) -> str:
+        """Start from ``restart`` (LAMMPS is started): its restart file when there is one, else the
+        bodies table beside it (:meth:`rebuild`).  Returns "restart" or "bodies"."""
+        from .portable import bodies_path
+
+        restart = Path(restart)
+        if restart.exists():
+            self.cmds(self._walled(resume_commands(self.cfg, self.layout, restart, shake_start=shake_start,
+                                                   ranks=self.ranks)))
+            self._pre = True
+            return "restart"
+        b = bodies_path(restart)
+        if not b.exists():
+            raise DemError(f"restart file {restart} is missing, and so is its portable state {b.name}")
+        self.rebuild(b, shake_start=shake_start)
+        return "bodies"
+
+    def rebuild(self, bodies_file, *, shake_start: int) -> None:
+        """Re-create a run's particles from a bodies table (:mod:`tanglenet.dem.portable`): the
+        template placed at each centre of mass and orientation, the molecule IDs and the sphere
+        velocities v + omega x r restored, the time step reset to the stored one, then every fix
+        and compute of the run.  Contact histories start from zero (the one thing not restored)."""
+        from .inputs import placement_commands, setup_commands
+        from .portable import read_bodies, sphere_positions, sphere_velocities
+
+        cfg, lay = self.cfg, self.layout
+        tpl = lay.template
+        try:
+            df, meta = read_bodies(bodies_file)
+        except ValueError as exc:
+            raise DemError(str(exc)) from None
+        if int(meta["num_spheres"]) != tpl.num_spheres:
+            raise DemError(f"{bodies_file}: {meta['num_spheres']} spheres per particle, the run's template has "
+                           f"{tpl.num_spheres}")
+        m = tpl.num_spheres
+        mol_file = self.out / "cpart.mol"
+        if not mol_file.exists():
+            self._write(atomic_write_text, mol_file, molecule_file_text(tpl))
+        com = df[["com_x", "com_y", "com_z"]].to_numpy(np.float64)
+        rot = df[["rot_x", "rot_y", "rot_z"]].to_numpy(np.float64)
+        self.cmds(setup_commands(cfg, lay, mol_file, ranks=self.ranks, box=meta["box"]))
+        self.cmds(placement_commands(com, rot, 1))
+        n = len(df)
+        if int(self.lmp.get_natoms()) != n * m:
+            raise DemError(f"rebuilding from {bodies_file}: {int(self.lmp.get_natoms())} spheres created for "
+                           f"{n} particles of {m} (a particle outside the box?)")
+        ids, mol, typ, x = self.gather()
+        want = sphere_positions(tpl, com, rot)
+        # created in table order: LAMMPS molecule k (1-based) is row k - 1, its spheres by type
+        err = float(np.abs(x - want[mol - 1, typ - 1]).max()) if n else 0.0
+        if err > 1e-9:
+            raise DemError(f"rebuilding from {bodies_file}: the spheres were placed {err:.3g} d from their stored "
+                           "positions")
+        stored_mol = df["mol"].to_numpy(np.int64)
+        for k in range(n):
+            lo_id, hi_id = int(ids[(mol == k + 1)].min()), int(ids[(mol == k + 1)].max())
+            if hi_id - lo_id + 1 != m:
+                raise DemError("rebuilding: a particle's atom IDs are not contiguous")
+            self.cmd(f"set atom {lo_id}*{hi_id} mol {int(stored_mol[k])}")
+        omega = df[["omega_x", "omega_y", "omega_z"]].to_numpy(np.float64)
+        vel = sphere_velocities(want, com, df[["v_x", "v_y", "v_z"]].to_numpy(np.float64), omega)[mol - 1, typ - 1]
+        # each sphere also spins with its body (fix rigid/small counts the spheres' own angular
+        # momentum: with zero spin it would set the body up with another angular velocity)
+        spin = omega[mol - 1]
+        if self.ranks == 1 and n:
+            import ctypes
+
+            for name, vals in (("v", vel), ("omega", spin)):
+                flat = np.zeros((int(ids.max()), 3))
+                flat[ids - 1] = vals
+                self.lmp.scatter_atoms(name, 1, 3, (ctypes.c_double * flat.size)(*flat.ravel()))
+        elif n:
+            for i, v, w in zip(ids, vel, spin):   # (several ranks: one command per sphere)
+                self.cmd(f"set atom {int(i)} vx {v[0]!r} vy {v[1]!r} vz {v[2]!r} omega {w[0]!r} {w[1]!r} {w[2]!r}")
+        self.cmd(f"reset_timestep {int(meta['step'])}")
+        self.cmds(self._walled(interaction_commands(cfg, lay, shake_start=shake_start)))
+        self._pre = True
 
     def _dump(self, step: int) -> None:
         if not self.cfg.dump:
@@ -745,14 +836,10 @@ class DemRun:
                 if bar is not None:
                     bar.close()
             elif state.get("stage") == "settling":   # killed while settling: go on from its checkpoint
-                self.cmds(self._walled(resume_commands(cfg, self.layout, self.out / state["restart"],
-                                                       shake_start=NEVER, ranks=self.ranks)))
-                self._pre = True
+                self.open_restart(self.out / state["restart"], shake_start=NEVER)
                 state = self._settled(self._settle(state, None))
             else:
-                self.cmds(self._walled(resume_commands(cfg, self.layout, self.out / state["restart"],
-                                                       shake_start=state["shake_start"], ranks=self.ranks)))
-                self._pre = True
+                self.open_restart(self.out / state["restart"], shake_start=state["shake_start"])
             state = self._shake(state)
         finally:
             self._write_timing()
