@@ -242,3 +242,20 @@ def test_cli_dem_restore(tmp_path, capsys):
     assert main(["dem", "restore", "n9_theta1", "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
     assert "no shipped run 'n9_theta1'" in err and "n4000_theta20_r0" in err
+
+
+def test_restore_upto_keeps_the_earlier_snapshots(tmp_path, capsys):
+    """`--upto 2` keeps t <= 2 s (state, tables, observables rows); before the first snapshot is an error."""
+    from tanglenet.cli.main import main
+
+    out = tmp_path / "r"
+    assert main(["dem", "restore", "n500_theta98_r0", "--out", str(out), "--upto", "2"]) == 0
+    state = json.loads((out / "state.json").read_text())
+    assert [s["t"] for s in state["snapshots"]] == [0.0, 0.5, 1.0, 2.0]
+    assert state["restart"] == "restart/t2.000000.restart"
+    assert sorted(p.name for p in (out / "snapshots").iterdir())[-1] == "t2.000000.parquet"
+    assert len(list((out / "networks").iterdir())) == 4
+    assert pd.read_csv(out / "observables.csv").t.tolist() == [0.0, 0.5, 1.0, 2.0]
+    capsys.readouterr()
+    assert main(["dem", "restore", "n500_theta98_r0", "--out", str(tmp_path / "e"), "--upto", "-1"]) == 2
+    assert "upto = -1.0 s lies before the first snapshot" in capsys.readouterr().err

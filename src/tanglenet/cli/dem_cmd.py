@@ -209,6 +209,8 @@ def restore(
     shipped: str = typer.Argument(..., help="A shipped run: its name (a folder of tanglenet/data/dem, e.g. "
                                                 "n1400_theta20_r0) or a folder holding shipped.json."),
     out: Path = typer.Option(..., "--out", help="New (or empty) run folder to make."),
+    upto: Optional[float] = typer.Option(None, "--upto", help="Only the snapshots at t <= this (s), to shake on "
+                                                               "from there; default all."),
 ):
     """Make a run folder from a shipped run, to shake on (`tanglenet dem run --out DIR --times ...`) or to
     lift (`tanglenet dem lift DIR --time T`): each snapshot's particles from the shipped tables, at rest,
@@ -223,7 +225,7 @@ def restore(
         names = sorted(p.parent.name for p in shipped_root().glob("*/shipped.json"))
         fail(f"no shipped run {shipped!r}: give a folder holding shipped.json or one of {', '.join(names)}")
     try:
-        state = restore_shipped(src, out)
+        state = restore_shipped(src, out, upto=upto)
     except ValueError as exc:
         fail(str(exc))
     times = ", ".join(f"{s['t']:g}" for s in state["snapshots"])

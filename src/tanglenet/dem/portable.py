@@ -188,11 +188,13 @@ def read_bodies(path) -> tuple[pd.DataFrame, dict]:
     return df, meta
 
 
-def restore_shipped(shipped, out, *, layout=None) -> dict:
+def restore_shipped(shipped, out, *, upto: float | None = None, layout=None) -> dict:
     """Make a run folder ``out`` from the shipped run ``shipped`` that ``tanglenet dem run`` can shake
     on and ``tanglenet dem lift`` can lift: its manifest (with ``restored_from``), state, observables
     and tables, and for every snapshot a bodies table with zero velocities in place of the restart
-    (:func:`bodies_from_snapshot`).  ``out`` must not exist or be empty.  Returns the new state."""
+    (:func:`bodies_from_snapshot`).  With ``upto`` only the snapshots at t <= ``upto`` s (to shake
+    on from there: a run resumes from its last snapshot).  ``out`` must not exist or be empty.
+    Returns the new state."""
     from .config import stored_config
     from .inputs import build_layout, molecule_file_text
     from ..io import atomic_write_text
@@ -205,6 +207,12 @@ def restore_shipped(shipped, out, *, layout=None) -> dict:
     info = read_json(shipped / "shipped.json")
     manifest = read_json(shipped / "manifest.json")
     state = read_json(shipped / "state.json")
+    snapshots = state.get("snapshots", [])
+    if upto is not None:
+        snapshots = [s for s in snapshots if s["t"] <= upto + 1e-9]
+        if not snapshots:
+            raise ValueError(f"upto = {upto!r} s lies before the first snapshot of {shipped.name} "
+                             f"(t = {state['snapshots'][0]['t'] if state.get('snapshots') else 'none'})")
     cfg = stored_config(manifest["params"])
     if layout is None:
         height = (manifest.get("layout") or {}).get("container", {}).get("height")
@@ -212,15 +220,19 @@ def restore_shipped(shipped, out, *, layout=None) -> dict:
     tpl = layout.template
     out.mkdir(parents=True, exist_ok=True)
     for sub in ("snapshots", "networks"):
-        shutil.copytree(shipped / sub, out / sub)
-    shutil.copy2(shipped / "observables.csv", out / "observables.csv")
+        (out / sub).mkdir()
+        for s in snapshots:
+            shutil.copy2(shipped / sub / f"t{s['t']:.6f}.parquet", out / sub / f"t{s['t']:.6f}.parquet")
+    obs = pd.read_csv(shipped / "observables.csv")
+    keep = np.isin(np.round(obs["t"].to_numpy(), 9), [round(s["t"], 9) for s in snapshots])
+    write_table(out / "observables.csv", obs[keep])
     manifest["restored_from"] = {"shipped": shipped.name, "shipped_info": info,
                                  "rule": "tanglenet.dem.portable.restore_shipped: bodies from the snapshot tables, "
                                          "zero velocities, no contact histories"}
     write_json(out / "manifest.json", manifest)
     atomic_write_text(out / "cpart.mol", molecule_file_text(tpl))
     snaps = []
-    for s in state.get("snapshots", []):
+    for s in snapshots:
         name = f"t{s['t']:.6f}"
         table = pd.read_parquet(shipped / "snapshots" / f"{name}.parquet")
         rel = f"restart/{name}.restart"
