@@ -18,7 +18,7 @@ from .inputs import build_layout, check_stiffness
 from .lift import LiftConfig, LiftResult, lift_clusters
 from .run import DemResult, run_dem
 
-__all__ = ["run", "lift"]
+__all__ = ["run", "lift", "restore"]
 
 
 def run(out, *, theta: float = 72.0, n: int = 500, times=(0.0, 1.0, 2.0, 4.0, 8.0), seed: int | None = None,
@@ -138,3 +138,42 @@ def lift(out, *, time: float | None = None, speed: float = 0.5, gap: float = 1.1
         raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
     import_lammps()
     return lift_clusters(out, t=time, config=cfg, progress=progress, threads=threads)
+
+
+def restore(shipped, out, *, upto: float | None = None) -> dict:
+    """A run folder made from a shipped run, to shake on or lift: ``tanglenet dem restore``.
+
+    :func:`tanglenet.dem.portable.restore_shipped` does it: each snapshot's particles from the
+    shipped tables (ring centre, normal, centre of mass), at rest, without contact histories
+    (docs/dem.md, Portable states).  Needs no LAMMPS; :func:`run` (with later times) and
+    :func:`lift` then do.
+
+    Parameters
+    ----------
+    shipped : str or path
+        A shipped run's name (a folder of ``tanglenet/data/dem``, e.g. ``"n1400_theta20_r0"``) or folder.
+    out : path
+        The new (or empty) run folder.
+    upto : float, optional
+        Only the snapshots at t <= ``upto`` s (to shake on from there).
+
+    Returns
+    -------
+    dict
+        The new folder's state (``snapshots``: t, step, restart for each).
+
+    Examples
+    --------
+    >>> import tempfile, tanglenet as tn
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     state = tn.dem.restore("n4000_theta20_r0", d + "/n4000", upto=1.0)
+    >>> [s["t"] for s in state["snapshots"]]
+    [0.0, 0.5, 1.0]
+    """
+    from .portable import restore_shipped
+    from .shipped import shipped_root
+
+    src = Path(shipped)
+    if not src.is_dir():
+        src = shipped_root() / str(shipped)
+    return restore_shipped(src, out, upto=upto)
