@@ -9,14 +9,16 @@ one, which is checked) and then shaken to t = 0.5 and 1 s three ways:
   snapshots if the run is deterministic on this machine);
 * ``bodies``: from the t = 0 bodies table with the restart file removed (positions and velocities
   kept, contact histories reset);
-* ``shipped``: from the shipped t = 0 tables alone (``restore_shipped``: zero velocities as well).
+* ``shipped``: from the shipped t = 0 tables alone (``restore_shipped``: zero velocities as well);
+* ``perturbed`` (the control): from the restart, contact histories kept, with one particle moved by
+  10^-10 d: how far two trajectories of the same packing part by chaos alone.
 
 And one shaken state: the shipped t = 2 s snapshot restored (zero velocities) and shaken to 4 s
 (``shipped_t2``), against the shipped t = 4 s.  The differences are compared with the seed-to-seed
 scatter of the four shipped seeds at t = 0.5 and 1 s.  Writes
 validation/results/dem_portable_continuation.json.  About 30 min on one core (N = 500).
 
-    python validation/dem_portable_continuation.py [--work DIR]
+    python validation/dem_portable_continuation.py [--work DIR] [--cases restart,bodies,...]
 """
 
 import argparse
@@ -53,52 +55,44 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--work", type=Path, default=Path("results/dem_portable_continuation"))
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "dem_portable_continuation.json")
+    ap.add_argument("--cases", default="restart,bodies,shipped,perturbed,shipped_t2",
+                    help="which continuations (comma-separated); results of others already in --out are kept")
     args = ap.parse_args()
+    cases = args.cases.split(",")
     src = shipped_root() / RUN
     cfg = stored_config(read_json(src / "manifest.json")["params"])
     work = args.work
     work.mkdir(parents=True, exist_ok=True)
-    result = {"run": RUN, "cases": {}}
+    result = read_json(args.out) if args.out.exists() else {"run": RUN, "cases": {}}
     t0 = time.perf_counter()
     base = work / "base"
-    run_dem(cfg.replace(times=(0.0,)), base, progress=False)
+    if not (base / "state.json").exists():
+        run_dem(cfg.replace(times=(0.0,)), base, progress=False)
+        result["pour_settle_wall_s"] = time.perf_counter() - t0
     result["t0_rerun_max_abs_diff"] = same_snapshot(base, src, 0.0)
-    result["pour_settle_wall_s"] = time.perf_counter() - t0
-    for case in ("restart", "bodies", "shipped"):
+    for case in [c for c in ("restart", "bodies", "shipped", "perturbed") if c in cases]:
         f = work / case
         shutil.rmtree(f, ignore_errors=True)
         if case == "shipped":
-            restore_shipped(src, f)
-            state = read_json(f / "state.json")   # keep t = 0 only: later times would not be shaken again
-            state["snapshots"] = state["snapshots"][:1]
-            state["restart"] = state["snapshots"][0]["restart"]
-            write_json(f / "state.json", state)
-            obs = pd.read_csv(f / "observables.csv")
-            obs[np.isclose(obs.t, 0.0)].to_csv(f / "observables.csv", index=False)
+            restore_shipped(src, f, upto=0.0)
         else:
             shutil.copytree(base, f)
             if case == "bodies":
                 for p in (f / "restart").glob("*.restart"):
                     p.unlink()
         t1 = time.perf_counter()
-        run_dem(cfg.replace(times=(0.0, 0.5, 1.0)), f, progress=False)
+        if case == "perturbed":
+            perturbed_run(cfg.replace(times=(0.0, 0.5, 1.0)), f)
+        else:
+            run_dem(cfg.replace(times=(0.0, 0.5, 1.0)), f, progress=False)
         result["cases"][case] = {"wall_s": time.perf_counter() - t1, **rows(f, (0.5, 1.0)),
                                  "max_abs_diff_vs_shipped": {f"{t:g}": same_snapshot(f, src, t) for t in (0.5, 1.0)}}
         write_json(args.out, result)
-    f = work / "shipped_t2"
-    shutil.rmtree(f, ignore_errors=True)
-    restore_shipped(src, f)
-    state = read_json(f / "state.json")
-    keep = [s for s in state["snapshots"] if s["t"] <= 2.0]
-    state.update(snapshots=keep, restart=keep[-1]["restart"])
-    write_json(f / "state.json", state)
-    obs = pd.read_csv(f / "observables.csv")
-    obs[obs.t <= 2.0].to_csv(f / "observables.csv", index=False)
-    t1 = time.perf_counter()
-    run_dem(cfg.replace(times=(0.0, 0.5, 1.0, 2.0, 4.0)), f, progress=False)
-    result["cases"]["shipped_t2"] = {"wall_s": time.perf_counter() - t1, **rows(f, (4.0,))}
+    if "shipped_t2" in cases:
+        shipped_t2(cfg, src, work, result)
     result["shipped"] = rows(src, (0.5, 1.0, 4.0))
     seeds = [rows(shipped_root() / f"n500_theta20_r{r}", (0.5, 1.0)) for r in range(4)]
+    result["seeds"] = seeds
     result["seed_sd"] = {t: {k: float(np.std([s[t][k] for s in seeds], ddof=1)) for k in OBS} for t in ("0.5", "1")}
     write_json(args.out, result)
     for case, d in result["cases"].items():
@@ -106,6 +100,31 @@ def main():
             ref = result["shipped"][t]
             print(f"{case:>10} t={t:>3}: " + "  ".join(f"{k} {d[t][k]:.4g} (shipped {ref[k]:.4g})" for k in OBS))
     print("seed sd:", result["seed_sd"])
+
+
+def perturbed_run(cfg, folder):
+    """``run_dem`` from the folder's restart with one particle (molecule 1) moved by 1e-10 d in x
+    right after the restart is read (contact histories kept)."""
+    from tanglenet.dem.run import DemRun
+
+    class Perturbed(DemRun):
+        def open_restart(self, restart, *, shake_start):
+            how = super().open_restart(restart, shake_start=shake_start)
+            self.cmds(["group nudge molecule 1", "displace_atoms nudge move 1e-10 0 0 units box",
+                       "group nudge delete"])
+            self._pre = True
+            return how
+
+    Perturbed(cfg, folder, progress=False).run()
+
+
+def shipped_t2(cfg, src, work, result):
+    f = work / "shipped_t2"
+    shutil.rmtree(f, ignore_errors=True)
+    restore_shipped(src, f, upto=2.0)
+    t1 = time.perf_counter()
+    run_dem(cfg.replace(times=(0.0, 0.5, 1.0, 2.0, 4.0)), f, progress=False)
+    result["cases"]["shipped_t2"] = {"wall_s": time.perf_counter() - t1, **rows(f, (4.0,))}
 
 
 if __name__ == "__main__":
