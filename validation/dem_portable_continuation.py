@@ -104,13 +104,14 @@ def main():
 
 def perturbed_run(cfg, folder):
     """``run_dem`` from the folder's restart with one particle (molecule 1) moved by 1e-10 d in x
-    right after the restart is read (contact histories kept)."""
+    right after the restart is read and set up (contact histories kept)."""
     from tanglenet.dem.run import DemRun
 
     class Perturbed(DemRun):
         def open_restart(self, restart, *, shake_start):
             how = super().open_restart(restart, shake_start=shake_start)
-            self.cmds(["group nudge molecule 1", "displace_atoms nudge move 1e-10 0 0 units box",
+            # (LAMMPS refuses displace_atoms right after read_restart: a setup first)
+            self.cmds(["run 0 post no", "group nudge molecule 1", "displace_atoms nudge move 1e-10 0 0 units box",
                        "group nudge delete"])
             self._pre = True
             return how
