@@ -191,6 +191,11 @@ def test_run_and_lift_resume_from_bodies_alone(shaken8, tmp_path):
     done = lift_clusters(work, progress=False)
     assert sum(done.summary["cluster_sizes"]) == 8
     assert sorted(pd.read_parquet(done.out / "members.parquet").particle) == list(range(8))
+    # the clusters of a lift of the same snapshot in one go (with its restarts; 8 particles: not chaotic)
+    whole = shutil.copytree(out, tmp_path / "whole")
+    res = run_dem(cfg.replace(times=(0.0, 0.02, 0.04)), whole, progress=False)
+    assert res.observables.iloc[-1].S1 == row.S1
+    assert lift_clusters(whole, t=0.04, progress=False).summary["cluster_sizes"] == done.summary["cluster_sizes"]
 
 
 @pytest.mark.dem
@@ -259,3 +264,41 @@ def test_restore_upto_keeps_the_earlier_snapshots(tmp_path, capsys):
     capsys.readouterr()
     assert main(["dem", "restore", "n500_theta98_r0", "--out", str(tmp_path / "e"), "--upto", "-1"]) == 2
     assert "upto = -1.0 s lies before the first snapshot" in capsys.readouterr().err
+
+
+@pytest.mark.dem
+@pytest.mark.parametrize("without_restarts", [False, True])
+def test_a_lift_killed_mid_pull_resumes_that_pull(shaken8, tmp_path, monkeypatch, without_restarts):
+    """With a pull checkpoint at every check, a lift killed right after the first one resumes the same
+    pull (same hook, steps counted on), from its restart or, with the restarts removed, from its bodies
+    table; the clusters are those of a lift in one go (8 particles: not chaotic at this size)."""
+    from tanglenet.dem.lift import _Lift, lift_clusters
+    from tanglenet.dem.run import Interrupted
+
+    out, _ = shaken8
+    monkeypatch.setattr(_Lift, "pull_checkpoint_s", 0.0)
+    whole = lift_clusters(shutil.copytree(out, tmp_path / "whole"), progress=False)
+    work = shutil.copytree(out, tmp_path / "cut")
+    original = _Lift._pull_checkpoint
+
+    def cut(self, pull, max_rise, *, wall_s):
+        original(self, pull, max_rise, wall_s=wall_s)
+        raise Interrupted("killed after a pull checkpoint (test)")
+
+    monkeypatch.setattr(_Lift, "_pull_checkpoint", cut)
+    with pytest.raises(Interrupted):
+        lift_clusters(work, progress=False)
+    monkeypatch.setattr(_Lift, "_pull_checkpoint", original)
+    state = json.loads((work / "lift_t0.020000" / "lift_state.json").read_text())
+    pull = state["pull"]
+    assert pull["checks"] >= 1 and pull["steps"] > 0 and pull["physical"] and pull["restart"].endswith("_pull.restart")
+    assert bodies_path(work / pull["restart"]).exists()
+    if without_restarts:
+        for p in (work / "restart").glob("*.restart"):
+            p.unlink()
+    done = lift_clusters(work, progress=False)
+    assert sum(done.summary["cluster_sizes"]) == 8
+    assert done.summary["cluster_sizes"] == whole.summary["cluster_sizes"]
+    first = done.clusters.iloc[len(state["clusters"])]
+    assert first.hook_mol == pull["hook_mol"] and first.steps > pull["steps"]
+    assert "pull" not in json.loads((work / "lift_t0.020000" / "lift_state.json").read_text())

@@ -217,23 +217,31 @@ def setup_commands(cfg: DemConfig, layout: Layout, molecule_path: Path, *, ranks
     return cmds
 
 
-def _variables(cfg: DemConfig, shake_start: int) -> list[str]:
+def _variables(cfg: DemConfig, shake_start: int, frozen_z: float | None = None) -> list[str]:
     a, w = cfg.amplitude, cfg.angular_frequency
-    return [f"variable shake_start equal {int(shake_start)}",
-            f"variable zw equal (step>=v_shake_start)*{_g(a)}*sin({_g(w)}*(step-v_shake_start)*dt)"]
+    zw = (f"(step>=v_shake_start)*{_g(a)}*sin({_g(w)}*(step-v_shake_start)*dt)" if frozen_z is None
+          else _g(frozen_z))
+    return [f"variable shake_start equal {int(shake_start)}", f"variable zw equal {zw}"]
 
 
-def interaction_commands(cfg: DemConfig, layout: Layout, *, shake_start: int = NEVER) -> list[str]:
-    """Contacts, walls, rigid bodies, gravity and the computes: for a new run and after a restart."""
+def interaction_commands(cfg: DemConfig, layout: Layout, *, shake_start: int = NEVER,
+                         frozen_z: float | None = None) -> list[str]:
+    """Contacts, walls, rigid bodies, gravity and the computes: for a new run and after a restart.
+    With ``frozen_z`` the container stands at that height (a lift, set up without a restart): the
+    region is made there, not moving.  (A moving region made afresh starts from zero displacement:
+    moved to the lift's height it would jump there in one step, a wall velocity of the jump over
+    dt, ~10^3 d/tau; after a restart the fix's stored region state prevents that.)"""
     f = layout.funnel
     cmds = [
         *contact_commands(cfg, layout),
         f"neighbor {_g(cfg.skin)} bin",
         "neigh_modify delay 0 every 1 check yes exclude molecule/intra all",
         f"comm_modify vel yes cutoff {_g(_comm_cutoff(cfg, layout))}",
-        *_variables(cfg, shake_start),
-        f"region cont cone z 0 0 {_g(f.bottom_radius)} {_g(f.top_radius)} 0 {_g(f.height)} "
-        "side in open 2 move NULL NULL v_zw units box",
+        *_variables(cfg, shake_start, frozen_z),
+        (f"region cont cone z 0 0 {_g(f.bottom_radius)} {_g(f.top_radius)} 0 {_g(f.height)} "
+         "side in open 2 move NULL NULL v_zw units box") if frozen_z is None else
+        (f"region cont cone z 0 0 {_g(f.bottom_radius)} {_g(f.top_radius)} {_g(frozen_z)} {_g(f.height + frozen_z)} "
+         "side in open 2 units box"),
         "fix rigid all rigid/small molecule",
         "fix grav all gravity 1.0 vector 0 0 -1",
         f"fix wall all wall/gran/region {wall_fix_args(cfg, layout)} region cont",
@@ -361,7 +369,8 @@ def shake_start_commands(cfg: DemConfig, step: int) -> list[str]:
     return _variables(cfg, step)[:1]
 
 
-def near_wall_commands(cmds: list[str], layout: Layout, wall_shell: float | None) -> list[str]:
+def near_wall_commands(cmds: list[str], layout: Layout, wall_shell: float | None,
+                       frozen_z: float | None = None) -> list[str]:
     """``cmds`` (the output of :func:`interaction_commands`, possibly after a restart's lines) with
     the funnel wall fix acting on a group ``walled`` instead of ``all`` (same fix ID and style: its
     wall contact history still comes back from a restart), ``walled`` = all at first, and with
@@ -383,6 +392,10 @@ def near_wall_commands(cmds: list[str], layout: Layout, wall_shell: float | None
         if rlo <= 0.0 or wall_shell >= f.height:
             raise ValueError(f"wall_shell = {wall_shell!r} d does not fit in the funnel (floor radius "
                              f"{f.bottom_radius:.3g} d, height {f.height:.3g} d); use wall_shell=None")
-        out.insert(k[0], f"region near_wall cone z 0 0 {_g(rlo)} {_g(rhi)} {_g(wall_shell)} {_g(f.height)} "
-                         "side out move NULL NULL v_zw units box")
+        if frozen_z is None:
+            out.insert(k[0], f"region near_wall cone z 0 0 {_g(rlo)} {_g(rhi)} {_g(wall_shell)} {_g(f.height)} "
+                             "side out move NULL NULL v_zw units box")
+        else:   # (the container standing still: see interaction_commands)
+            out.insert(k[0], f"region near_wall cone z 0 0 {_g(rlo)} {_g(rhi)} {_g(wall_shell + frozen_z)} "
+                             f"{_g(f.height + frozen_z)} side out units box")
     return out

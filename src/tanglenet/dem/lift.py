@@ -21,7 +21,10 @@ Outputs go to ``<run>/lift_t<seconds>/``: ``clusters.csv`` (one row per cluster 
 ``members.parquet`` (cluster, particle, mol, ring centre and normal at completion),
 ``edges.parquet`` (cluster, i, j: lifted links, rows of the snapshot table), ``lift_state.json``
 (the commit point), ``summary.json`` and a restart after each completed cluster, so a killed lift
-resumes after the last completed cluster.
+resumes after the last completed cluster.  A long pull (the giant cluster of a deep packing: hours)
+also writes a restart every :attr:`_Lift.pull_checkpoint_s` of wall time (plain mode), named in
+``lift_state.json`` under ``pull``: a lift killed in it resumes the same pull there, with the same
+hook, steps and completion checks so far.
 
 Efficient mode (``LiftConfig(mode="efficient")``).  The only waiting in the lift is the initial
 relax, which already ends on kinetic energy (per particle below ``settle_ke``); completion is the
@@ -317,6 +320,8 @@ class _Pull:
     its freeze counters."""
     hook_mol: int
     steps: int = 0
+    checks: int = 0          # completion checks so far (the rise bound counts them)
+    wall_s: float = 0.0      # wall time of this pull before a resume
     ref: np.ndarray | None = None
     ref_mols: np.ndarray | None = None
     f_ref: np.ndarray | None = None
@@ -324,6 +329,9 @@ class _Pull:
 
 
 class _Lift:
+    #: a pull writes a restart (and its bodies table) this often (s of wall time; plain mode)
+    pull_checkpoint_s = 600.0
+
     def __init__(self, out, t: float | None, cfg: LiftConfig, progress: bool, stop_after: int | None):
         self.run = DemRun.from_folder(out, progress=False)
         self.run.wall_shell = cfg.wall_shell
@@ -352,6 +360,7 @@ class _Lift:
         self._moving = False
         self._spilled: list = []                     # (mol, spheres) spilled and not yet recorded
         self.box_growths = 0
+        self.pull_checkpoints = 0                    # pull checkpoints written by this process
         # the lift's state and tables (lift_state.json, clusters.csv rows, members and edges per
         # cluster), loaded or started by :meth:`lift`
         self.ls: dict | None = None
@@ -373,7 +382,7 @@ class _Lift:
         """Start LAMMPS from ``restart_rel`` with the container frozen; with ``relax``, first let the
         shaken packing come to rest (the settling criterion of the run).  Returns the relax steps."""
         r = self.run
-        r.attach(restart_rel)
+        r.attach(restart_rel, frozen_z=self.zf)
         r.cmd(f"variable zw equal {self.zf!r}")   # the container stays where shaking left it
         r._pre = True
         steps = self._relax() if relax else 0
@@ -590,7 +599,8 @@ class _Lift:
                 acc.append(df[df.cluster < len(self.rows)])
         if not ls["done"]:
             fresh = ls["restart"] is None
-            relax_steps = self._setup(ls["restart"] or self.snap["restart"], relax=fresh)
+            start = (ls.get("pull") or {}).get("restart") or ls["restart"] or self.snap["restart"]
+            relax_steps = self._setup(start, relax=fresh and not ls.get("pull"))
             if fresh:
                 ls["relax_steps"] = relax_steps
                 self._record_spilled()   # (thrown out while settling)
@@ -652,7 +662,25 @@ class _Lift:
         mols, sph = state[0], state[1]
         hook = int(np.argmax(sph[..., 2].max(axis=1)))
         pull = _Pull(hook_mol=int(mols[hook]))
-        if len(mols) == 1:
+        resumed = self.ls.get("pull")
+        if resumed:   # a pull checkpointed half-way (:meth:`_pull_checkpoint`): the same hook, on from there
+            pull = _Pull(hook_mol=int(resumed["hook_mol"]), steps=int(resumed["steps"]),
+                         checks=int(resumed["checks"]), wall_s=float(resumed["wall_s"]))
+            if pull.hook_mol not in set(mols.tolist()):
+                raise DemError(f"lift_state.json resumes a pull of particle mol {pull.hook_mol}, which is not in the "
+                               "packing")
+            self._set_hook(pull.hook_mol, len(mols))
+            # the rise bound: this config's max_rise if it sets one, else the physical bound the pull began with
+            # (or, if that pull ran under a max_rise, the physical bound of the hook's starting height now)
+            rise = cfg.max_rise
+            if rise is None:
+                rise = float(resumed["max_rise"])
+                if not resumed.get("physical", True):
+                    hi = int(np.searchsorted(mols, pull.hook_mol))
+                    rise = ((len(mols) + 10) * (self._p.ring_diameter + self._p.sphere_diameter)
+                            + float(sph[hi, :, 2].max()) - self.zf)
+            mols, sph, lifted, hook_i = self._pull(pull, rise)
+        elif len(mols) == 1:
             # the last particle comes up alone; no need to pull it (and LAMMPS must keep a
             # rigid-body fix while pair and wall styles hold a pointer to one)
             lifted, hook_i = np.array([0]), 0
@@ -669,10 +697,12 @@ class _Lift:
                            "margin was too small; lift again with mode='plain' or a larger freeze_distance")
         pull.counts["num_frozen_end"] = len(self._frozen)
         k = len(self.ls["clusters"])
-        row, mem, edg = self._record(k, mols, sph, lifted, hook_i, pull.steps, time.perf_counter() - t0)
+        row, mem, edg = self._record(k, mols, sph, lifted, hook_i, pull.steps,
+                                     pull.wall_s + time.perf_counter() - t0)
         row.update(pull.counts, spilled=False)
         self._release(mols[lifted])
         self._append(row, mem, edg)
+        self.ls.pop("pull", None)
         self.ls["restart"] = r._restart(f"lift_{snapshot_name(self.t)}_{k:05d}")
         self.ls["done"] = int(r.lmp.get_natoms()) == 0
         self._commit()
@@ -704,10 +734,13 @@ class _Lift:
         particles frozen, whether to thaw some: :meth:`_watch_frozen`); returns (mol ids, sphere
         positions, lifted rows, hook row) at completion."""
         p, cfg = self._p, self.cfg
-        for _ in range(int(math.ceil(max_rise / cfg.check_every))):
+        t_last = time.perf_counter()
+        t_start = t_last
+        for _ in range(max(0, int(math.ceil(max_rise / cfg.check_every)) - pull.checks)):
             self._run(p.check)
             self._record_spilled()
             pull.steps += p.check
+            pull.checks += 1
             state = self._gather(cfg.efficient, forces=bool(len(self._frozen)))
             mols, sph = state[0], state[1]
             hook_i = int(np.searchsorted(mols, pull.hook_mol))  # mols are sorted
@@ -717,6 +750,10 @@ class _Lift:
                 return mols, sph, lifted, hook_i
             if len(self._frozen):
                 self._watch_frozen(pull, state, hook_i)
+            elif not cfg.efficient and time.perf_counter() - t_last >= self.pull_checkpoint_s:
+                now = time.perf_counter()
+                self._pull_checkpoint(pull, max_rise, wall_s=pull.wall_s + now - t_start)
+                t_last = now
         if cfg.max_rise is None:
             raise DemError(f"the hooked particle rose {max_rise:.6g} d, more than the length of every particle left "
                            "in a chain, without lifting a complete cluster: something holds the cluster (a fault); "
@@ -724,6 +761,18 @@ class _Lift:
         raise DemError(f"the hooked particle rose max_rise = {cfg.max_rise} d without lifting a complete cluster "
                        "(a large cluster hangs as a long chain: resume with a larger max_rise, `tanglenet dem lift "
                        "--max-rise`, or none; the completed clusters are kept)")
+
+    def _pull_checkpoint(self, pull: "_Pull", max_rise: float, *, wall_s: float) -> None:
+        """Commit a pull half-way (plain mode): a restart of this moment (replaced each time) and,
+        in ``lift_state.json`` under ``pull``, the hook, steps, checks and wall time so far and the
+        rise bound; a resumed lift goes on with this pull (:meth:`_lift_one`)."""
+        rel = self.run._restart(f"lift_{snapshot_name(self.t)}_pull")
+        self.ls["pull"] = {"hook_mol": int(pull.hook_mol), "steps": int(pull.steps), "checks": int(pull.checks),
+                           "wall_s": float(wall_s), "max_rise": float(max_rise),
+                           "physical": self.cfg.max_rise is None, "restart": rel}
+        self._commit()
+        self.run._pre = True
+        self.pull_checkpoints += 1
 
     def _watch_frozen(self, pull: "_Pull", state, hook_i: int) -> None:
         """Unfreeze before anything that moves gets near a frozen particle, and as soon as the force

@@ -376,8 +376,8 @@ class DemRun:
     #: a stretch of :meth:`advance` assumes no sphere gets faster than this times the fastest now
     speed_factor = 2.0
 
-    def _walled(self, cmds: list[str]) -> list[str]:
-        return near_wall_commands(cmds, self.layout, self.wall_shell)
+    def _walled(self, cmds: list[str], frozen_z: float | None = None) -> list[str]:
+        return near_wall_commands(cmds, self.layout, self.wall_shell, frozen_z)
 
     def wall_distance(self, x) -> tuple[np.ndarray, np.ndarray]:
         """(distance of each sphere centre ``x`` (..., 3) from the funnel wall, floor or side (d),
@@ -455,15 +455,16 @@ class DemRun:
         manifest = read_manifest(out)
         return cls(stored_config(manifest["params"]), out, **kwargs)
 
-    def attach(self, restart: str | None = None) -> dict:
+    def attach(self, restart: str | None = None, *, frozen_z: float | None = None) -> dict:
         """Start LAMMPS from a restart of this folder (default: the last one in state.json), with
-        every fix and compute of the run; returns the state."""
+        every fix and compute of the run (``frozen_z``: the container stands at that height, when the
+        state is rebuilt from a bodies table); returns the state."""
         state = read_state(self.out)
         if state is None or state.get("restart") is None:
             raise DemError(f"{self.out} has no completed stage to start from (no restart in state.json)")
         rel = restart or state["restart"]
         self._start_lammps()
-        self.open_restart(self.out / rel, shake_start=state["shake_start"])
+        self.open_restart(self.out / rel, shake_start=state["shake_start"], frozen_z=frozen_z)
         return state
 
     def close(self) -> None:
@@ -508,9 +509,10 @@ class DemRun:
                          box=(lo, hi), num_spheres=m,
                          source=f"tanglenet.dem.run.DemRun at step {self.step}")
 
-    def open_restart(self, restart: Path, *, shake_start: int) -> str:
+    def open_restart(self, restart: Path, *, shake_start: int, frozen_z: float | None = None) -> str:
         """Start from ``restart`` (LAMMPS is started): its restart file when there is one, else the
-        bodies table beside it (:meth:`rebuild`).  Returns "restart" or "bodies"."""
+        bodies table beside it (:meth:`rebuild`; ``frozen_z``: the container stands there, a lift).
+        Returns "restart" or "bodies"."""
         from .portable import bodies_path
 
         restart = Path(restart)
@@ -522,10 +524,10 @@ class DemRun:
         b = bodies_path(restart)
         if not b.exists():
             raise DemError(f"restart file {restart} is missing, and so is its portable state {b.name}")
-        self.rebuild(b, shake_start=shake_start)
+        self.rebuild(b, shake_start=shake_start, frozen_z=frozen_z)
         return "bodies"
 
-    def rebuild(self, bodies_file, *, shake_start: int) -> None:
+    def rebuild(self, bodies_file, *, shake_start: int, frozen_z: float | None = None) -> None:
         """Re-create a run's particles from a bodies table (:mod:`tanglenet.dem.portable`): the
         template placed at each centre of mass and orientation, the molecule IDs and the sphere
         velocities v + omega x r restored, the time step reset to the stored one, then every fix
@@ -583,7 +585,7 @@ class DemRun:
             for i, v, w in zip(ids, vel, spin):   # (several ranks: one command per sphere)
                 self.cmd(f"set atom {int(i)} vx {v[0]!r} vy {v[1]!r} vz {v[2]!r} omega {w[0]!r} {w[1]!r} {w[2]!r}")
         self.cmd(f"reset_timestep {int(meta['step'])}")
-        self.cmds(self._walled(interaction_commands(cfg, lay, shake_start=shake_start)))
+        self.cmds(self._walled(interaction_commands(cfg, lay, shake_start=shake_start, frozen_z=frozen_z), frozen_z))
         self._pre = True
 
     def _dump(self, step: int) -> None:
