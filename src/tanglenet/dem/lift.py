@@ -360,7 +360,6 @@ class _Lift:
         self._moving = False
         self._spilled: list = []                     # (mol, spheres) spilled and not yet recorded
         self.box_growths = 0
-        self.pull_checkpoints = 0                    # pull checkpoints written by this process
         # the lift's state and tables (lift_state.json, clusters.csv rows, members and edges per
         # cluster), loaded or started by :meth:`lift`
         self.ls: dict | None = None
@@ -772,7 +771,6 @@ class _Lift:
                            "physical": self.cfg.max_rise is None, "restart": rel}
         self._commit()
         self.run._pre = True
-        self.pull_checkpoints += 1
 
     def _watch_frozen(self, pull: "_Pull", state, hook_i: int) -> None:
         """Unfreeze before anything that moves gets near a frozen particle, and as soon as the force
