@@ -13,8 +13,10 @@ from ..dem.config import DemConfig, load_config, replica_configs
 from ..dem.engine import LammpsMissing, import_lammps, lammps_info, mpiexec_path
 from ..dem.inputs import build_layout, check_stiffness
 from ..dem.lift import LiftConfig, lift_clusters
+from ..dem.portable import restore_shipped
 from ..dem.run import (DemError, check_batch_folder, check_estimate, check_run_folder, format_estimate, run_dem,
                        run_estimate)
+from ..dem.shipped import shipped_root
 from ..dem.worker import run_workers
 from ..io import read_json
 from ..random import resolve_entropy
@@ -215,9 +217,6 @@ def restore(
     """Make a run folder from a shipped run, to shake on (`tanglenet dem run --out DIR --times ...`) or to
     lift (`tanglenet dem lift DIR --time T`): each snapshot's particles from the shipped tables, at rest,
     without contact histories (tanglenet.dem.portable; docs/dem.md, Portable states)."""
-    from ..dem.portable import restore_shipped
-    from ..dem.shipped import shipped_root
-
     src = Path(shipped)
     if not src.is_dir():
         src = shipped_root() / shipped

@@ -16,7 +16,9 @@ from .config import DemConfig, load_config
 from .engine import import_lammps
 from .inputs import build_layout, check_stiffness
 from .lift import LiftConfig, LiftResult, lift_clusters
+from .portable import restore_shipped
 from .run import DemResult, run_dem
+from .shipped import shipped_root
 
 __all__ = ["run", "lift", "restore"]
 
@@ -170,9 +172,6 @@ def restore(shipped, out, *, upto: float | None = None) -> dict:
     >>> [s["t"] for s in state["snapshots"]]
     [0.0, 0.5, 1.0]
     """
-    from .portable import restore_shipped
-    from .shipped import shipped_root
-
     src = Path(shipped)
     if not src.is_dir():
         src = shipped_root() / str(shipped)

@@ -33,8 +33,11 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy.spatial.transform import Rotation
 
-from ..io import read_json, write_json, write_table
+from ..io import atomic_write_text, read_json, write_json, write_table
+from .config import stored_config
+from .inputs import build_layout, molecule_file_text
 from .particles import CParticle, opening_directions
 
 __all__ = ["BODY_COLUMNS", "bodies_path", "body_states", "bodies_from_snapshot", "sphere_positions",
@@ -58,8 +61,6 @@ def _body_frame(template: CParticle) -> np.ndarray:
 
 
 def _rotation(rotvecs):
-    from scipy.spatial.transform import Rotation
-
     return Rotation.from_rotvec(np.array(rotvecs, dtype=np.float64, copy=True).reshape(-1, 3))
 
 
@@ -72,8 +73,6 @@ def body_states(template: CParticle, spheres, velocities=None) -> dict:
     centre of mass (equal sphere masses), exact for a rigid motion.  A particle whose spheres do not
     form the template (a fit residual above 1e-6 d) is an error naming it.
     """
-    from scipy.spatial.transform import Rotation
-
     x = np.asarray(spheres, dtype=np.float64)
     m = template.num_spheres
     if x.ndim != 3 or x.shape[1:] != (m, 3):
@@ -132,8 +131,6 @@ def bodies_from_snapshot(table: pd.DataFrame, template: CParticle) -> pd.DataFra
     ``nx ny nz``, centre of mass ``com_*``): the opening direction u is the in-plane direction of
     centre - centre of mass (:func:`~tanglenet.dem.particles.opening_directions`), and the rotation
     takes the template's frame (opening +x, normal +z) to (u, n x u, n)."""
-    from scipy.spatial.transform import Rotation
-
     c = table[["x", "y", "z"]].to_numpy(np.float64)
     n = table[["nx", "ny", "nz"]].to_numpy(np.float64)
     com = table[["com_x", "com_y", "com_z"]].to_numpy(np.float64)
@@ -195,10 +192,6 @@ def restore_shipped(shipped, out, *, upto: float | None = None, layout=None) -> 
     (:func:`bodies_from_snapshot`).  With ``upto`` only the snapshots at t <= ``upto`` s (to shake
     on from there: a run resumes from its last snapshot).  ``out`` must not exist or be empty.
     Returns the new state."""
-    from .config import stored_config
-    from .inputs import build_layout, molecule_file_text
-    from ..io import atomic_write_text
-
     shipped, out = Path(shipped), Path(out)
     if not (shipped / "shipped.json").is_file():
         raise ValueError(f"{shipped} is not a shipped run folder (no shipped.json)")

@@ -23,6 +23,7 @@ killed run resumes from the last restart it names (``run_dem`` again with the sa
 
 from __future__ import annotations
 
+import ctypes
 import math
 import os
 import re
@@ -45,6 +46,7 @@ from .inputs import (NEVER, Layout, build_layout, contact_commands, interaction_
                      near_wall_commands, placement_commands, pour_commands, resume_commands, sequential_pour,
                      setup_commands, shake_start_commands, wall_fix_args, check_stiffness, lammps_path)
 from .particles import opening_directions, ring_frames
+from .portable import bodies_path, body_states, read_bodies, sphere_positions, sphere_velocities, write_bodies
 
 __all__ = ["DemError", "DemResult", "DemRun", "run_dem", "lammps_seeds", "snapshot_name", "read_state",
            "in_container_network", "snapshot_packing", "particle_volume", "DEM_KIND", "check_run_folder",
@@ -496,8 +498,6 @@ class DemRun:
         """The portable state beside ``restart`` (:mod:`tanglenet.dem.portable`): per particle its
         centre of mass, orientation, velocity and angular velocity, for a resume without the
         restart file (another machine, another LAMMPS build)."""
-        from .portable import bodies_path, body_states, write_bodies
-
         m = self.layout.template.num_spheres
         if int(self.lmp.get_natoms()) == 0:   # (a finished lift)
             mols, sph, vel = np.zeros(0, np.int64), np.zeros((0, m, 3)), np.zeros((0, m, 3))
@@ -513,8 +513,6 @@ class DemRun:
         """Start from ``restart`` (LAMMPS is started): its restart file when there is one, else the
         bodies table beside it (:meth:`rebuild`; ``frozen_z``: the container stands there, a lift).
         Returns "restart" or "bodies"."""
-        from .portable import bodies_path
-
         restart = Path(restart)
         if restart.exists():
             self.cmds(self._walled(resume_commands(self.cfg, self.layout, restart, shake_start=shake_start,
@@ -532,9 +530,6 @@ class DemRun:
         template placed at each centre of mass and orientation, the molecule IDs and the sphere
         velocities v + omega x r restored, the time step reset to the stored one, then every fix
         and compute of the run.  Contact histories start from zero (the one thing not restored)."""
-        from .inputs import placement_commands, setup_commands
-        from .portable import read_bodies, sphere_positions, sphere_velocities
-
         cfg, lay = self.cfg, self.layout
         tpl = lay.template
         try:
@@ -575,8 +570,6 @@ class DemRun:
         # momentum: with zero spin it would set the body up with another angular velocity)
         spin = omega[mol - 1]
         if self.ranks == 1 and n:
-            import ctypes
-
             for name, vals in (("v", vel), ("omega", spin)):
                 flat = np.zeros((int(ids.max()), 3))
                 flat[ids - 1] = vals
