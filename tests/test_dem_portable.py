@@ -302,3 +302,20 @@ def test_a_lift_killed_mid_pull_resumes_that_pull(shaken8, tmp_path, monkeypatch
     first = done.clusters.iloc[len(state["clusters"])]
     assert first.hook_mol == pull["hook_mol"] and first.steps > pull["steps"]
     assert "pull" not in json.loads((work / "lift_t0.020000" / "lift_state.json").read_text())
+
+
+@pytest.mark.dem
+def test_a_lift_refuses_a_run_folder_another_process_writes(shaken8, tmp_path):
+    """Two lifts of one folder would write one lift_state.json: the second stops with a clear error
+    (the folder lock of `dem run`), and the folder's files are left as they were."""
+    from tanglenet.dem import DemError
+    from tanglenet.dem.lift import lift_clusters
+    from tanglenet.io import folder_lock
+
+    out, _ = shaken8
+    work = shutil.copytree(out, tmp_path / "run")
+    before = (work / "state.json").read_bytes()
+    with folder_lock(work):
+        with pytest.raises(DemError, match="being written by another process"):
+            lift_clusters(work, progress=False)
+    assert not (work / "lift_t0.020000").exists() and (work / "state.json").read_bytes() == before

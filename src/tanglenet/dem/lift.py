@@ -81,7 +81,7 @@ from types import SimpleNamespace
 import numpy as np
 import pandas as pd
 
-from ..io import canonical_json, read_json, write_json, write_table
+from ..io import FolderBusy, canonical_json, folder_lock, read_json, write_json, write_table
 from ..progress import progress_bar
 from .particles import ring_frames
 from .run import DemError, DemRun, Interrupted, in_container_network, read_state, snapshot_name
@@ -869,4 +869,8 @@ def lift_clusters(out, *, t: float | None = None, config: LiftConfig | None = No
     job = _Lift(out, t, config or LiftConfig(), progress, stop_after)
     if threads is not None:
         job.run.cfg = job.run.cfg.replace(accelerator="omp" if threads > 1 else None, threads=int(threads))
-    return job.lift()
+    try:   # one writer per run folder: a second lift (or a run) of the same folder stops here
+        with folder_lock(job.out):
+            return job.lift()
+    except FolderBusy as exc:
+        raise DemError(str(exc)) from None
