@@ -12,6 +12,7 @@ import shutil
 import numpy as np
 import pandas as pd
 import pytest
+from test_dem_lift import _lammps  # (skips without the tanglenet[dem] extra, as every DEM test does)
 
 from tanglenet.dem.particles import build_c_particle, opening_directions, ring_frames
 from tanglenet.dem.portable import (bodies_from_snapshot, bodies_path, body_states, read_bodies, restore_shipped,
@@ -111,15 +112,6 @@ def test_read_bodies_bad_files(tmp_path):
 
 
 # --------------------------------------------------------------------------------- LAMMPS
-def _lammps():
-    from tanglenet.dem.engine import LammpsMissing, import_lammps
-
-    try:
-        import_lammps()
-    except LammpsMissing as exc:  # pragma: no cover
-        pytest.skip(f"LAMMPS is not installed ({exc})")
-
-
 @pytest.fixture(scope="module")
 def shaken8(tmp_path_factory):
     """A poured, shaken run of 8 particles (t = 0, 0.02 s), as in test_dem_lift."""

@@ -16,7 +16,6 @@ from ..dem.lift import LiftConfig, lift_clusters
 from ..dem.portable import restore_shipped
 from ..dem.run import (DemError, check_batch_folder, check_estimate, check_run_folder, format_estimate, run_dem,
                        run_estimate)
-from ..dem.shipped import shipped_root
 from ..dem.worker import run_workers
 from ..io import read_json
 from ..random import resolve_entropy
@@ -217,18 +216,12 @@ def restore(
     """Make a run folder from a shipped run, to shake on (`tanglenet dem run --out DIR --times ...`) or to
     lift (`tanglenet dem lift DIR --time T`): each snapshot's particles from the shipped tables, at rest,
     without contact histories (tanglenet.dem.portable; docs/dem.md, Portable states)."""
-    src = Path(shipped)
-    if not src.is_dir():
-        src = shipped_root() / shipped
-    if not (src / "shipped.json").is_file():
-        names = sorted(p.parent.name for p in shipped_root().glob("*/shipped.json"))
-        fail(f"no shipped run {shipped!r}: give a folder holding shipped.json or one of {', '.join(names)}")
     try:
-        state = restore_shipped(src, out, upto=upto)
+        state = restore_shipped(shipped, out, upto=upto)
     except ValueError as exc:
         fail(str(exc))
     times = ", ".join(f"{s['t']:g}" for s in state["snapshots"])
-    typer.echo(f"restored {src.name} into {out}: snapshots at t = {times} s (bodies tables, zero velocities)")
+    typer.echo(f"restored {Path(shipped).name} into {out}: snapshots at t = {times} s (bodies tables, zero velocities)")
 
 
 @dem_app.command("lift")

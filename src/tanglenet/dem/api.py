@@ -18,7 +18,6 @@ from .inputs import build_layout, check_stiffness
 from .lift import LiftConfig, LiftResult, lift_clusters
 from .portable import restore_shipped
 from .run import DemResult, run_dem
-from .shipped import shipped_root
 
 __all__ = ["run", "lift", "restore"]
 
@@ -172,7 +171,4 @@ def restore(shipped, out, *, upto: float | None = None) -> dict:
     >>> [s["t"] for s in state["snapshots"]]
     [0.0, 0.5, 1.0]
     """
-    src = Path(shipped)
-    if not src.is_dir():
-        src = shipped_root() / str(shipped)
-    return restore_shipped(src, out, upto=upto)
+    return restore_shipped(shipped, out, upto=upto)

@@ -224,6 +224,12 @@ def _variables(cfg: DemConfig, shake_start: int, frozen_z: float | None = None) 
     return [f"variable shake_start equal {int(shake_start)}", f"variable zw equal {zw}"]
 
 
+def _region_motion(frozen_z: float | None) -> tuple[float, str]:
+    """(bottom height, ``move`` keyword) of a container region: moving with ``v_zw`` (shaking), or
+    standing at ``frozen_z`` (see :func:`interaction_commands`)."""
+    return (0.0, " move NULL NULL v_zw") if frozen_z is None else (float(frozen_z), "")
+
+
 def interaction_commands(cfg: DemConfig, layout: Layout, *, shake_start: int = NEVER,
                          frozen_z: float | None = None) -> list[str]:
     """Contacts, walls, rigid bodies, gravity and the computes: for a new run and after a restart.
@@ -232,16 +238,15 @@ def interaction_commands(cfg: DemConfig, layout: Layout, *, shake_start: int = N
     moved to the lift's height it would jump there in one step, a wall velocity of the jump over
     dt, ~10^3 d/tau; after a restart the fix's stored region state prevents that.)"""
     f = layout.funnel
+    z0, move = _region_motion(frozen_z)
     cmds = [
         *contact_commands(cfg, layout),
         f"neighbor {_g(cfg.skin)} bin",
         "neigh_modify delay 0 every 1 check yes exclude molecule/intra all",
         f"comm_modify vel yes cutoff {_g(_comm_cutoff(cfg, layout))}",
         *_variables(cfg, shake_start, frozen_z),
-        (f"region cont cone z 0 0 {_g(f.bottom_radius)} {_g(f.top_radius)} 0 {_g(f.height)} "
-         "side in open 2 move NULL NULL v_zw units box") if frozen_z is None else
-        (f"region cont cone z 0 0 {_g(f.bottom_radius)} {_g(f.top_radius)} {_g(frozen_z)} {_g(f.height + frozen_z)} "
-         "side in open 2 units box"),
+        f"region cont cone z 0 0 {_g(f.bottom_radius)} {_g(f.top_radius)} {_g(z0)} {_g(f.height + z0)} "
+        f"side in open 2{move} units box",
         "fix rigid all rigid/small molecule",
         "fix grav all gravity 1.0 vector 0 0 -1",
         f"fix wall all wall/gran/region {wall_fix_args(cfg, layout)} region cont",
@@ -392,10 +397,7 @@ def near_wall_commands(cmds: list[str], layout: Layout, wall_shell: float | None
         if rlo <= 0.0 or wall_shell >= f.height:
             raise ValueError(f"wall_shell = {wall_shell!r} d does not fit in the funnel (floor radius "
                              f"{f.bottom_radius:.3g} d, height {f.height:.3g} d); use wall_shell=None")
-        if frozen_z is None:
-            out.insert(k[0], f"region near_wall cone z 0 0 {_g(rlo)} {_g(rhi)} {_g(wall_shell)} {_g(f.height)} "
-                             "side out move NULL NULL v_zw units box")
-        else:   # (the container standing still: see interaction_commands)
-            out.insert(k[0], f"region near_wall cone z 0 0 {_g(rlo)} {_g(rhi)} {_g(wall_shell + frozen_z)} "
-                             f"{_g(f.height + frozen_z)} side out units box")
+        z0, move = _region_motion(frozen_z)
+        out.insert(k[0], f"region near_wall cone z 0 0 {_g(rlo)} {_g(rhi)} {_g(wall_shell + z0)} {_g(f.height + z0)} "
+                         f"side out{move} units box")
     return out

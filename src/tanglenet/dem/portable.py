@@ -39,6 +39,7 @@ from ..io import atomic_write_text, read_json, write_json, write_table
 from .config import stored_config
 from .inputs import build_layout, molecule_file_text
 from .particles import CParticle, opening_directions
+from .shipped import shipped_root
 
 __all__ = ["BODY_COLUMNS", "bodies_path", "body_states", "bodies_from_snapshot", "sphere_positions",
            "sphere_velocities", "write_bodies", "read_bodies", "restore_shipped"]
@@ -186,13 +187,21 @@ def read_bodies(path) -> tuple[pd.DataFrame, dict]:
 
 
 def restore_shipped(shipped, out, *, upto: float | None = None, layout=None) -> dict:
-    """Make a run folder ``out`` from the shipped run ``shipped`` that ``tanglenet dem run`` can shake
+    """Make a run folder ``out`` from the shipped run ``shipped`` (its folder, or the name of one of the
+    package's: ``"n1400_theta20_r0"``) that ``tanglenet dem run`` can shake
     on and ``tanglenet dem lift`` can lift: its manifest (with ``restored_from``), state, observables
     and tables, and for every snapshot a bodies table with zero velocities in place of the restart
     (:func:`bodies_from_snapshot`).  With ``upto`` only the snapshots at t <= ``upto`` s (to shake
     on from there: a run resumes from its last snapshot).  ``out`` must not exist or be empty.
     Returns the new state."""
-    shipped, out = Path(shipped), Path(out)
+    name, out = shipped, Path(out)
+    shipped = Path(shipped)
+    if not shipped.is_dir():   # a name: one of the package's shipped runs
+        shipped = shipped_root() / str(name)
+        if not (shipped / "shipped.json").is_file():
+            names = sorted(p.parent.name for p in shipped_root().glob("*/shipped.json"))
+            raise ValueError(f"no shipped run {str(name)!r}: give a folder holding shipped.json or one of "
+                             + ", ".join(names))
     if not (shipped / "shipped.json").is_file():
         raise ValueError(f"{shipped} is not a shipped run folder (no shipped.json)")
     if out.exists() and any(out.iterdir()):

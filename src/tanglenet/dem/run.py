@@ -559,11 +559,13 @@ class DemRun:
             raise DemError(f"rebuilding from {bodies_file}: the spheres were placed {err:.3g} d from their stored "
                            "positions")
         stored_mol = df["mol"].to_numpy(np.int64)
-        for k in range(n):
-            lo_id, hi_id = int(ids[(mol == k + 1)].min()), int(ids[(mol == k + 1)].max())
-            if hi_id - lo_id + 1 != m:
-                raise DemError("rebuilding: a particle's atom IDs are not contiguous")
-            self.cmd(f"set atom {lo_id}*{hi_id} mol {int(stored_mol[k])}")
+        lo_ids = np.full(n, np.iinfo(np.int64).max)
+        hi_ids = np.zeros(n, dtype=np.int64)
+        np.minimum.at(lo_ids, mol - 1, ids)
+        np.maximum.at(hi_ids, mol - 1, ids)
+        if np.any(hi_ids - lo_ids + 1 != m):
+            raise DemError("rebuilding: a particle's atom IDs are not contiguous")
+        self.cmds(f"set atom {int(a)}*{int(b)} mol {int(c)}" for a, b, c in zip(lo_ids, hi_ids, stored_mol))
         omega = df[["omega_x", "omega_y", "omega_z"]].to_numpy(np.float64)
         vel = sphere_velocities(want, com, df[["v_x", "v_y", "v_z"]].to_numpy(np.float64), omega)[mol - 1, typ - 1]
         # each sphere also spins with its body (fix rigid/small counts the spheres' own angular
