@@ -37,6 +37,59 @@ def test_cluster_shape_and_eccentricity():
     assert hook_eccentricity(3, [], 0) == 0
 
 
+def _lift_in_progress(tmp_path, *, pull: bool):
+    """A run folder of 6 particles whose lift at t = 0.5 s has lifted clusters of 2 and 1 and, with
+    ``pull``, committed a pull half-way: hook mol 4 rising at 1.5 d/tau with mol 5 below it (rising at
+    1.2), mol 6 at rest.  Files only, as a lift writes them."""
+    from tanglenet.dem.portable import write_bodies
+    from tanglenet.io import write_json
+
+    run = tmp_path / "run"
+    (run / "snapshots").mkdir(parents=True)
+    pd.DataFrame({"particle": range(6), "mol": range(1, 7)}).to_parquet(run / "snapshots" / "t0.500000.parquet")
+    ls = {"t": 0.5, "lift": dict(LiftConfig().__dict__), "done": False, "restart": "restart/x.restart",
+          "clusters": [{"row": {"size": 2, "steps": 1000, "wall_s": 10.0}}, {"row": {"size": 1, "steps": 500,
+                                                                                     "wall_s": 4.0}}]}
+    if pull:
+        ls["pull"] = {"hook_mol": 4, "steps": 700, "checks": 12, "wall_s": 30.0, "max_rise": 500.0,
+                      "physical": True, "restart": "restart/lift_t0.500000_pull.restart"}
+        z = np.array([[0, 0, 20.0], [0, 0, 9.0], [0, 0, 3.0]])
+        v = np.array([[0, 0, 1.5], [0, 0, 1.2], [0, 0, 0.0]])
+        write_bodies(run / "restart" / "lift_t0.500000_pull.bodies.parquet", [4, 5, 6],
+                     {"com": z, "rot": np.zeros((3, 3)), "v": v, "omega": np.zeros((3, 3))},
+                     step=9, box=([-9, -9, -9], [9, 9, 99]), num_spheres=26, source="test")
+    write_json(run / "lift_t0.500000" / "lift_state.json", ls)
+    return run
+
+
+def test_lift_progress_reads_a_lift_in_progress(tmp_path, capsys):
+    """`lift_progress` / `tanglenet dem progress`: the completed clusters summed, the committed pull's rise
+    (checks x check_every = 12 x 0.25 d) and its hanging chain from the bodies table; a missing lift is named."""
+    from tanglenet.cli.main import main
+    from tanglenet.dem.lift import lift_progress
+    from tanglenet.dem.run import DemError
+
+    run = _lift_in_progress(tmp_path, pull=True)
+    p = lift_progress(run)
+    assert (p["t"], p["n"], p["clusters"], p["particles_lifted"], p["largest"], p["steps"]) == (0.5, 6, 2, 3, 2, 1500)
+    assert p["wall_s"] == pytest.approx(14.0) and not p["done"]
+    q = p["pull"]
+    assert (q["hook_mol"], q["steps"], q["rise"], q["hook_z"], q["hanging"]) == (4, 700, 3.0, 20.0, 2)
+    assert (q["hanging_bottom"], q["rest_top"]) == (9.0, 3.0)
+    assert lift_progress(run, t=0.5) == p
+    with pytest.raises(DemError, match=r"no lift at t = 2.0 s .*lift_t0.500000"):
+        lift_progress(run, t=2.0)
+    assert main(["dem", "progress", str(run)]) == 0
+    out = capsys.readouterr().out
+    assert "2 clusters, 3 of 6 particles lifted" in out and "2 particles rising with it" in out
+    assert main(["dem", "progress", str(run), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["pull"]["rise"] == 3.0
+    # between pulls (no pull committed): no pull reported
+    assert lift_progress(_lift_in_progress(tmp_path / "b", pull=False))["pull"] is None
+    assert main(["dem", "progress", str(tmp_path / "nothing")]) != 0
+    assert "holds no lift" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("bad", [{"speed": 0}, {"speed": -1}, {"gap": 0}, {"check_every": float("nan")}])
 def test_lift_config_bad_input(bad):
     with pytest.raises(ValueError, match="lift parameter"):

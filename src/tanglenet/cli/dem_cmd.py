@@ -12,7 +12,7 @@ import typer
 from ..dem.config import DemConfig, load_config, replica_configs
 from ..dem.engine import LammpsMissing, import_lammps, lammps_info, mpiexec_path
 from ..dem.inputs import build_layout, check_stiffness
-from ..dem.lift import LiftConfig, lift_clusters
+from ..dem.lift import LiftConfig, lift_clusters, lift_progress
 from ..dem.portable import restore_shipped
 from ..dem.run import (DemError, check_batch_folder, check_estimate, check_run_folder, format_estimate, run_dem,
                        run_estimate)
@@ -293,3 +293,32 @@ def lift(
         typer.echo(f"  lifted:       S1 = {s['S1']:.3f}  chi = {s['chi']:.3f}  <k> = {s['mean_degree']:.3f}")
         ic = s["in_container"]
         typer.echo(f"  in-container: S1 = {ic['S1']:.3f}  chi = {ic['chi']:.3f}  <k> = {ic['mean_degree']:.3f}")
+
+
+@dem_app.command("progress")
+def progress_cmd(
+    run_dir: Path = typer.Argument(..., help="Folder of a run with a lift in progress or done."),
+    time_s: Optional[float] = typer.Option(None, "--time", help="The lift from the snapshot at this time (s); "
+                                                                "default the latest lifted."),
+    json_out: bool = typer.Option(False, "--json", help="Print the progress as JSON."),
+):
+    """How far a lift has come, from its files alone (safe while it runs; no LAMMPS needed): clusters
+    and particles lifted, and the pull committed half-way, if any (hook rise, the chain hanging from it)."""
+    try:
+        p = lift_progress(run_dir, t=time_s)
+    except (DemError, ValueError) as exc:
+        fail(str(exc))
+    if json_out:
+        echo_json(p)
+        return
+    typer.echo(f"{p['run']}: lift at t = {p['t']:g} s ({p['mode']}), {'done' if p['done'] else 'in progress'}: "
+               f"{p['clusters']} clusters, {p['particles_lifted']} of {p['n']} particles lifted (largest "
+               f"{p['largest']}), {p['steps']} steps and {p['wall_s'] / 3600:.2f} h in completed pulls")
+    q = p["pull"]
+    if q:
+        line = f"  pull of mol {q['hook_mol']}: {q['steps']} steps, {q['wall_s'] / 3600:.2f} h, hook risen {q['rise']:g} d"
+        if "hook_z" in q:
+            line += (f"; hook at z = {q['hook_z']:.1f} d, {q['hanging']} particles rising with it (lowest at "
+                     f"z = {q['hanging_bottom']:.1f} d)"
+                     + (f", top of the particles at rest z = {q['rest_top']:.1f} d" if q["rest_top"] is not None else ""))
+        typer.echo(line)

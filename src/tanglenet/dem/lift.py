@@ -84,9 +84,10 @@ import pandas as pd
 from ..io import FolderBusy, canonical_json, folder_lock, read_json, write_json, write_table
 from ..progress import progress_bar
 from .particles import ring_frames
+from .portable import bodies_path, read_bodies
 from .run import DemError, DemRun, Interrupted, in_container_network, read_state, snapshot_name
 
-__all__ = ["LiftConfig", "LiftResult", "LIFT_MODES", "lifted_set", "lift_clusters", "hook_eccentricity",
+__all__ = ["LiftConfig", "LiftResult", "LIFT_MODES", "lifted_set", "lift_clusters", "lift_progress", "hook_eccentricity",
            "cluster_shape", "surface_gaps", "moving_particles"]
 
 
@@ -874,3 +875,56 @@ def lift_clusters(out, *, t: float | None = None, config: LiftConfig | None = No
             return job.lift()
     except FolderBusy as exc:
         raise DemError(str(exc)) from None
+
+
+def lift_progress(out, *, t: float | None = None) -> dict:
+    """How far the lift of run ``out`` from its snapshot at ``t`` (default the last lifted) has come,
+    read from its files alone (no LAMMPS; safe while the lift runs): ``n`` particles,
+    ``clusters`` and ``particles_lifted`` so far, ``largest`` cluster, ``steps`` and ``wall_s``
+    summed over the completed pulls, ``done``; and, when a pull was committed half-way (``pull``):
+    its hook, steps, wall time, ``rise`` so far (d: completion checks x ``check_every``) and, from
+    its bodies table, ``hook_z`` (the hooked particle's centre of mass), ``hanging`` (particles
+    rising at more than half the hook's speed: the chain pulled up with it), ``hanging_bottom``
+    (the lowest of their centres) and ``rest_top`` (the highest centre of the particles not
+    rising at all, v_z <= 0.1 of the hook's).  Measured state only: no forecast of what is left.
+    ``DemError`` when there is no such lift."""
+    out = Path(out)
+    folders = sorted(out.glob("lift_t*/lift_state.json"))
+    if t is None:
+        if not folders:
+            raise DemError(f"{out} holds no lift (no lift_t*/lift_state.json)")
+        path = max(folders, key=lambda p: float(p.parent.name[len("lift_t"):]))
+    else:
+        path = out / f"lift_{snapshot_name(float(t))}" / "lift_state.json"
+        if not path.exists():
+            have = ", ".join(p.parent.name for p in folders) or "none"
+            raise DemError(f"no lift at t = {t} s in {out} (lifts: {have})")
+    try:
+        ls = read_json(path)
+    except ValueError as exc:
+        raise DemError(f"{path} is corrupted ({exc})") from exc
+    n = len(pd.read_parquet(out / "snapshots" / f"{snapshot_name(float(ls['t']))}.parquet", columns=["particle"]))
+    rows = [c["row"] for c in ls["clusters"]]
+    sizes = [int(r["size"]) for r in rows]
+    res = {"run": str(out), "t": float(ls["t"]), "mode": ls["lift"]["mode"], "n": n, "clusters": len(rows),
+           "particles_lifted": int(sum(sizes)), "largest": max(sizes, default=0),
+           "steps": int(sum(int(r["steps"]) for r in rows)), "wall_s": float(sum(float(r["wall_s"]) for r in rows)),
+           "done": bool(ls["done"]), "pull": None}
+    pull = ls.get("pull")
+    if pull and not ls["done"]:
+        p = {k: pull[k] for k in ("hook_mol", "steps", "wall_s")}
+        p["rise"] = float(pull["checks"]) * float(ls["lift"]["check_every"])
+        bodies = bodies_path(out / pull["restart"])
+        if bodies.exists():
+            df, _ = read_bodies(bodies)
+            hook = df[df["mol"] == int(pull["hook_mol"])]
+            if len(hook):
+                vz, z = df["v_z"].to_numpy(), df["com_z"].to_numpy()
+                v_hook = float(hook["v_z"].iloc[0])
+                hanging = vz > 0.5 * v_hook
+                rest = vz <= 0.1 * v_hook
+                p |= {"hook_z": float(hook["com_z"].iloc[0]), "hanging": int(hanging.sum()),
+                      "hanging_bottom": float(z[hanging].min()),
+                      "rest_top": float(z[rest].max()) if rest.any() else None}
+        res["pull"] = p
+    return res
