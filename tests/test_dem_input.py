@@ -162,7 +162,9 @@ def test_a_run_killed_between_snapshots_resumes_from_its_checkpoint(tmp_path, mo
     cfg = DemConfig(**dict(SMALL, times=(0.0, 0.03), chunk=100, checkpoint_s=1e-9, dump=False))
     whole = run_dem(cfg, tmp_path / "whole", progress=False)
     state, calls = _killed_at_checkpoint(monkeypatch, cfg, tmp_path / "cut", "checkpoint", 2)
-    assert state["restart"] == "restart/checkpoint.restart" and state["checkpoint_step"] == calls[1]
+    # the two slots in turn: the second checkpoint in the second slot, the first one's removed
+    assert state["restart"] == "restart/checkpoint_b.restart" and state["checkpoint_step"] == calls[1]
+    assert not list((tmp_path / "cut" / "restart").glob("checkpoint.*"))
     resumed = run_dem(cfg, tmp_path / "cut", progress=False)
     assert list(resumed.observables["step"]) == list(whole.observables["step"])
     a = pd.read_parquet(tmp_path / "whole" / "snapshots" / "t0.030000.parquet")
@@ -170,6 +172,49 @@ def test_a_run_killed_between_snapshots_resumes_from_its_checkpoint(tmp_path, mo
     np.testing.assert_allclose(a[["x", "y", "z", "nx", "ny", "nz"]], b[["x", "y", "z", "nx", "ny", "nz"]], atol=1e-6)
     calls_made = json.loads((tmp_path / "cut" / "timing.json").read_text())["calls"]
     assert calls_made[-1]["settle_steps"] == 0   # resumed, not poured again
+
+
+@pytest.mark.dem
+def test_a_run_killed_while_replacing_its_checkpoint_keeps_the_one_its_state_names(tmp_path, monkeypatch):
+    """Killed after the third checkpoint's restart is written and before the state naming it is committed:
+    the restart (and bodies table) that state.json names is still the one of the step it records
+    (a checkpoint is written into the slot the state does not name), and the run resumes and ends
+    where a run in one go ends."""
+    from tanglenet.dem.engine import LammpsMissing, import_lammps
+
+    try:
+        import_lammps()
+    except LammpsMissing as exc:  # pragma: no cover
+        pytest.skip(str(exc))
+    from test_dem import SMALL
+
+    from tanglenet.dem import run_dem
+    from tanglenet.dem.run import DemRun, Interrupted
+
+    cfg = DemConfig(**dict(SMALL, times=(0.0, 0.03), chunk=100, checkpoint_s=1e-9, dump=False))
+    out = tmp_path / "cut"
+    real, seen = DemRun._commit_state, []
+
+    def killed(self, state):
+        if str(state.get("restart", "")).startswith("restart/checkpoint"):
+            seen.append(state["restart"])
+            if len(seen) == 3:
+                raise Interrupted("killed before the state naming the new checkpoint was committed (test)")
+        return real(self, state)
+
+    monkeypatch.setattr(DemRun, "_commit_state", killed)
+    with pytest.raises(Interrupted):
+        run_dem(cfg, out, progress=False)
+    monkeypatch.setattr(DemRun, "_commit_state", real)
+    assert seen == ["restart/checkpoint.restart", "restart/checkpoint_b.restart", "restart/checkpoint.restart"]
+    state = json.loads((out / "state.json").read_text())
+    assert state["restart"] == "restart/checkpoint_b.restart"
+    named = json.loads((out / "restart" / "checkpoint_b.bodies.json").read_text())
+    newer = json.loads((out / "restart" / "checkpoint.bodies.json").read_text())
+    assert named["step"] == state["checkpoint_step"] < newer["step"]
+    resumed = run_dem(cfg, out, progress=False)
+    whole = run_dem(cfg, tmp_path / "whole", progress=False)
+    assert list(resumed.observables["step"]) == list(whole.observables["step"])
 
 
 @pytest.mark.dem

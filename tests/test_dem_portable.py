@@ -259,11 +259,14 @@ def test_restore_upto_keeps_the_earlier_snapshots(tmp_path, capsys):
 
 
 @pytest.mark.dem
-@pytest.mark.parametrize("without_restarts", [False, True])
-def test_a_lift_killed_mid_pull_resumes_that_pull(shaken8, tmp_path, monkeypatch, without_restarts):
-    """With a pull checkpoint at every check, a lift killed right after the first one resumes the same
+@pytest.mark.parametrize("without_restarts, kill_at", [(False, 2), (True, 1)])
+def test_a_lift_killed_mid_pull_resumes_that_pull(shaken8, tmp_path, monkeypatch, without_restarts, kill_at):
+    """With a pull checkpoint at every check, a lift killed right after one of them resumes the same
     pull (same hook, steps counted on), from its restart or, with the restarts removed, from its bodies
-    table; the clusters are those of a lift in one go (8 particles: not chaotic at this size)."""
+    table; the clusters are those of a lift in one go (8 particles: not chaotic at this size).  From the
+    bodies table the contact histories start from zero: resumed at the first checkpoint the lift is the
+    same, resumed at the second it is not (sizes 2 1 2 1 1 1 against 2 2 1 1 1 1, measured), so that
+    case is resumed at the first.  Killed at the second, only the slot the state names is left."""
     from tanglenet.dem.lift import _Lift, lift_clusters
     from tanglenet.dem.run import Interrupted
 
@@ -273,9 +276,13 @@ def test_a_lift_killed_mid_pull_resumes_that_pull(shaken8, tmp_path, monkeypatch
     work = shutil.copytree(out, tmp_path / "cut")
     original = _Lift._pull_checkpoint
 
+    calls = []
+
     def cut(self, pull, max_rise, *, wall_s):
         original(self, pull, max_rise, wall_s=wall_s)
-        raise Interrupted("killed after a pull checkpoint (test)")
+        calls.append(pull.checks)
+        if len(calls) == kill_at:
+            raise Interrupted(f"killed after pull checkpoint {kill_at} (test)")
 
     monkeypatch.setattr(_Lift, "_pull_checkpoint", cut)
     with pytest.raises(Interrupted):
@@ -283,7 +290,10 @@ def test_a_lift_killed_mid_pull_resumes_that_pull(shaken8, tmp_path, monkeypatch
     monkeypatch.setattr(_Lift, "_pull_checkpoint", original)
     state = json.loads((work / "lift_t0.020000" / "lift_state.json").read_text())
     pull = state["pull"]
-    assert pull["checks"] >= 1 and pull["steps"] > 0 and pull["physical"] and pull["restart"].endswith("_pull.restart")
+    assert pull["checks"] >= 1 and pull["steps"] > 0 and pull["physical"]
+    # the two slots of a pull checkpoint in turn: only the one the state names is left
+    assert [p.name for p in (work / "restart").glob("*_pull*.restart")] == [pull["restart"].split("/")[-1]]
+    assert pull["restart"].endswith(("_pull.restart", "_pull_b.restart"))
     assert bodies_path(work / pull["restart"]).exists()
     if without_restarts:
         for p in (work / "restart").glob("*.restart"):

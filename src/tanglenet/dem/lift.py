@@ -763,14 +763,17 @@ class _Lift:
                        "--max-rise`, or none; the completed clusters are kept)")
 
     def _pull_checkpoint(self, pull: "_Pull", max_rise: float, *, wall_s: float) -> None:
-        """Commit a pull half-way (plain mode): a restart of this moment (replaced each time) and,
+        """Commit a pull half-way (plain mode): a restart of this moment (two slots in turn,
+        :meth:`DemRun._restart_slot`) and,
         in ``lift_state.json`` under ``pull``, the hook, steps, checks and wall time so far and the
         rise bound; a resumed lift goes on with this pull (:meth:`_lift_one`)."""
-        rel = self.run._restart(f"lift_{snapshot_name(self.t)}_pull")
+        name = f"lift_{snapshot_name(self.t)}_pull"
+        rel = self.run._restart_slot(name, (self.ls.get("pull") or {}).get("restart"))
         self.ls["pull"] = {"hook_mol": int(pull.hook_mol), "steps": int(pull.steps), "checks": int(pull.checks),
                            "wall_s": float(wall_s), "max_rise": float(max_rise),
                            "physical": self.cfg.max_rise is None, "restart": rel}
         self._commit()
+        self.run._drop_other_slot(name, rel)
         self.run._pre = True
 
     def _watch_frozen(self, pull: "_Pull", state, hook_i: int) -> None:

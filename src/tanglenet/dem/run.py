@@ -494,6 +494,25 @@ class DemRun:
         self._write_bodies(path)
         return rel
 
+    def _restart_slot(self, name: str, current: str | None) -> str:
+        """Write a restart that is replaced again and again (``name``: a checkpoint, a lift's pull)
+        into whichever of its two slots, ``name`` and ``name_b``, the state does not name now
+        (``current``): a run killed before the state naming the new one is committed still finds
+        the restart its state names, as it was.  After the commit :meth:`_drop_other_slot` removes
+        the old slot."""
+        return self._restart(f"{name}_b" if current == f"restart/{name}.restart" else name)
+
+    def _drop_other_slot(self, name: str, rel: str) -> None:
+        """After the commit of a state naming ``rel`` (a slot of :meth:`_restart_slot`): delete the
+        other slot's restart and bodies table."""
+        if self.rank != 0:
+            return
+        other = f"{name}.restart" if rel == f"restart/{name}_b.restart" else f"{name}_b.restart"
+        restart = self.out / "restart" / other
+        table = bodies_path(restart)
+        for p in (restart, table, table.with_name(table.name[:-len(".parquet")] + ".json")):
+            p.unlink(missing_ok=True)
+
     def _write_bodies(self, restart: Path) -> None:
         """The portable state beside ``restart`` (:mod:`tanglenet.dem.portable`): per particle its
         centre of mass, orientation, velocity and angular velocity, for a resume without the
@@ -799,11 +818,12 @@ class DemRun:
 
     def _checkpoint(self, state: dict, step: int, name: str = "checkpoint") -> dict:
         """A restart between snapshots (``restart/checkpoint.restart``, or ``settling.restart`` while
-        the pour settles; replaced each time) named in state.json, so a killed long run resumes from
+        the pour settles; the two slots of :meth:`_restart_slot` in turn) named in state.json, so a killed long run resumes from
         here instead of from its last snapshot (or from the pour)."""
-        rel = self._restart(name)
+        rel = self._restart_slot(name, state.get("restart"))
         state = dict(state, restart=rel, checkpoint_step=int(step))
         self._commit_state(state)
+        self._drop_other_slot(name, rel)
         self._pre = True  # set up again, as a run resumed from this restart does (same trajectory)
         return state
 
