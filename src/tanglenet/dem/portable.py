@@ -41,7 +41,7 @@ from .inputs import build_layout, molecule_file_text
 from .particles import CParticle, opening_directions
 from .shipped import shipped_root
 
-__all__ = ["BODY_COLUMNS", "bodies_path", "body_states", "bodies_from_snapshot", "sphere_positions",
+__all__ = ["BODY_COLUMNS", "bodies_path", "bodies_sidecar", "body_states", "bodies_from_snapshot", "sphere_positions",
            "sphere_velocities", "write_bodies", "read_bodies", "restore_shipped"]
 
 #: the columns of a bodies table, in order
@@ -54,6 +54,12 @@ def bodies_path(restart) -> Path:
     p = Path(restart)
     name = p.name[:-len(".restart")] if p.name.endswith(".restart") else p.name
     return p.with_name(name + ".bodies.parquet")
+
+
+def bodies_sidecar(table) -> Path:
+    """The sidecar of the bodies table ``table`` (``x.bodies.parquet`` -> ``x.bodies.json``: step, box, ...)."""
+    p = Path(table)
+    return p.with_name(p.name[:-len(".parquet")] + ".json")
 
 
 def _body_frame(template: CParticle) -> np.ndarray:
@@ -157,7 +163,7 @@ def write_bodies(path, mols, states: dict, *, step: int, box, num_spheres: int, 
     path = Path(path)
     write_table(path, _table(mols, states))
     lo, hi = box
-    write_json(path.with_name(path.name[:-len(".parquet")] + ".json"),
+    write_json(bodies_sidecar(path),
                {"step": int(step), "box": [[float(v) for v in lo], [float(v) for v in hi]],
                 "num_spheres": int(num_spheres), "source": source,
                 "not_restored": "contact histories (tangential springs of pair granular and the wall fix)"})
@@ -166,7 +172,7 @@ def write_bodies(path, mols, states: dict, *, step: int, box, num_spheres: int, 
 def read_bodies(path) -> tuple[pd.DataFrame, dict]:
     """A bodies table and its sidecar; ``ValueError`` naming the file when either is missing or malformed."""
     path = Path(path)
-    side = path.with_name(path.name[:-len(".parquet")] + ".json")
+    side = bodies_sidecar(path)
     for p in (path, side):
         if not p.is_file():
             raise ValueError(f"portable state {p} is missing")

@@ -46,7 +46,7 @@ from .inputs import (NEVER, Layout, build_layout, contact_commands, interaction_
                      near_wall_commands, placement_commands, pour_commands, resume_commands, sequential_pour,
                      setup_commands, shake_start_commands, wall_fix_args, check_stiffness, lammps_path)
 from .particles import opening_directions, ring_frames
-from .portable import bodies_path, body_states, read_bodies, sphere_positions, sphere_velocities, write_bodies
+from .portable import bodies_path, bodies_sidecar, body_states, read_bodies, sphere_positions, sphere_velocities, write_bodies
 
 __all__ = ["DemError", "DemResult", "DemRun", "run_dem", "lammps_seeds", "snapshot_name", "read_state",
            "in_container_network", "snapshot_packing", "particle_volume", "DEM_KIND", "check_run_folder",
@@ -510,7 +510,7 @@ class DemRun:
         other = f"{name}.restart" if rel == f"restart/{name}_b.restart" else f"{name}_b.restart"
         restart = self.out / "restart" / other
         table = bodies_path(restart)
-        for p in (restart, table, table.with_name(table.name[:-len(".parquet")] + ".json")):
+        for p in (restart, table, bodies_sidecar(table)):
             p.unlink(missing_ok=True)
 
     def _write_bodies(self, restart: Path) -> None:
