@@ -8,27 +8,36 @@ Restored with ``restore_shipped(..., upto=T)`` and lifted in plain mode as the l
 lifts of one packing are compared: cluster count, lifted S1, S2, chi, <k>, the fraction of the
 in-container links kept, the Jaccard overlap of the lifted link sets and of the largest clusters, and
 the first cluster sizes in lift order.  (No chaos control: two lifts from the same LAMMPS restart are
-identical on one machine; a perturbed one would cost another lift.)  Writes
-validation/results/dem_restored_lift.json.  About 1 h of one core (N = 500, t = 0).
+identical on one machine.)  The chaos control (``--control``): the run made again from its manifest
+to T (deterministic: its snapshot is checked against the shipped one), and lifted from its own LAMMPS
+restart, contact histories kept, with one particle (molecule 1) moved by 1e-10 d when the lift starts:
+how far two lifts of one packing part by chaos alone.  Writes validation/results/dem_restored_lift.json
+(cases already in it are kept).  About 1 h of one core per lift (N = 500, t = 0).
 
     python validation/dem_restored_lift.py [--run n500_theta20_r0] [--time 0] [--work DIR] [--lifted RUN_DIR]
+                                           [--control [--base RUN_DIR]]
 
 ``--lifted`` takes a restored run folder already lifted (``tanglenet dem restore NAME --out DIR
---upto T`` and ``tanglenet dem lift DIR --time T --plain``) instead of making one.
+--upto T`` and ``tanglenet dem lift DIR --time T --plain``) instead of making one; ``--base`` a run
+folder of the run made again (its t = T restart) for the control.
 """
 
 import argparse
+import dataclasses
+import shutil
 import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
+from tanglenet.dem.config import stored_config
 from tanglenet.dem.lift import LiftConfig, lift_clusters
 from tanglenet.dem.portable import restore_shipped
 from tanglenet.dem.results import load_lift
-from tanglenet.dem.run import snapshot_name
+from tanglenet.dem.run import DemRun, run_dem, snapshot_name
 from tanglenet.dem.shipped import shipped_root
-from tanglenet.io import write_json
+from tanglenet.io import read_json, write_json
 
 
 def _edge_set(edges) -> set:
@@ -53,17 +62,56 @@ def describe(lf) -> dict:
             "steps": int(lf.clusters["steps"].sum()), "wall_s": float(lf.clusters["wall_s"].sum())}
 
 
+def control_lift(shipped: Path, t: float, base: Path | None, folder: Path) -> Path:
+    """The run made again to ``t`` (or ``base``), copied to ``folder`` and lifted with molecule 1 moved by 1e-10 d
+    at the lift's start (histories kept)."""
+    if base is None:
+        base = folder.with_name(folder.name + "_base")
+        if not (base / "state.json").exists():
+            params = read_json(shipped / "manifest.json")["params"]
+            run_dem(dataclasses.replace(stored_config(params), times=(t,)), base, progress=False)
+    name = snapshot_name(t)
+    a, b = (pd.read_parquet(f / "snapshots" / f"{name}.parquet") for f in (shipped, base))
+    cols = ["x", "y", "z", "nx", "ny", "nz"]
+    diff = float(np.abs(a[cols].to_numpy() - b[cols].to_numpy()).max())
+    if diff > 1e-9:
+        raise SystemExit(f"{base}: the run made again differs from the shipped snapshot by {diff:g} d")
+    if not (folder / "state.json").exists():
+        shutil.copytree(base, folder, ignore=shutil.ignore_patterns("lift_t*", ".lock"))
+    real = DemRun.open_restart
+
+    def nudged(self, restart, *, shake_start, frozen_z=None):
+        how = real(self, restart, shake_start=shake_start, frozen_z=frozen_z)
+        if Path(restart).name == f"{name}.restart":   # the lift's start (not a resume of it)
+            self.cmds(["run 0 post no", "group nudge molecule 1", "displace_atoms nudge move 1e-10 0 0 units box",
+                       "group nudge delete"])
+            self._pre = True
+        return how
+
+    DemRun.open_restart = nudged
+    try:
+        lift_clusters(folder, t=t, config=LiftConfig(mode="plain"), progress=False)
+    finally:
+        DemRun.open_restart = real
+    return folder
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--run", default="n500_theta20_r0")
     ap.add_argument("--time", type=float, default=0.0)
     ap.add_argument("--work", type=Path, default=Path("results/dem_restored_lift"))
     ap.add_argument("--lifted", type=Path, default=None)
+    ap.add_argument("--control", action="store_true", help="also the perturbed lift from the LAMMPS restart")
+    ap.add_argument("--base", type=Path, default=None)
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "dem_restored_lift.json")
     args = ap.parse_args()
     name = f"lift_{snapshot_name(args.time)}"
     shipped = shipped_root() / args.run
     original = load_lift(shipped / name)
+    control = None
+    if args.control:   # (first: --lifted may name a lift that is still running)
+        control = load_lift(control_lift(shipped, args.time, args.base, args.work / f"{args.run}_control") / name)
     folder = args.lifted
     if folder is None:
         folder = args.work / args.run
@@ -77,20 +125,33 @@ def main():
         raise SystemExit(f"{folder} has N = {restored.n}, the shipped {args.run} N = {original.n}")
     if not np.array_equal(restored.in_container_edges, original.in_container_edges):
         raise SystemExit("the restored snapshot's in-container network differs from the shipped one")
-    a, b = _edge_set(original.edges), _edge_set(restored.edges)
-    res = {"run": args.run, "t": args.time, "n": original.n, "in_container_links": int(len(original.in_container_edges)),
-           "original": describe(original) | {"source": "shipped lift (from the LAMMPS restart)"},
-           "restored": describe(restored) | {"source": f"{folder} (restore_shipped, plain lift)"},
-           "lifted_links_jaccard": _jaccard(a, b), "lifted_links_common": len(a & b),
-           "largest_cluster_jaccard": _jaccard(_largest(original), _largest(restored))}
+    res = read_json(args.out) if args.out.exists() else {}
+    if res.get("run") not in (None, args.run) or res.get("t") not in (None, args.time):
+        res = {}
+    res |= {"run": args.run, "t": args.time, "n": original.n,
+            "in_container_links": int(len(original.in_container_edges)),
+            "original": describe(original) | {"source": "shipped lift (from the LAMMPS restart)"}}
+    cases = {"restored": (restored, f"{folder} (restore_shipped, plain lift)")}
+    if control is not None:
+        cases["control"] = (control, "the run made again, lifted from its restart with molecule 1 moved 1e-10 d")
+    a = _edge_set(original.edges)
+    for key, (lf, source) in cases.items():
+        b = _edge_set(lf.edges)
+        res[key] = describe(lf) | {"source": source, "lifted_links_jaccard": _jaccard(a, b),
+                                   "lifted_links_common": len(a & b),
+                                   "largest_cluster_jaccard": _jaccard(_largest(original), _largest(lf))}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     write_json(args.out, res)
-    for key in ("original", "restored"):
+    for key in ("original", "restored", "control"):
+        if key not in res:
+            continue
         r = res[key]
-        print(f"{key:9s} clusters {r['clusters']:4d}  largest {r['largest']:4d}  S1 {r['S1']:.3f}  "
-              f"<k> {r['mean_degree']:.3f}  links kept {r['links_kept']:.3f}  first {r['first_sizes'][:8]}")
-    print(f"lifted links: Jaccard {res['lifted_links_jaccard']:.3f} ({res['lifted_links_common']} common); "
-          f"largest clusters: Jaccard {res['largest_cluster_jaccard']:.3f}")
+        line = (f"{key:9s} clusters {r['clusters']:4d}  largest {r['largest']:4d}  S1 {r['S1']:.3f}  "
+                f"<k> {r['mean_degree']:.3f}  links kept {r['links_kept']:.3f}  first {r['first_sizes'][:8]}")
+        if key != "original":
+            line += (f"  vs original: lifted links Jaccard {r['lifted_links_jaccard']:.3f}, largest cluster Jaccard "
+                     f"{r['largest_cluster_jaccard']:.3f}")
+        print(line)
 
 
 if __name__ == "__main__":
