@@ -6,7 +6,7 @@ is done with a run whose lift from the real LAMMPS state is shipped: ``n500_thet
 (session 14: the run made again from its manifest, identical snapshot, lifted from its restart).
 Restored with ``restore_shipped(..., upto=T)`` and lifted in plain mode as the long runs are; the two
 lifts of one packing are compared: cluster count, lifted S1, S2, chi, <k>, the fraction of the
-in-container links kept, the Jaccard overlap of the lifted link sets and of the largest clusters, and
+in-container links that survive in the lifted network and the new ones, the Jaccard overlap of the lifted link sets and of the largest clusters, and
 the first cluster sizes in lift order.  (No chaos control: two lifts from the same LAMMPS restart are
 identical on one machine.)  The chaos control (``--control``): the run made again from its manifest
 to T (deterministic: its snapshot is checked against the shipped one), and lifted from its own LAMMPS
@@ -55,10 +55,12 @@ def _largest(lf) -> set:
 
 def describe(lf) -> dict:
     s = lf.summary
-    kept = len(lf.edges) / len(lf.in_container_edges) if lf.in_container_edges is not None else None
+    ic = _edge_set(lf.in_container_edges)
+    lifted = _edge_set(lf.edges)
     return {"clusters": len(lf.clusters), "largest": int(lf.clusters["size"].max()), "S1": s["S1"], "S2": s["S2"],
             "chi": s["chi"], "mean_degree": s["mean_degree"], "num_links": int(len(lf.edges)),
-            "links_kept": kept, "first_sizes": lf.clusters["size"].astype(int).tolist()[:15],
+            "links_ratio": len(lifted) / len(ic), "in_container_links_surviving": len(lifted & ic),
+            "new_links": len(lifted - ic), "first_sizes": lf.clusters["size"].astype(int).tolist()[:15],
             "steps": int(lf.clusters["steps"].sum()), "wall_s": float(lf.clusters["wall_s"].sum())}
 
 
@@ -147,7 +149,8 @@ def main():
             continue
         r = res[key]
         line = (f"{key:9s} clusters {r['clusters']:4d}  largest {r['largest']:4d}  S1 {r['S1']:.3f}  "
-                f"<k> {r['mean_degree']:.3f}  links kept {r['links_kept']:.3f}  first {r['first_sizes'][:8]}")
+                f"<k> {r['mean_degree']:.3f}  links {r['num_links']} ({r['in_container_links_surviving']} in-container ones, "
+                f"{r['new_links']} new)  first {r['first_sizes'][:8]}")
         if key != "original":
             line += (f"  vs original: lifted links Jaccard {r['lifted_links_jaccard']:.3f}, largest cluster Jaccard "
                      f"{r['largest_cluster_jaccard']:.3f}")
