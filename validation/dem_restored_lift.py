@@ -71,7 +71,9 @@ def control_lift(shipped: Path, t: float, base: Path | None, folder: Path) -> Pa
         base = folder.with_name(folder.name + "_base")
         if not (base / "state.json").exists():
             params = read_json(shipped / "manifest.json")["params"]
-            run_dem(dataclasses.replace(stored_config(params), times=(t,)), base, progress=False)
+            # the shipped run's snapshot times up to t (a snapshot re-sets LAMMPS up: other times, another trajectory)
+            times = tuple(x for x in read_json(shipped / "shipped.json")["times"] if x <= t + 1e-9)
+            run_dem(dataclasses.replace(stored_config(params), times=times), base, progress=False)
     name = snapshot_name(t)
     a, b = (pd.read_parquet(f / "snapshots" / f"{name}.parquet") for f in (shipped, base))
     cols = ["x", "y", "z", "nx", "ny", "nz"]
