@@ -71,7 +71,7 @@ def control_lift(shipped: Path, t: float, base: Path | None, folder: Path) -> Pa
         base = folder.with_name(folder.name + "_base")
         if not (base / "state.json").exists():
             params = read_json(shipped / "manifest.json")["params"]
-            # the shipped run's snapshot times up to t (a snapshot re-sets LAMMPS up: other times, another trajectory)
+            # the shipped run's snapshot times up to t: made as it was made (then checked identical below)
             times = tuple(x for x in read_json(shipped / "shipped.json")["times"] if x <= t + 1e-9)
             run_dem(dataclasses.replace(stored_config(params), times=times), base, progress=False)
     name = snapshot_name(t)
