@@ -7,15 +7,17 @@ is done with a run whose lift from the real LAMMPS state is shipped: ``n500_thet
 Restored with ``restore_shipped(..., upto=T)`` and lifted in plain mode as the long runs are; the two
 lifts of one packing are compared: cluster count, lifted S1, S2, chi, <k>, the fraction of the
 in-container links that survive in the lifted network and the new ones, the Jaccard overlap of the lifted link sets and of the largest clusters, and
-the first cluster sizes in lift order.  (No chaos control: two lifts from the same LAMMPS restart are
-identical on one machine.)  The chaos control (``--control``): the run made again from its manifest
-to T (deterministic: its snapshot is checked against the shipped one), and lifted from its own LAMMPS
-restart, contact histories kept, with one particle (molecule 1) moved by 1e-10 d when the lift starts:
-how far two lifts of one packing part by chaos alone.  Writes validation/results/dem_restored_lift.json
-(cases already in it are kept).  About 1 h of one core per lift (N = 500, t = 0).
+the first cluster sizes in lift order.  Two lifts from the same LAMMPS restart are identical on one
+machine, so the chaos control (``--control``) is the run made again from its manifest to T
+(deterministic: its snapshot is checked against the shipped one), lifted from its own LAMMPS restart,
+contact histories kept, with one particle (``--nudge-mol``, default molecule 1) moved by 1e-10 d when
+the lift starts: how far two lifts of one packing part by chaos alone.  ``--restored-nudge MOL``: one
+more restored lift, with molecule MOL moved 1e-10 d (the chaos within restored lifts).  Writes
+validation/results/dem_restored_lift.json (cases already in it are kept).  About 1 h of one core per
+lift (N = 500, t = 0).
 
     python validation/dem_restored_lift.py [--run n500_theta20_r0] [--time 0] [--work DIR] [--lifted RUN_DIR]
-                                           [--control [--base RUN_DIR]]
+                                           [--control [--base RUN_DIR] [--nudge-mol M]] [--restored-nudge M]
 
 ``--lifted`` takes a restored run folder already lifted (``tanglenet dem restore NAME --out DIR
 --upto T`` and ``tanglenet dem lift DIR --time T --plain``) instead of making one; ``--base`` a run
@@ -64,9 +66,9 @@ def describe(lf) -> dict:
             "steps": int(lf.clusters["steps"].sum()), "wall_s": float(lf.clusters["wall_s"].sum())}
 
 
-def control_lift(shipped: Path, t: float, base: Path | None, folder: Path) -> Path:
-    """The run made again to ``t`` (or ``base``), copied to ``folder`` and lifted with molecule 1 moved by 1e-10 d
-    at the lift's start (histories kept)."""
+def control_lift(shipped: Path, t: float, base: Path | None, folder: Path, mol: int = 1) -> Path:
+    """The run made again to ``t`` (or ``base``), copied to ``folder`` and lifted with molecule ``mol`` moved by
+    1e-10 d at the lift's start (histories kept)."""
     if base is None:
         base = folder.with_name(folder.name + "_base")
         if not (base / "state.json").exists():
@@ -82,13 +84,21 @@ def control_lift(shipped: Path, t: float, base: Path | None, folder: Path) -> Pa
         raise SystemExit(f"{base}: the run made again differs from the shipped snapshot by {diff:g} d")
     if not (folder / "state.json").exists():
         shutil.copytree(base, folder, ignore=shutil.ignore_patterns("lift_t*", ".lock"))
+    return nudged_lift(folder, t, mol)
+
+
+def nudged_lift(folder: Path, t: float, mol: int) -> Path:
+    """Lift ``folder`` from its snapshot at ``t`` with molecule ``mol`` moved by 1e-10 d in x when the lift
+    starts (from the snapshot's restart, or its bodies table when there is none); a resume of the lift
+    is not moved again."""
+    name = snapshot_name(t)
     real = DemRun.open_restart
 
     def nudged(self, restart, *, shake_start, frozen_z=None):
         how = real(self, restart, shake_start=shake_start, frozen_z=frozen_z)
         if Path(restart).name == f"{name}.restart":   # the lift's start (not a resume of it)
-            self.cmds(["run 0 post no", "group nudge molecule 1", "displace_atoms nudge move 1e-10 0 0 units box",
-                       "group nudge delete"])
+            self.cmds(["run 0 post no", f"group nudge molecule {int(mol)}",
+                       "displace_atoms nudge move 1e-10 0 0 units box", "group nudge delete"])
             self._pre = True
         return how
 
@@ -108,14 +118,27 @@ def main():
     ap.add_argument("--lifted", type=Path, default=None)
     ap.add_argument("--control", action="store_true", help="also the perturbed lift from the LAMMPS restart")
     ap.add_argument("--base", type=Path, default=None)
+    ap.add_argument("--nudge-mol", type=int, default=1, help="the control's moved molecule (1: key 'control', "
+                                                             "else 'control_m<M>')")
+    ap.add_argument("--restored-nudge", type=int, default=None, help="one more restored lift, this molecule moved")
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "dem_restored_lift.json")
     args = ap.parse_args()
     name = f"lift_{snapshot_name(args.time)}"
     shipped = shipped_root() / args.run
     original = load_lift(shipped / name)
-    control = None
-    if args.control:   # (first: --lifted may name a lift that is still running)
-        control = load_lift(control_lift(shipped, args.time, args.base, args.work / f"{args.run}_control") / name)
+    extra = {}   # (first: --lifted may name a lift that is still running)
+    if args.control:
+        key = "control" if args.nudge_mol == 1 else f"control_m{args.nudge_mol}"
+        f = control_lift(shipped, args.time, args.base, args.work / f"{args.run}_{key}", args.nudge_mol)
+        extra[key] = (load_lift(f / name), f"the run made again, lifted from its restart with molecule "
+                                           f"{args.nudge_mol} moved 1e-10 d")
+    if args.restored_nudge is not None:
+        key = f"restored_m{args.restored_nudge}"
+        f = args.work / f"{args.run}_{key}"
+        if not (f / "state.json").exists():
+            restore_shipped(args.run, f, upto=args.time)
+        extra[key] = (load_lift(nudged_lift(f, args.time, args.restored_nudge) / name),
+                      f"restore_shipped, plain lift, molecule {args.restored_nudge} moved 1e-10 d")
     folder = args.lifted
     if folder is None:
         folder = args.work / args.run
@@ -136,8 +159,7 @@ def main():
             "in_container_links": int(len(original.in_container_edges)),
             "original": describe(original) | {"source": "shipped lift (from the LAMMPS restart)"}}
     cases = {"restored": (restored, f"{folder} (restore_shipped, plain lift)")}
-    if control is not None:
-        cases["control"] = (control, "the run made again, lifted from its restart with molecule 1 moved 1e-10 d")
+    cases |= extra
     a = _edge_set(original.edges)
     for key, (lf, source) in cases.items():
         b = _edge_set(lf.edges)
@@ -146,9 +168,7 @@ def main():
                                    "largest_cluster_jaccard": _jaccard(_largest(original), _largest(lf))}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     write_json(args.out, res)
-    for key in ("original", "restored", "control"):
-        if key not in res:
-            continue
+    for key in ["original", "restored"] + sorted(k for k in res if k.startswith(("control", "restored_"))):
         r = res[key]
         line = (f"{key:9s} clusters {r['clusters']:4d}  largest {r['largest']:4d}  S1 {r['S1']:.3f}  "
                 f"<k> {r['mean_degree']:.3f}  links {r['num_links']} ({r['in_container_links_surviving']} in-container ones, "
