@@ -320,5 +320,5 @@ def progress_cmd(
         if "hook_z" in q:
             line += (f"; hook at z = {q['hook_z']:.1f} d, {q['hanging']} particles rising with it (lowest at "
                      f"z = {q['hanging_bottom']:.1f} d)"
-                     + (f", top of the particles at rest z = {q['rest_top']:.1f} d" if q["rest_top"] is not None else ""))
+                     + (f", highest particle not rising z = {q['rest_top']:.1f} d" if q["rest_top"] is not None else ""))
         typer.echo(line)

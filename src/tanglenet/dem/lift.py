@@ -889,7 +889,8 @@ def lift_progress(out, *, t: float | None = None) -> dict:
     its bodies table, ``hook_z`` (the hooked particle's centre of mass), ``hanging`` (particles
     rising at more than half the hook's speed: the chain pulled up with it), ``hanging_bottom``
     (the lowest of their centres) and ``rest_top`` (the highest centre of the particles not
-    rising at all, v_z <= 0.1 of the hook's).  Measured state only: no forecast of what is left.
+    rising, v_z <= 0.1 of the hook's: the packing's top, or a particle of the hanging chain that
+    is still for a moment, so it jumps).  Measured state only: no forecast of what is left.
     ``DemError`` when there is no such lift."""
     out = Path(out)
     folders = sorted(out.glob("lift_t*/lift_state.json"))
