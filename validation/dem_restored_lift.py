@@ -13,7 +13,8 @@ machine, so the chaos control (``--control``) is the run made again from its man
 contact histories kept, with one particle (``--nudge-mol``, default molecule 1) moved by 1e-10 d when
 the lift starts: how far two lifts of one packing part by chaos alone.  ``--restored-nudge MOL``: one
 more restored lift, with molecule MOL moved 1e-10 d (the chaos within restored lifts).  Writes
-validation/results/dem_restored_lift.json (cases already in it are kept).  About 1 h of one core per
+validation/results/dem_restored_lift.json: one case per shipped run and time (other cases, and lifts of the
+same case collected before, are kept) and a summary of restored minus real-state lifts over the cases.  About 1 h of one core per
 lift (N = 500, t = 0).
 
     python validation/dem_restored_lift.py [--run n500_theta20_r0] [--time 0] [--work DIR] [--lifted RUN_DIR]
@@ -26,6 +27,7 @@ folder of the run made again (its t = T restart) for the control.
 
 import argparse
 import dataclasses
+import fcntl
 import shutil
 import time
 from pathlib import Path
@@ -110,6 +112,65 @@ def nudged_lift(folder: Path, t: float, mol: int) -> Path:
     return folder
 
 
+def case_key(run: str, t: float) -> str:
+    return f"{run} t={t:g}"
+
+
+def _groups(case: dict) -> tuple[list[dict], list[dict]]:
+    """(lifts from the real LAMMPS state: the shipped one and the controls, lifts of restored tables)."""
+    real = [case["original"]] + [case[k] for k in sorted(case) if k.startswith("control")]
+    restored = [case[k] for k in sorted(case) if k == "restored" or k.startswith("restored_")]
+    return real, restored
+
+
+def summarize(cases: dict) -> dict:
+    """Restored minus real-state lifts, per quantity, over every case (packing and time).
+
+    Per case: the mean of its restored lifts less the mean of its real-state lifts.  Over the cases:
+    the mean of those differences, its standard error from their scatter (two cases or more), and one
+    from the scatter of lifts of one packing within a group (the chaos: pooled over the groups with two
+    lifts or more), which needs no assumption that the cases share a bias."""
+    out = {}
+    for q in ("S1", "mean_degree", "clusters", "largest", "chi"):
+        diffs, ss, dof, var_factor = [], 0.0, 0, 0.0
+        for c in cases.values():
+            real, rest = _groups(c)
+            if not rest:
+                continue
+            x, y = np.array([r[q] for r in real], float), np.array([r[q] for r in rest], float)
+            diffs.append(float(y.mean() - x.mean()))
+            ss += float(((x - x.mean()) ** 2).sum() + ((y - y.mean()) ** 2).sum())
+            dof += len(x) + len(y) - 2
+            var_factor += 1 / len(x) + 1 / len(y)
+        if not diffs:
+            continue
+        d = np.array(diffs)
+        row = {"cases": len(d), "mean_difference": float(d.mean()), "differences": diffs}
+        if len(d) > 1:
+            row["se_between_cases"] = float(d.std(ddof=1) / np.sqrt(len(d)))
+        if dof > 0:
+            sd = np.sqrt(ss / dof)
+            row |= {"chaos_sd": float(sd), "chaos_dof": dof, "se_chaos": float(sd * np.sqrt(var_factor) / len(d))}
+        out[q] = row
+    return out
+
+
+def update_results(path: Path, key: str, case: dict) -> dict:
+    """Put ``case`` under ``key`` in the results file (other cases kept; a file of the one-case layout of
+    session 15 is taken as its case), recompute the summary, write atomically under a lock."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_suffix(".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        res = read_json(path) if path.exists() else {}
+        if "cases" not in res:
+            res = {"cases": {case_key(res["run"], res["t"]): res}} if "run" in res else {"cases": {}}
+        old = res["cases"].get(key, {})
+        res["cases"][key] = {k: v for k, v in old.items()} | case   # lifts collected before are kept
+        res["summary"] = summarize(res["cases"])
+        write_json(path, res)
+    return res
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--run", default="n500_theta20_r0")
@@ -152,10 +213,7 @@ def main():
         raise SystemExit(f"{folder} has N = {restored.n}, the shipped {args.run} N = {original.n}")
     if not np.array_equal(restored.in_container_edges, original.in_container_edges):
         raise SystemExit("the restored snapshot's in-container network differs from the shipped one")
-    res = read_json(args.out) if args.out.exists() else {}
-    if res.get("run") not in (None, args.run) or res.get("t") not in (None, args.time):
-        res = {}
-    res |= {"run": args.run, "t": args.time, "n": original.n,
+    case = {"run": args.run, "t": args.time, "n": original.n,
             "in_container_links": int(len(original.in_container_edges)),
             "original": describe(original) | {"source": "shipped lift (from the LAMMPS restart)"}}
     cases = {"restored": (restored, f"{folder} (restore_shipped, plain lift)")}
@@ -163,11 +221,14 @@ def main():
     a = _edge_set(original.edges)
     for key, (lf, source) in cases.items():
         b = _edge_set(lf.edges)
-        res[key] = describe(lf) | {"source": source, "lifted_links_jaccard": _jaccard(a, b),
-                                   "lifted_links_common": len(a & b),
-                                   "largest_cluster_jaccard": _jaccard(_largest(original), _largest(lf))}
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    write_json(args.out, res)
+        case[key] = describe(lf) | {"source": source, "lifted_links_jaccard": _jaccard(a, b),
+                                    "lifted_links_common": len(a & b),
+                                    "largest_cluster_jaccard": _jaccard(_largest(original), _largest(lf))}
+    res = update_results(args.out, case_key(args.run, args.time), case)
+    print(f"restored - real state (every case in {args.out.name}):")
+    for q, v in res["summary"].items():
+        print(f"  {q}: " + ", ".join(f"{k} {x:.4g}" if isinstance(x, float) else f"{k} {x}" for k, x in v.items()))
+    res = res["cases"][case_key(args.run, args.time)]
     for key in ["original", "restored"] + sorted(k for k in res if k.startswith(("control", "restored_"))):
         r = res[key]
         line = (f"{key:9s} clusters {r['clusters']:4d}  largest {r['largest']:4d}  S1 {r['S1']:.3f}  "
