@@ -3,15 +3,16 @@
 ``dem_restored_lift.py`` compares lifts of one N = 500 packing (1.3-1.6 h of one core a lift): two
 restored lifts came out below three real-state lifts in S1 and <k>, a 1-in-10 chance by chaos.
 Here the same question is asked of many packings at once, small enough to lift in minutes: each
-seed pours and settles one packing (theta 20 deg by default, in a narrow funnel so that it is
-several ring diameters deep), lifts it from its LAMMPS restart (the real state, contact histories
+seed pours and settles one packing (theta 20 deg and the paper's funnel by default; a narrow funnel,
+floor 12 d and pour 3.5 D, makes N = 100 a column that comes up as one cluster, lifted S1 0.93, too
+far from the N = 500 lifts' 0.1-0.25 to test them), lifts it from its LAMMPS restart (the real state, contact histories
 kept) and again from its tables restored the way the long runs are (``ship_run`` then
 ``restore_shipped``: ring frames only, zero velocities, no contact histories), both in plain mode.
 The differences restored - real of each seed's pair are independent; their mean, standard error,
 sign count and Wilcoxon signed-rank p-value say whether restoring biases the lift.
 
-    python validation/dem_restored_lift_ensemble.py [--n 100] [--seeds 16] [--workers 2] [--work DIR]
-                                                    [--bottom 12] [--pour 3.5] [--theta 20]
+    python validation/dem_restored_lift_ensemble.py [--n 150] [--seeds 16] [--workers 2] [--work DIR]
+                                                    [--bottom 34] [--pour 9] [--theta 20]
 
 Every folder resumes (a run, a lift), so a killed ensemble goes on where it stopped.  Seeds come from
 one recorded entropy, spawn key (seed,).  Writes validation/results/dem_restored_lift_ensemble.json.
@@ -87,11 +88,11 @@ def summarize(pairs: list[dict]) -> dict:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--n", type=int, default=100)
+    ap.add_argument("--n", type=int, default=150)
     ap.add_argument("--seeds", type=int, default=16)
     ap.add_argument("--theta", type=float, default=20.0)
-    ap.add_argument("--bottom", type=float, default=12.0, help="funnel floor diameter (d)")
-    ap.add_argument("--pour", type=float, default=3.5, help="pour cylinder diameter (D)")
+    ap.add_argument("--bottom", type=float, default=34.0, help="funnel floor diameter (d; the paper's 34)")
+    ap.add_argument("--pour", type=float, default=9.0, help="pour cylinder diameter (D; the paper's 9)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--work", type=Path, default=Path("results/dem_restored_lift_ensemble"))
     ap.add_argument("--out", type=Path,
