@@ -165,7 +165,7 @@ def update_results(path: Path, key: str, case: dict) -> dict:
         if "cases" not in res:
             res = {"cases": {case_key(res["run"], res["t"]): res}} if "run" in res else {"cases": {}}
         old = res["cases"].get(key, {})
-        res["cases"][key] = {k: v for k, v in old.items()} | case   # lifts collected before are kept
+        res["cases"][key] = old | case   # lifts collected before are kept
         res["summary"] = summarize(res["cases"])
         write_json(path, res)
     return res

@@ -38,8 +38,7 @@ ENTROPY = 20261218_16
 QUANTITIES = ("S1", "mean_degree", "clusters", "largest", "num_links")
 
 
-def _describe(folder: Path) -> dict:
-    lf = load_lift(folder / "lift_t0.000000")
+def _describe(lf) -> dict:
     s = lf.summary
     return {"S1": float(s["S1"]), "mean_degree": float(s["mean_degree"]), "clusters": int(len(lf.clusters)),
             "largest": int(lf.clusters["size"].max()), "num_links": int(len(lf.edges)),
@@ -61,9 +60,10 @@ def pair(args: tuple) -> dict:
         restore_shipped(shipped, restored)
     for folder in (real, restored):
         lift_clusters(folder, t=0.0, config=LiftConfig(mode="plain"), progress=False)
-    a, b = _describe(real), _describe(restored)
-    if a["in_container_links"] != b["in_container_links"]:
+    lifts = [load_lift(f / "lift_t0.000000") for f in (real, restored)]
+    if not np.array_equal(lifts[0].in_container_edges, lifts[1].in_container_edges):
         raise SystemExit(f"seed {k}: the restored snapshot's network differs from the run's")
+    a, b = (_describe(lf) for lf in lifts)
     print(f"seed {k}: real S1 {a['S1']:.3f} <k> {a['mean_degree']:.3f} clusters {a['clusters']}; restored S1 "
           f"{b['S1']:.3f} <k> {b['mean_degree']:.3f} clusters {b['clusters']} ({time.perf_counter() - t0:.0f} s)",
           flush=True)
@@ -98,6 +98,8 @@ def main():
     ap.add_argument("--out", type=Path,
                     default=Path(__file__).parent / "results" / "dem_restored_lift_ensemble.json")
     args = ap.parse_args()
+    if args.seeds < 1:
+        ap.error(f"--seeds {args.seeds}: at least one seed")
     jobs = [(k, args.n, args.theta, args.bottom, args.pour, args.work) for k in range(args.seeds)]
     t0 = time.perf_counter()
     pairs = []
