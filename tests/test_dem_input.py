@@ -175,6 +175,53 @@ def test_a_run_killed_between_snapshots_resumes_from_its_checkpoint(tmp_path, mo
 
 
 @pytest.mark.dem
+def test_checkpoints_lie_on_a_step_grid_whatever_the_wall_clock(tmp_path, monkeypatch):
+    """A checkpoint sets the run up again (a round-off change of a chaotic trajectory), so where a run
+    checkpoints must not depend on how fast the machine is: with a clock that runs 10^4 s per reading
+    (a loaded machine, in the extreme) the run checkpoints at the same steps, those that cross a
+    multiple of checkpoint_interval, and its snapshot is the same bit for bit.  (Before session 17 the
+    interval was wall time: the slow clock checkpointed at every chunk.)"""
+    import time
+
+    from tanglenet.dem.engine import LammpsMissing, import_lammps
+
+    try:
+        import_lammps()
+    except LammpsMissing as exc:  # pragma: no cover
+        pytest.skip(str(exc))
+    from test_dem import SMALL
+
+    from tanglenet.dem import run_dem
+    from tanglenet.dem.config import REFERENCE_ATOM_STEPS_PER_S, checkpoint_interval
+    from tanglenet.dem.run import DemRun
+
+    probe = DemConfig(**dict(SMALL, times=(0.0, 0.03), chunk=100, dump=False))
+    natoms = probe.n * DemRun(probe, tmp_path / "probe").layout.template.num_spheres
+    cfg = probe.replace(checkpoint_s=250 * natoms / REFERENCE_ATOM_STEPS_PER_S)   # every 250 steps
+    assert checkpoint_interval(cfg.checkpoint_s, natoms) == 250
+    real = DemRun._checkpoint
+    steps = {}
+
+    def recorded(self, state, step, name="checkpoint"):
+        steps.setdefault(self.out.name, []).append((name, step))
+        return real(self, state, step, name)
+
+    monkeypatch.setattr(DemRun, "_checkpoint", recorded)
+    run_dem(cfg, tmp_path / "quick", progress=False)
+    clock = iter(range(10**9))
+    monkeypatch.setattr(time, "perf_counter", lambda: 1e4 * next(clock))
+    run_dem(cfg, tmp_path / "slow", progress=False)
+    monkeypatch.undo()
+    assert steps["quick"] == steps["slow"] and len(steps["quick"]) >= 2
+    state = json.loads((tmp_path / "quick" / "state.json").read_text())
+    for name, step in steps["quick"]:
+        if name == "checkpoint":   # shaking: chunks of 100 steps, one checkpoint per multiple of 250 crossed
+            assert step // 250 > (step - 100) // 250 and step > state["shake_start"]
+    a, b = (pd.read_parquet(tmp_path / f / "snapshots" / "t0.030000.parquet") for f in ("quick", "slow"))
+    pd.testing.assert_frame_equal(a, b)
+
+
+@pytest.mark.dem
 def test_a_run_killed_while_replacing_its_checkpoint_keeps_the_one_its_state_names(tmp_path, monkeypatch):
     """Killed after the third checkpoint's restart is written and before the state naming it is committed:
     the restart (and bodies table) that state.json names is still the one of the step it records

@@ -59,13 +59,42 @@ from ..observables import _parse_names
 from .particles import default_num_spheres
 
 __all__ = ["DemConfig", "TIME_UNIT_S", "G_SI", "D_SI", "load_config", "CONTACT_STYLES", "ACCELERATORS",
-           "SPEED_ONLY", "LEGACY_PARAMS", "stored_config", "replica_configs", "replica_folder"]
+           "SPEED_ONLY", "LEGACY_PARAMS", "stored_config", "replica_configs", "replica_folder",
+           "REFERENCE_ATOM_STEPS_PER_S", "checkpoint_interval", "checkpoint_due"]
 
 CONTACT_STYLES = ("hooke/history", "granular")
 ACCELERATORS = (None, "omp")
 POUR_METHODS = ("sequential", "lammps")
 #: parameters that change speed (and round-off), not the physics: a run may resume with others
 SPEED_ONLY = ("accelerator", "threads", "checkpoint_s", "chunk")
+
+#: one core's rate on the default DEM input, atom-steps per second (benchmarks/results/dem_quiet.json,
+#: session 8: 7.5e6 at N = 500, 6.7e6 at N = 4000); turns ``checkpoint_s`` into a step interval
+REFERENCE_ATOM_STEPS_PER_S = 7.0e6
+
+
+def checkpoint_interval(checkpoint_s: float, natoms: int) -> int:
+    """Time steps between checkpoint restarts of a run (or a lift's pull) of ``natoms`` spheres: the
+    steps one core runs in ``checkpoint_s`` seconds at :data:`REFERENCE_ATOM_STEPS_PER_S`.
+
+    A checkpoint sets the run up again after its restart (as a run resumed from that restart is set
+    up), which changes the trajectory at round-off level, and a granular packing is chaotic.  So
+    checkpoints lie on a grid of steps fixed by the run's size and ``checkpoint_s`` alone, never by
+    the wall clock: a run is the same trajectory on a fast machine and a loaded one, and wherever it
+    is cut and resumed.  (Until session 17 they were taken every ``checkpoint_s`` of wall time, so a
+    run whose stage outlasted that interval could not be made again from its manifest.)
+
+    >>> checkpoint_interval(600.0, 36400)   # N = 1400, 26 spheres a particle
+    115385
+    >>> checkpoint_interval(1e-9, 36400)    # (tests) every chance
+    1
+    """
+    return max(1, int(round(float(checkpoint_s) * REFERENCE_ATOM_STEPS_PER_S / max(1, int(natoms)))))
+
+
+def checkpoint_due(before: int, after: int, every: int) -> bool:
+    """Whether steps ``before`` -> ``after`` cross a multiple of ``every`` (:func:`checkpoint_interval`)."""
+    return after // every > before // every
 
 G_SI = 9.81          #: m s^-2
 D_SI = 1e-3          #: sphere diameter d in metres
@@ -119,7 +148,7 @@ class DemConfig:
     # speed only (not physics; a different thread count is another trajectory at round-off level)
     accelerator: str | None = None        # None or "omp" (the OPENMP package's styles)
     threads: int = 1                      # OpenMP threads per process (with accelerator "omp")
-    checkpoint_s: float = 600.0           # wall seconds between checkpoint restarts while shaking
+    checkpoint_s: float = 600.0           # checkpoint restarts every this many s of one core (checkpoint_interval)
     # outputs
     seed: int | None = None
     spawn_key: tuple[int, ...] = ()

@@ -22,7 +22,8 @@ Outputs go to ``<run>/lift_t<seconds>/``: ``clusters.csv`` (one row per cluster 
 ``edges.parquet`` (cluster, i, j: lifted links, rows of the snapshot table), ``lift_state.json``
 (the commit point), ``summary.json`` and a restart after each completed cluster, so a killed lift
 resumes after the last completed cluster.  A long pull (the giant cluster of a deep packing: hours)
-also writes a restart every :attr:`_Lift.pull_checkpoint_s` of wall time (plain mode), named in
+also writes a restart every :attr:`_Lift.pull_checkpoint_s` of one core (plain mode; on a grid of steps
+fixed by N, :func:`~tanglenet.dem.config.checkpoint_interval`), named in
 ``lift_state.json`` under ``pull``: a lift killed in it resumes the same pull there, with the same
 hook, steps and completion checks so far.
 
@@ -84,6 +85,7 @@ import pandas as pd
 from ..io import FolderBusy, canonical_json, folder_lock, read_json, write_json, write_table
 from ..progress import progress_bar
 from .particles import ring_frames
+from .config import checkpoint_due, checkpoint_interval
 from .portable import bodies_path, read_bodies
 from .run import DemError, DemRun, Interrupted, in_container_network, read_state, snapshot_name
 
@@ -330,7 +332,8 @@ class _Pull:
 
 
 class _Lift:
-    #: a pull writes a restart (and its bodies table) this often (s of wall time; plain mode)
+    #: a pull writes a restart (and its bodies table) every this many s of one core (plain mode; a grid of
+    #: steps, :func:`~tanglenet.dem.config.checkpoint_interval`, fixed by the run's N, not the wall clock)
     pull_checkpoint_s = 600.0
 
     def __init__(self, out, t: float | None, cfg: LiftConfig, progress: bool, stop_after: int | None):
@@ -734,8 +737,9 @@ class _Lift:
         particles frozen, whether to thaw some: :meth:`_watch_frozen`); returns (mol ids, sphere
         positions, lifted rows, hook row) at completion."""
         p, cfg = self._p, self.cfg
-        t_last = time.perf_counter()
-        t_start = t_last
+        t_start = time.perf_counter()
+        # checkpoints on a grid of the pull's steps (the same wherever the lift is cut; checkpoint_interval)
+        every = checkpoint_interval(self.pull_checkpoint_s, self.run.cfg.n * self.run.layout.template.num_spheres)
         for _ in range(max(0, int(math.ceil(max_rise / cfg.check_every)) - pull.checks)):
             self._run(p.check)
             self._record_spilled()
@@ -750,10 +754,8 @@ class _Lift:
                 return mols, sph, lifted, hook_i
             if len(self._frozen):
                 self._watch_frozen(pull, state, hook_i)
-            elif not cfg.efficient and time.perf_counter() - t_last >= self.pull_checkpoint_s:
-                now = time.perf_counter()
-                self._pull_checkpoint(pull, max_rise, wall_s=pull.wall_s + now - t_start)
-                t_last = now
+            elif not cfg.efficient and checkpoint_due(pull.steps - p.check, pull.steps, every):
+                self._pull_checkpoint(pull, max_rise, wall_s=pull.wall_s + time.perf_counter() - t_start)
         if cfg.max_rise is None:
             raise DemError(f"the hooked particle rose {max_rise:.6g} d, more than the length of every particle left "
                            "in a chain, without lifting a complete cluster: something holds the cluster (a fault); "

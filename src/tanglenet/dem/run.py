@@ -41,7 +41,8 @@ from ..io import (LOCK_NAME, FolderBusy, OutputRefused, atomic_write_text, canon
 from ..progress import progress_bar
 from ..resources import format_bytes, require_memory
 from ..random import make_rng, resolve_entropy, seed_sequence
-from .config import LEGACY_PARAMS, SPEED_ONLY, TIME_UNIT_S, DemConfig, stored_config
+from .config import (LEGACY_PARAMS, SPEED_ONLY, TIME_UNIT_S, DemConfig, checkpoint_due, checkpoint_interval,
+                     stored_config)
 from .inputs import (NEVER, Layout, build_layout, contact_commands, interaction_commands, molecule_file_text,
                      near_wall_commands, placement_commands, pour_commands, resume_commands, sequential_pour,
                      setup_commands, shake_start_commands, wall_fix_args, check_stiffness, lammps_path)
@@ -293,6 +294,12 @@ class DemRun:
                        "snapshot_wall_s": 0.0, "pour_wall_s": 0.0}
         self._snapshots_this_call = 0
         self._pre = True
+
+    @property
+    def checkpoint_every(self) -> int:
+        """Steps between checkpoints (:func:`~tanglenet.dem.config.checkpoint_interval`: a grid of steps set by
+        the run's size and ``checkpoint_s``, so where a run checkpoints never depends on the wall clock)."""
+        return checkpoint_interval(self.cfg.checkpoint_s, self.cfg.n * self.layout.template.num_spheres)
 
     def _stored_entropy(self) -> int | None:
         """The root entropy of a run already in ``out`` (so a resume needs no --seed), else None."""
@@ -718,14 +725,13 @@ class DemRun:
         max_steps = int(round(cfg.settle_max / cfg.timestep))
         t0 = time.perf_counter()
         steps0 = steps = int(state.get("settle_steps_done", 0))   # > 0: resumed from a settling checkpoint
-        last_checkpoint = time.perf_counter()
+        grid = self.checkpoint_every
         while True:
             self.advance(every)
             steps += every
-            if time.perf_counter() - last_checkpoint >= cfg.checkpoint_s:
+            if checkpoint_due(steps - every, steps, grid):
                 state = self._checkpoint(dict(state, stage="settling", settle_steps_done=steps), self.step,
                                          name="settling")
-                last_checkpoint = time.perf_counter()
             ke = self.kinetic_energy() / (cfg.n * mass)
             if bar is not None:
                 bar.update(every)
@@ -884,7 +890,6 @@ class DemRun:
                                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3f}/{total:.3f} s simulated "
                                           "[{elapsed}<{remaining}{postfix}]")
         natoms = int(self.lmp.get_natoms())
-        last_checkpoint = time.perf_counter()
         try:
             for t, target in targets:
                 if target < step:
@@ -897,9 +902,8 @@ class DemRun:
                     self.timing["shake_wall_s"] += dt_wall
                     self.timing["shake_steps"] += nsteps
                     step += nsteps
-                    if step < target and time.perf_counter() - last_checkpoint >= cfg.checkpoint_s:
+                    if step < target and checkpoint_due(step - nsteps, step, self.checkpoint_every):
                         state = self._checkpoint(state, step)
-                        last_checkpoint = time.perf_counter()
                     if bar is not None:
                         bar.update(nsteps)
                         bar.set_postfix_str(f"{nsteps / max(dt_wall, 1e-9):.0f} steps/s, "
