@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Start every unfinished lift under longruns/ in the background, one process each (plain mode, the
+# Start every unfinished lift under longruns/ (and every run with a shake_on.json still to shake) in the
+# background, one process each (lifts in plain mode, the
 # mode they were started in), at low CPU priority; output in longruns/<run>/lift.log.
 #   bash longruns/resume.sh            (from the repository root, after `make install`)
 set -euo pipefail
@@ -14,4 +15,12 @@ for state in longruns/*/lift_t*/lift_state.json; do
   echo "resuming $run at t = $t"
   setsid nohup nice -n 10 .venv/bin/tanglenet dem lift "$run" --time "$t" --plain --no-progress \
     >> "$run/lift.log" 2>&1 < /dev/null &
+done
+# runs to shake on to later times (a folder with a shake_on.json; longruns/shake_on.py)
+for spec in longruns/*/shake_on.json; do
+  [ -e "$spec" ] || continue
+  run=$(dirname "$spec")
+  $py -c "import sys; sys.path.insert(0, 'longruns'); import shake_on; sys.exit(0 if shake_on.pending(shake_on.Path(sys.argv[1])) else 1)" "$run" || continue
+  echo "shaking $run on"
+  setsid nohup nice -n 10 $py longruns/shake_on.py "$run" >> "$run/shake.log" 2>&1 < /dev/null &
 done
