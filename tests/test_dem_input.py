@@ -198,7 +198,7 @@ def test_checkpoints_lie_on_a_step_grid_whatever_the_wall_clock(tmp_path, monkey
     probe = DemConfig(**dict(SMALL, times=(0.0, 0.03), chunk=100, dump=False))
     natoms = probe.n * DemRun(probe, tmp_path / "probe").layout.template.num_spheres
     cfg = probe.replace(checkpoint_s=250 * natoms / REFERENCE_ATOM_STEPS_PER_S)   # every 250 steps
-    assert checkpoint_interval(cfg.checkpoint_s, natoms) == 250
+    assert checkpoint_interval(cfg.checkpoint_s, natoms) == DemRun(cfg, tmp_path / "probe").checkpoint_every() == 250
     real = DemRun._checkpoint
     steps = {}
 
@@ -214,6 +214,7 @@ def test_checkpoints_lie_on_a_step_grid_whatever_the_wall_clock(tmp_path, monkey
     monkeypatch.undo()
     assert steps["quick"] == steps["slow"] and len(steps["quick"]) >= 2
     state = json.loads((tmp_path / "quick" / "state.json").read_text())
+    assert any(name == "checkpoint" for name, _ in steps["quick"])   # some while shaking, not only settling
     for name, step in steps["quick"]:
         if name == "checkpoint":   # shaking: chunks of 100 steps, one checkpoint per multiple of 250 crossed
             assert step // 250 > (step - 100) // 250 and step > state["shake_start"]

@@ -85,7 +85,7 @@ import pandas as pd
 from ..io import FolderBusy, canonical_json, folder_lock, read_json, write_json, write_table
 from ..progress import progress_bar
 from .particles import ring_frames
-from .config import checkpoint_due, checkpoint_interval
+from .config import checkpoint_due
 from .portable import bodies_path, read_bodies
 from .run import DemError, DemRun, Interrupted, in_container_network, read_state, snapshot_name
 
@@ -739,7 +739,7 @@ class _Lift:
         p, cfg = self._p, self.cfg
         t_start = time.perf_counter()
         # checkpoints on a grid of the pull's steps (the same wherever the lift is cut; checkpoint_interval)
-        every = checkpoint_interval(self.pull_checkpoint_s, self.run.cfg.n * self.run.layout.template.num_spheres)
+        every = self.run.checkpoint_every(self.pull_checkpoint_s)
         for _ in range(max(0, int(math.ceil(max_rise / cfg.check_every)) - pull.checks)):
             self._run(p.check)
             self._record_spilled()

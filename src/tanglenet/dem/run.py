@@ -295,11 +295,12 @@ class DemRun:
         self._snapshots_this_call = 0
         self._pre = True
 
-    @property
-    def checkpoint_every(self) -> int:
-        """Steps between checkpoints (:func:`~tanglenet.dem.config.checkpoint_interval`: a grid of steps set by
-        the run's size and ``checkpoint_s``, so where a run checkpoints never depends on the wall clock)."""
-        return checkpoint_interval(self.cfg.checkpoint_s, self.cfg.n * self.layout.template.num_spheres)
+    def checkpoint_every(self, seconds: float | None = None) -> int:
+        """Steps between checkpoints of this run (``seconds`` of one core, default ``checkpoint_s``;
+        :func:`~tanglenet.dem.config.checkpoint_interval`: a grid of steps set by the run's size, so where a
+        run checkpoints never depends on the wall clock)."""
+        seconds = self.cfg.checkpoint_s if seconds is None else seconds
+        return checkpoint_interval(seconds, self.cfg.n * self.layout.template.num_spheres)
 
     def _stored_entropy(self) -> int | None:
         """The root entropy of a run already in ``out`` (so a resume needs no --seed), else None."""
@@ -725,7 +726,7 @@ class DemRun:
         max_steps = int(round(cfg.settle_max / cfg.timestep))
         t0 = time.perf_counter()
         steps0 = steps = int(state.get("settle_steps_done", 0))   # > 0: resumed from a settling checkpoint
-        grid = self.checkpoint_every
+        grid = self.checkpoint_every()
         while True:
             self.advance(every)
             steps += every
@@ -890,6 +891,7 @@ class DemRun:
                                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3f}/{total:.3f} s simulated "
                                           "[{elapsed}<{remaining}{postfix}]")
         natoms = int(self.lmp.get_natoms())
+        grid = self.checkpoint_every()
         try:
             for t, target in targets:
                 if target < step:
@@ -902,7 +904,7 @@ class DemRun:
                     self.timing["shake_wall_s"] += dt_wall
                     self.timing["shake_steps"] += nsteps
                     step += nsteps
-                    if step < target and checkpoint_due(step - nsteps, step, self.checkpoint_every):
+                    if step < target and checkpoint_due(step - nsteps, step, grid):
                         state = self._checkpoint(state, step)
                     if bar is not None:
                         bar.update(nsteps)
