@@ -7,6 +7,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 py=.venv/bin/python
+# restarts committed compressed by the last session (save.sh --restarts): back into place first
+$py longruns/pack_restarts.py unpack longruns/*/
 for state in longruns/*/lift_t*/lift_state.json; do
   [ -e "$state" ] || continue
   run=$(dirname "$(dirname "$state")"); lift=$(basename "$(dirname "$state")")

@@ -36,3 +36,46 @@ def test_keep_latest_prunes_only_earlier_clusters(tmp_path):
             "lift_t1.000000_00000.bodies.parquet",   # a lift with no state file: untouched
             "lift_t0.000000_00001.restart"} <= left
     assert _keep_latest()(run) == []   # nothing more to prune
+
+
+def _pack_restarts():
+    spec = importlib.util.spec_from_file_location("pack_restarts", ROOT / "longruns" / "pack_restarts.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_pack_restarts_carries_only_what_a_resume_reads_and_unpack_restores_it_byte_for_byte(tmp_path):
+    """pack: a gz for the pull's half-way restart of an unfinished lift (not its last cluster's), for
+    the snapshot a lift without a cluster yet starts from, none for a finished lift or for the run's own
+    restart once it is lifted and has no shaking left; stale gz removed.  unpack: the restart back,
+    identical, never over an existing one."""
+    pr = _pack_restarts()
+    run = tmp_path / "run"
+    (run / "restart").mkdir(parents=True)
+    (run / "state.json").write_text(json.dumps({"restart": "restart/t0.000000.restart", "snapshots": []}))
+    lifts = {"lift_t0.000000": {"restart": "restart/lift_t0.000000_00003.restart", "done": False,
+                                "pull": {"restart": "restart/lift_t0.000000_pull_b.restart"}},
+             "lift_t1.000000": {"restart": None, "done": False},
+             "lift_t2.000000": {"restart": "restart/lift_t2.000000_00009.restart", "done": True}}
+    for name, ls in lifts.items():
+        (run / name).mkdir()
+        (run / name / "lift_state.json").write_text(json.dumps(ls))
+        (run / name / "lift_config.json").write_text(json.dumps(
+            {"snapshot_restart": f"restart/t{name[6:]}.restart"}))
+    payload = {n: bytes(range(256)) * (k + 3) for k, n in enumerate(
+        ["t0.000000", "t1.000000", "lift_t0.000000_00003", "lift_t0.000000_pull_b", "lift_t2.000000_00009"])}
+    for n, data in payload.items():
+        (run / "restart" / f"{n}.restart").write_bytes(data)
+    (run / "restart" / "old_checkpoint.restart.gz").write_bytes(b"stale")
+    assert pr.needed(run) == {"restart/lift_t0.000000_pull_b.restart", "restart/t1.000000.restart"}
+    pr.pack(run)
+    gz = sorted(p.name for p in (run / "restart").glob("*.gz"))
+    assert gz == ["lift_t0.000000_pull_b.restart.gz", "t1.000000.restart.gz"]
+    assert pr.pack(run) == []       # up to date: nothing rewritten
+    for n in ("lift_t0.000000_pull_b", "t1.000000"):
+        (run / "restart" / f"{n}.restart").unlink()     # a new machine: no restarts
+    (run / "restart" / "t1.000000.restart").write_bytes(b"made here")   # but one made here stays
+    pr.unpack(run)
+    assert (run / "restart" / "lift_t0.000000_pull_b.restart").read_bytes() == payload["lift_t0.000000_pull_b"]
+    assert (run / "restart" / "t1.000000.restart").read_bytes() == b"made here"
