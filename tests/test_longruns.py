@@ -79,3 +79,48 @@ def test_pack_restarts_carries_only_what_a_resume_reads_and_unpack_restores_it_b
     pr.unpack(run)
     assert (run / "restart" / "lift_t0.000000_pull_b.restart").read_bytes() == payload["lift_t0.000000_pull_b"]
     assert (run / "restart" / "t1.000000.restart").read_bytes() == b"made here"
+
+
+def test_stop_at_checkpoint_stops_right_after_a_commit_or_at_the_deadline(tmp_path):
+    """Two fake long runs (named like the real ones: a `shake_on.py` and a `tanglenet ... lift`, each
+    started in its own session): the one that commits its state is stopped right after, the one that
+    does not is stopped at the deadline; both are gone afterwards."""
+    import datetime as dt
+    import subprocess
+    import sys
+
+    spec = importlib.util.spec_from_file_location("stop_at_checkpoint", ROOT / "longruns" / "stop_at_checkpoint.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    lr = tmp_path / "longruns"
+    for name in ("committing", "silent"):
+        (lr / name).mkdir(parents=True)
+        (lr / name / "state.json").write_text("{}")
+    (lr / "committing" / "lift_t0.000000").mkdir()
+    (lr / "committing" / "lift_t0.000000" / "lift_state.json").write_text("{}")
+    fake = ("import os, sys, time\n"
+            "run = sys.argv[-1]\n"
+            "time.sleep(1.5)\n"
+            "if run.endswith('committing'):\n"
+            "    p = os.path.join(run, 'lift_t0.000000', 'lift_state.json')\n"
+            "    open(p + '.tmp', 'w').write('{\"k\": 1}'); os.replace(p + '.tmp', p)\n"
+            "time.sleep(60)\n")
+    (tmp_path / "shake_on.py").write_text(fake)
+    (tmp_path / "tanglenet").write_text(fake)
+    procs = [subprocess.Popen([sys.executable, str(tmp_path / "tanglenet"), "dem", "lift", "longruns/committing"],
+                              cwd=tmp_path, start_new_session=True),
+             subprocess.Popen([sys.executable, str(tmp_path / "shake_on.py"), "longruns/silent"],
+                              cwd=tmp_path, start_new_session=True)]
+    try:
+        found = mod.running(lr)
+        assert sorted(found.values()) == [lr / "committing", lr / "silent"]
+        deadline = dt.datetime.now(dt.timezone.utc) + dt.timedelta(seconds=5)
+        outcome = mod.watch(found, deadline, poll=0.2)
+        assert outcome["committing"] == "stopped right after lift_t0.000000/lift_state.json was committed"
+        assert outcome["silent"].startswith("stopped at the deadline")
+        for p in procs:
+            assert p.wait(timeout=10) != 0      # killed by the signal
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
