@@ -220,6 +220,8 @@ def test_checkpoints_lie_on_a_step_grid_whatever_the_wall_clock(tmp_path, monkey
             assert step // 250 > (step - 100) // 250 and step > state["shake_start"]
     a, b = (pd.read_parquet(tmp_path / f / "snapshots" / "t0.030000.parquet") for f in ("quick", "slow"))
     pd.testing.assert_frame_equal(a, b)
+    manifest = json.loads((tmp_path / "quick" / "manifest.json").read_text())
+    assert manifest["checkpoint_every_steps"] == 250     # the grid is recorded with the run
 
 
 @pytest.mark.dem

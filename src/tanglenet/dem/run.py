@@ -677,6 +677,12 @@ class DemRun:
                                            "(tanglenet.dem.inputs.sequential_pour)"
                                            if cfg.pour_method == "sequential" else
                                            "pour_method 'lammps': create_atoms random with the LAMMPS seeds"),
+                             "checkpoint_every_steps": self.checkpoint_every(),
+                             "checkpoint_rule": "a restart whenever the step count crosses a multiple of "
+                                                "checkpoint_every_steps = checkpoint_interval(checkpoint_s, "
+                                                "n * spheres per particle) while settling and shaking (a lift's "
+                                                "pull: checkpoint_interval(600 s, ...)); the trajectory "
+                                                "depends on it at round-off level",
                              "lammps_version": int(import_lammps().__version__), "ranks": self.ranks,
                              "placements": self.placements,
                              "contact_model": {"pair": contact_commands(cfg, lay),
