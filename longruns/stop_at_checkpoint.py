@@ -11,6 +11,7 @@ lost.  A process still running at the deadline is stopped there, and what it los
 """
 
 import argparse
+import contextlib
 import datetime as dt
 import os
 import signal
@@ -52,10 +53,8 @@ def stamps(run: Path) -> dict[Path, float]:
 
 
 def stop(pid: int) -> None:
-    try:
+    with contextlib.suppress(ProcessLookupError):   # it ended by itself meanwhile
         os.killpg(os.getpgid(pid), signal.SIGTERM)
-    except ProcessLookupError:
-        pass
 
 
 def watch(procs: dict[int, Path], deadline: dt.datetime, poll: float = 2.0) -> dict[str, str]:
@@ -73,17 +72,17 @@ def watch(procs: dict[int, Path], deadline: dt.datetime, poll: float = 2.0) -> d
                 continue
             now_stamps = stamps(run)
             changed = [f for f, m in now_stamps.items() if seen[pid].get(f) != m]
-            if changed or late:
-                if changed:
-                    time.sleep(1)     # let the commit's rename settle
-                stop(pid)
-                if changed:
-                    outcome[run.name] = f"stopped right after {changed[0].relative_to(run)} was committed"
-                else:
-                    last = max(now_stamps.values(), default=time.time())
-                    outcome[run.name] = f"stopped at the deadline, {time.time() - last:.0f} s after its last commit"
-                del procs[pid]
-                print(f"{run.name}: {outcome[run.name]}", flush=True)
+            if changed:
+                time.sleep(1)     # let the commit's rename settle
+                outcome[run.name] = f"stopped right after {changed[0].relative_to(run)} was committed"
+            elif late:
+                last = max(now_stamps.values(), default=time.time())
+                outcome[run.name] = f"stopped at the deadline, {time.time() - last:.0f} s after its last commit"
+            else:
+                continue
+            stop(pid)
+            del procs[pid]
+            print(f"{run.name}: {outcome[run.name]}", flush=True)
     return outcome
 
 
@@ -100,8 +99,11 @@ def main() -> None:
     args = ap.parse_args()
     now = dt.datetime.now(dt.timezone.utc)
     if args.by:
-        hh, mm = (int(x) for x in args.by.split(":"))
-        deadline = now.replace(hour=hh, minute=mm, second=0, microsecond=0)
+        try:
+            hh, mm = (int(x) for x in args.by.split(":"))
+            deadline = now.replace(hour=hh, minute=mm, second=0, microsecond=0)
+        except ValueError:
+            raise SystemExit(f"--by {args.by!r}: expected a UTC time HH:MM, such as 13:25") from None
         if deadline < now:
             raise SystemExit(f"--by {args.by}: that is before now ({now:%H:%M} UTC)")
     else:

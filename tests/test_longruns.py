@@ -1,4 +1,5 @@
-"""longruns/keep_latest.py: what it prunes before a long run's state is committed, and what it keeps."""
+"""The long-run tools of longruns/: keep_latest.py (what it prunes before a long run's state is committed),
+pack_restarts.py (which restarts travel to the next machine), stop_at_checkpoint.py (stopping after a commit)."""
 
 import importlib.util
 import json
@@ -7,11 +8,16 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _keep_latest():
-    spec = importlib.util.spec_from_file_location("keep_latest", ROOT / "longruns" / "keep_latest.py")
+def _load(name):
+    """A script of longruns/ as a module."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "longruns" / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    return mod.keep_latest
+    return mod
+
+
+def _keep_latest():
+    return _load("keep_latest").keep_latest
 
 
 def test_keep_latest_prunes_only_earlier_clusters(tmp_path):
@@ -38,19 +44,12 @@ def test_keep_latest_prunes_only_earlier_clusters(tmp_path):
     assert _keep_latest()(run) == []   # nothing more to prune
 
 
-def _pack_restarts():
-    spec = importlib.util.spec_from_file_location("pack_restarts", ROOT / "longruns" / "pack_restarts.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def test_pack_restarts_carries_only_what_a_resume_reads_and_unpack_restores_it_byte_for_byte(tmp_path):
     """pack: a gz for the pull's half-way restart of an unfinished lift (not its last cluster's), for
     the snapshot a lift without a cluster yet starts from, none for a finished lift or for the run's own
     restart once it is lifted and has no shaking left; stale gz removed.  unpack: the restart back,
     identical, never over an existing one."""
-    pr = _pack_restarts()
+    pr = _load("pack_restarts")
     run = tmp_path / "run"
     (run / "restart").mkdir(parents=True)
     (run / "state.json").write_text(json.dumps({"restart": "restart/t0.000000.restart", "snapshots": []}))
@@ -89,9 +88,7 @@ def test_stop_at_checkpoint_stops_right_after_a_commit_or_at_the_deadline(tmp_pa
     import subprocess
     import sys
 
-    spec = importlib.util.spec_from_file_location("stop_at_checkpoint", ROOT / "longruns" / "stop_at_checkpoint.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = _load("stop_at_checkpoint")
     lr = tmp_path / "longruns"
     for name in ("committing", "silent"):
         (lr / name).mkdir(parents=True)
