@@ -5,7 +5,7 @@ the same N and <k> (validation/dem_vs_ring_cp.py) and a narrower, sub-Poissonian
 (var(k)/<k> 0.65-0.74, half the ring model's isolated particles; docs/dem.md).  This takes each
 shipped snapshot's degree sequence and draws random graphs with exactly those degrees (the
 configuration model: stubs matched uniformly at random, self-loops and repeated pairs erased, which
-removes 0.04-0.4 % of the links at theta = 20 deg, up to 1.3 % at 112 deg; recorded per snapshot), 200 per snapshot, and compares their S1 with the
+removes 0.04-0.5 % of the links at theta = 20 deg, up to 1.4 % at 112 deg; recorded per snapshot), 200 per snapshot, and compares their S1 with the
 DEM's, with random graphs of the same N and number of links (ER, Poisson degrees), and with the ring CP
 curve of validation/results/dem_vs_ring_cp.json (walled cube, same N, interpolated at the
 snapshot's <k>; run that script first).  If the configuration model gives the DEM's S1, the

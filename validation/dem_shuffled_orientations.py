@@ -1,7 +1,7 @@
 """Why the in-container S1 of the DEM lies above the ring CP model: the centres or the orientations?
 
 validation/dem_vs_ring_cp.py finds the in-container S1 of the shipped DEM snapshots (theta = 20
-deg) 0.12-0.23 above the ring CP model of the same N in a walled cube at the same <k>.  The DEM
+deg) 0.10-0.24 above the ring CP model of the same N in a walled cube at the same <k>.  The DEM
 differs from the model in two ways: where the centres are (a funnel, denser at the bottom, hard
 cores) and how the normals are correlated with them and with each other.  This keeps each
 snapshot's ring centres and replaces the normals
