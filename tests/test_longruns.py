@@ -1,5 +1,6 @@
 """The long-run tools of longruns/: keep_latest.py (what it prunes before a long run's state is committed),
-pack_restarts.py (which restarts travel to the next machine), stop_at_checkpoint.py (stopping after a commit)."""
+pack_restarts.py (which restarts travel to the next machine), stop_at_checkpoint.py (stopping after a commit),
+ship.py (a lift made in a twin folder joins its run only if both hold the same state)."""
 
 import importlib.util
 import json
@@ -121,3 +122,48 @@ def test_stop_at_checkpoint_stops_right_after_a_commit_or_at_the_deadline(tmp_pa
         for p in procs:
             if p.poll() is None:
                 p.kill()
+
+
+def _run_folder(root, name, value):
+    """A run folder with a t = 1 s snapshot and network table holding ``value`` and a finished lift."""
+    import pandas as pd
+    run = root / name
+    for sub in ("snapshots", "networks"):
+        (run / sub).mkdir(parents=True)
+        pd.DataFrame({"a": [value, 2.0]}).to_parquet(run / sub / "t1.000000.parquet")
+    lift = run / "lift_t1.000000"
+    lift.mkdir()
+    (lift / "summary.json").write_text(json.dumps({"t": 1.0, "S1": 0.5}))
+    (lift / "clusters.csv").write_text(f"cluster,size\n0,{name}\n")
+    return run
+
+
+def test_ship_adopts_a_twin_lift_only_of_the_same_state(tmp_path):
+    """adopt_lift copies a finished lift of a twin folder into a run whose snapshot and network at
+    the lift's time are equal table for table (replacing an unfinished lift of that time), returns
+    False when the run has one finished already, and refuses a twin of another state or an
+    unfinished lift, copying nothing."""
+    import pytest
+    adopt = _load("ship").adopt_lift
+    twin = _run_folder(tmp_path, "twin", 1.0)
+    run = tmp_path / "run"
+    for sub in ("snapshots", "networks"):
+        (run / sub).mkdir(parents=True)
+        (run / sub / "t1.000000.parquet").write_bytes((twin / sub / "t1.000000.parquet").read_bytes())
+    (run / "lift_t1.000000").mkdir()
+    (run / "lift_t1.000000" / "lift_state.json").write_text("{}")   # an unfinished lift of that time
+    assert adopt(run, twin / "lift_t1.000000") is True
+    assert (run / "lift_t1.000000" / "clusters.csv").read_text() == "cluster,size\n0,twin\n"
+    assert not (run / "lift_t1.000000" / "lift_state.json").exists()
+    assert adopt(run, twin / "lift_t1.000000") is False   # already there
+    other = _run_folder(tmp_path, "other", 1.5)
+    fresh = tmp_path / "fresh"
+    for sub in ("snapshots", "networks"):
+        (fresh / sub).mkdir(parents=True)
+        (fresh / sub / "t1.000000.parquet").write_bytes((twin / sub / "t1.000000.parquet").read_bytes())
+    with pytest.raises(ValueError, match="lift of another state"):
+        adopt(fresh, other / "lift_t1.000000")
+    (twin / "lift_t1.000000" / "summary.json").unlink()
+    with pytest.raises(ValueError, match="not a finished lift"):
+        adopt(fresh, twin / "lift_t1.000000")
+    assert not (fresh / "lift_t1.000000").exists()
