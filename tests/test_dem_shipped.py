@@ -53,12 +53,34 @@ def test_the_table_is_the_mean_and_standard_error_over_seeds():
     assert {p["run"] for p in shipped_provenance(groups)} == {f.name for fs in groups.values() for f in fs}
 
 
-def test_shipped_stage_draws_from_the_tables(tmp_path):
-    res = shipped_stage(tmp_path / "dem")
+def test_shipped_stage_draws_from_the_tables(tmp_path, monkeypatch):
+    """Every figure of the shipped runs is drawn without failing, inside a reproduce run whose
+    ring_fss stage gave eta(<k>; N) fits (here a stub, eta_eff = <k>); among them Fig. 4e,f as the
+    paper draws it (dem_shipped_fss_lifted): the lifts of theta = 20 deg only, at N = 500 and 1400
+    since session 19, each lift once."""
+    from tanglenet.dem.results import effective_density_points
+    from tanglenet.study import lift_figures as pl
+
+    root = tmp_path / "run"
+    (root / "stages").mkdir(parents=True)
+    (root / "manifest.json").write_text(json.dumps({"kind": "tanglenet.reproduce"}))
+    fits = {"500": {"p1": 1.0, "p2": 0.0, "p3": 1.0, "k_range": [0.5, 6.0]}}
+    (root / "stages" / "ring_fss.json").write_text(json.dumps({"fits": fits}))
+    calls = []
+    real = pl.effective_density_collapse
+    monkeypatch.setattr(pl, "effective_density_collapse",
+                        lambda groups, f, **kw: calls.append((groups, kw.get("states"))) or real(groups, f, **kw))
+    res = shipped_stage(root / "dem")
     assert res["available"]
     for stem, ref in res["figures"].items():
-        assert (tmp_path / "dem" / ref).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", stem
+        assert (root / "dem" / ref).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", stem
     assert not any(why.startswith("failed") for why in res["figures_skipped"].values()), res["figures_skipped"]
+    assert {"dem_shipped_fss", "dem_shipped_fss_lifted"} <= set(res["figures"]), res["figures_skipped"]
+    groups = next(g for g, st in calls if st == ("lifted",))
+    manifests = [json.loads((r / "manifest.json").read_text())["params"] for fs in groups.values() for r in fs]
+    assert {m["theta"] for m in manifests} == {20.0} and {500, 1400} <= {m["n"] for m in manifests}
+    pts = effective_density_points(groups, fits, states=("lifted",))
+    assert len(pts) == sum(1 for fs in groups.values() for r in fs for _ in r.glob("lift_t*/summary.json"))
     assert shipped_stage(tmp_path / "none", root=tmp_path / "empty")["available"] is False
 
 
@@ -211,3 +233,4 @@ def test_shipped_degree_time_draws_only_determined_fits_and_lays_out_cleanly(tmp
     fig = ax.figure
     box = ax.get_position()
     assert box.height * fig.get_figheight() > 2.5 and box.width * fig.get_figwidth() > 5.0
+

@@ -388,6 +388,23 @@ def shipped_stage(out_dir, *, root=None, seed: int | None = None) -> dict:
         eta_c = ring["eta_c"] if ring["eta_c"] is not None else PAPER_ETA_C_RING
         draw("dem_shipped_fss", lambda p: pl.effective_density_collapse(groups, ring["fits"], eta_c=float(eta_c),
                                                                         states=("in-container",), path=p))
+    # Fig. 4e,f as the paper draws it: the lifted networks of theta = 20 deg, one colour per N
+    lifted20 = {label: fs for label, fs in groups.items()
+                if all(float(read_json(r / "manifest.json")["params"]["theta"]) == 20.0 for r in fs)
+                and any(read_json(r / "shipped.json")["lifts"] for r in fs)}
+    n_lifted = sorted({int(read_json(r / "manifest.json")["params"]["n"]) for fs in lifted20.values() for r in fs
+                       if read_json(r / "shipped.json")["lifts"]})
+    if len(n_lifted) < 2:
+        skipped["dem_shipped_fss_lifted"] = (f"the shipped theta = 20 deg lifts are at N = {n_lifted} only: "
+                                             "Fig. 4e,f needs lifts at several N")
+    elif not ring["fits"]:
+        skipped["dem_shipped_fss_lifted"] = ("no eta(<k>; N) fits of the ring model (the ring_fss stage of this run "
+                                             "is missing)")
+    else:
+        eta_c = ring["eta_c"] if ring["eta_c"] is not None else PAPER_ETA_C_RING
+        draw("dem_shipped_fss_lifted", lambda p: pl.effective_density_collapse(lifted20, ring["fits"],
+                                                                               eta_c=float(eta_c), states=("lifted",),
+                                                                               path=p))
     table = shipped_table(groups)
     lifts, bonds = shipped_lifts(groups)
     return {"available": True, "groups": {k: [f.name for f in v] for k, v in groups.items()},

@@ -456,6 +456,10 @@ DEM_FIGURE_TEXT = {
                                    "(Fig. 3c,d).",
     "dem_shipped_fss": "DEM, shipped runs — in-container S1, S2, chi against eta_eff(<k>; N) and their collapse "
                        "with the paper's exponents, one colour per (theta, N) (Fig. 4e,f; Extended Data Fig. 7e,f).",
+    "dem_shipped_fss_lifted": "DEM, shipped runs — the lifted networks of theta = 20 deg: S1 (empty), S2 (filled), chi "
+                              "against eta_eff(<k>; N) and their collapse with the paper's exponents and eta_c, one "
+                              "colour per N, mean +- s.e. over the seeds lifted at each t (Fig. 4e,f as the paper "
+                              "draws it; Extended Data Fig. 7e,f).",
     "dem_time": "DEM (LAMMPS) — in-container S1, chi and <k> of the shaken packings against the shaking time t "
                 "(Figs. 1f,g,i and 2d style).",
     "dem_packing": "DEM (LAMMPS) — reduced density eta = n pi D^3/3 and packing fraction phi = n v_p from the "
@@ -553,7 +557,7 @@ FIGURE_INDEX = [
     ("Fig. 4b", "S2/S1 crossing (inset: zoom)", [("fig4_finite_size_scaling", "b (and b': single pass)")], ""),
     ("Fig. 4c", "collapse of S1 (empty) and S2 (filled)", [("fig4_finite_size_scaling", "c")], ""),
     ("Fig. 4d", "collapse of chi", [("fig4_finite_size_scaling", "d")], ""),
-    ("Fig. 4e,f", "DEM lifted collapses, N 500 / 1400 / 4000", [("dem_fss", "4e, 4f"), ("dem_shipped_fss", "4e, 4f")],
+    ("Fig. 4e,f", "DEM lifted collapses, N 500 / 1400 / 4000", [("dem_fss", "4e, 4f"), ("dem_shipped_fss_lifted", "4e, 4f (lifted, θ = 20°)"), ("dem_shipped_fss", "4e, 4f (in-container)")],
      "needs DEM runs at several N inside the range of the eta(<k>; N) fits"),
     ("ED Fig. 1a", "experimental setup (drawing)", [], "a drawing of the apparatus (no data)"),
     ("ED Fig. 1b,c", "experiment: S1(t) of every trial", [("fig1_experiment_SIMULATED", "ED1b,c")],
@@ -588,7 +592,7 @@ FIGURE_INDEX = [
      "needs the shipped lifts"),
     ("ED Fig. 7a-c", "S1, S2, chi against eta per N (red line: eta_c)", [("ed_fig7_finite_size", "a-c")], ""),
     ("ED Fig. 7d", "chi against abs(eta - eta_c^eff): two parallel branches", [("ed_fig7_finite_size", "d")], ""),
-    ("ED Fig. 7e,f", "DEM lifted S1, S2, chi against eta_eff", [("dem_fss", "ED7e, ED7f"), ("dem_shipped_fss", "ED7e, ED7f")],
+    ("ED Fig. 7e,f", "DEM lifted S1, S2, chi against eta_eff", [("dem_fss", "ED7e, ED7f"), ("dem_shipped_fss_lifted", "ED7e, ED7f (lifted, θ = 20°)"), ("dem_shipped_fss", "ED7e, ED7f (in-container)")],
      "needs DEM runs inside the range of the eta(<k>; N) fits"),
     ("ED Fig. 8a", "alpha shape of a packing (3D rendering)", [("dem_shipped_alpha_shape", "a (N = 4000, shipped)")],
      "needs a shipped run"),
