@@ -513,7 +513,8 @@ def effective_density_collapse(runs, fits, axes=None, *, eta_c: float = PAPER_FS
     for a, letter in zip(axes.ravel(), ("ED7e", "ED7f", "4e", "4f")):  # Extended Data Fig. 7e,f; Fig. 4e,f
         panel_letter(a, letter)
     # a compact legend: colour = (label, N), shape = network
-    handles = [Line2D([], [], ls="none", marker="o", color=color(i), label=f"{lab}, N = {n}")
+    handles = [Line2D([], [], ls="none", marker="o", color=color(i),
+                      label=lab if lab.startswith(f"N = {n},") else f"{lab}, N = {n}")   # (shipped labels name N)
                for i, (lab, n) in enumerate(keys)]
     handles += [Line2D([], [], ls="none", marker=shape[st], color="0.3", mfc="white", label=st) for st in states]
     axes[0, 0].legend(handles=handles, frameon=False, fontsize="x-small")
