@@ -200,7 +200,7 @@ def test_a_broken_or_foreign_shipped_run_is_left_out_with_its_reason(tmp_path):
 def test_shipped_degree_time_draws_only_determined_fits_and_lays_out_cleanly(tmp_path):
     """Fig. 2d from the shipped runs: no matplotlib warning (the old figure warned "constrained_layout
     not applied"), a curve only for the series whose Eq. 2 fit determines its parameters (N = 500,
-    theta = 20 and 112 deg, four seeds each; N = 4000, one seed at four times since session 9; N = 500,
+    theta = 20 and 112 deg, four seeds each (five at 112 deg since session 20); N = 4000, one seed at four times since session 9; N = 500,
     theta = 98 deg, one seed at five times since session 10, two since session 20; N = 1400, two seeds at four times since
     session 13, one seed gave t0 = 0.85 +- 1.4 s), and "not determined" with the reason for the others
     (one seed at three times; the N = 500 lifted series at 20 deg, t0 = 1e-05 +- 5 s)."""
@@ -212,7 +212,7 @@ def test_shipped_degree_time_draws_only_determined_fits_and_lays_out_cleanly(tmp
     groups = shipped_groups()
     fits = mean_degree_fits(groups)
     drawn = {(label, state) for label, d in fits.items() for state, f in d.items() if not isinstance(f, str)}
-    assert drawn == {("N = 500, θ = 20° (4 seeds)", "in-container"), ("N = 500, θ = 112° (4 seeds)", "in-container"),
+    assert drawn == {("N = 500, θ = 20° (4 seeds)", "in-container"), ("N = 500, θ = 112° (5 seeds)", "in-container"),
                      ("N = 4000, θ = 20° (1 seed)", "in-container"), ("N = 500, θ = 98° (2 seeds)", "in-container"),
                      ("N = 1400, θ = 20° (2 seeds)", "in-container")}
     for label, state in drawn:
