@@ -11,10 +11,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ "${1:-}" = "--no-restarts" ]; then
   shift
-elif [ "${1:-}" = "--restarts" ]; then   # (the default; kept for the old spelling)
-  shift
-  .venv/bin/python longruns/pack_restarts.py pack longruns/*/
 else
+  if [ "${1:-}" = "--restarts" ]; then shift; fi   # (the default; the old spelling still works)
   .venv/bin/python longruns/pack_restarts.py pack longruns/*/
 fi
 .venv/bin/python longruns/keep_latest.py longruns/*/

@@ -380,31 +380,25 @@ def shipped_stage(out_dir, *, root=None, seed: int | None = None) -> dict:
         draw("dem_shipped_spectra", lambda p: _spectra_figure(lifted_spectra(groups, entropy=seed), p))
     draw("dem_shipped_networks", lambda p: pl.network_comparison_panel(groups, ring=ring["ring"], sphere=ring["sphere"],
                                                                        ring_sizes=ring["ring_sizes"], path=p))
-    if len({int(read_json(r / "manifest.json")["params"]["n"]) for fs in groups.values() for r in fs}) < 2:
-        skipped["dem_shipped_fss"] = "the shipped runs have one N only: Fig. 4e,f needs several"
-    elif not ring["fits"]:
-        skipped["dem_shipped_fss"] = "no eta(<k>; N) fits of the ring model (the ring_fss stage of this run is missing)"
-    else:
-        eta_c = ring["eta_c"] if ring["eta_c"] is not None else PAPER_ETA_C_RING
-        draw("dem_shipped_fss", lambda p: pl.effective_density_collapse(groups, ring["fits"], eta_c=float(eta_c),
-                                                                        states=("in-container",), path=p))
-    # Fig. 4e,f as the paper draws it: the lifted networks of theta = 20 deg, one colour per N
+    # Fig. 4e,f: the in-container networks of every theta, and as the paper draws it, the lifted
+    # networks of theta = 20 deg (one colour per N)
+    params = {r: read_json(r / "manifest.json")["params"] for fs in groups.values() for r in fs}
+    has_lifts = {r: bool(read_json(r / "shipped.json")["lifts"]) for r in params}
     lifted20 = {label: fs for label, fs in groups.items()
-                if all(float(read_json(r / "manifest.json")["params"]["theta"]) == 20.0 for r in fs)
-                and any(read_json(r / "shipped.json")["lifts"] for r in fs)}
-    n_lifted = sorted({int(read_json(r / "manifest.json")["params"]["n"]) for fs in lifted20.values() for r in fs
-                       if read_json(r / "shipped.json")["lifts"]})
-    if len(n_lifted) < 2:
-        skipped["dem_shipped_fss_lifted"] = (f"the shipped theta = 20 deg lifts are at N = {n_lifted} only: "
-                                             "Fig. 4e,f needs lifts at several N")
-    elif not ring["fits"]:
-        skipped["dem_shipped_fss_lifted"] = ("no eta(<k>; N) fits of the ring model (the ring_fss stage of this run "
-                                             "is missing)")
-    else:
-        eta_c = ring["eta_c"] if ring["eta_c"] is not None else PAPER_ETA_C_RING
-        draw("dem_shipped_fss_lifted", lambda p: pl.effective_density_collapse(lifted20, ring["fits"],
-                                                                               eta_c=float(eta_c), states=("lifted",),
-                                                                               path=p))
+                if all(float(params[r]["theta"]) == 20.0 for r in fs) and any(has_lifts[r] for r in fs)}
+    eta_c = float(ring["eta_c"] if ring["eta_c"] is not None else PAPER_ETA_C_RING)
+    for stem, runs, states, sizes, what in (
+            ("dem_shipped_fss", groups, ("in-container",), {int(params[r]["n"]) for r in params}, "the shipped runs"),
+            ("dem_shipped_fss_lifted", lifted20, ("lifted",),
+             {int(params[r]["n"]) for fs in lifted20.values() for r in fs if has_lifts[r]},
+             "the shipped theta = 20 deg lifts")):
+        if len(sizes) < 2:
+            skipped[stem] = f"{what} are at N = {sorted(sizes)} only: Fig. 4e,f needs several N"
+        elif not ring["fits"]:
+            skipped[stem] = "no eta(<k>; N) fits of the ring model (the ring_fss stage of this run is missing)"
+        else:
+            draw(stem, lambda p, runs=runs, states=states: pl.effective_density_collapse(
+                runs, ring["fits"], eta_c=eta_c, states=states, path=p))
     table = shipped_table(groups)
     lifts, bonds = shipped_lifts(groups)
     return {"available": True, "groups": {k: [f.name for f in v] for k, v in groups.items()},
